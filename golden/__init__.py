@@ -1,0 +1,2 @@
+"""The specification of the processor: scenes, fixed-point formats, the float reference and the
+bit-exact integer model."""

@@ -1,0 +1,381 @@
+"""Scenes: the aircraft, the eye, the screen, the video timing and the displayed surfaces.
+
+A scene is read from TOML (the schema is in docs/scene.md) and checked completely before any
+computation: every problem is reported as one :class:`SceneError` naming the field, the value and
+what is allowed. The geometry conventions live here, in one place, and both the float reference
+and the fixed-point model read them from the same :class:`Scene`.
+"""
+
+import math
+import tomllib
+from dataclasses import dataclass
+
+import numpy as np
+
+from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M
+
+
+__all__ = ["SceneError", "Timing", "Surface", "Scene", "MODES", "DEFAULT_SCENE_TOML",
+           "BUDGET_NS", "load_scene", "parse_scene", "default_scene", "attitude_matrix"]
+
+
+#: The paper's real-time budget: one pixel in at most 50 ns.
+BUDGET_NS = 50.0
+
+
+class SceneError(ValueError):
+    """A scene that cannot be drawn; the message names the field, the value and what is allowed."""
+
+
+#: Standard video modes: active size, totals, pixel clock, and the sync pulses as
+#: [start, stop) in columns and lines, counted from the first active pixel.
+MODES = {
+    "640x480@60":   dict(width=640,  height=480,  h_total=800,  v_total=525,
+                         pixel_clock_mhz=25.175, hsync=(656, 752),   vsync=(490, 492)),
+    "800x600@60":   dict(width=800,  height=600,  h_total=1056, v_total=628,
+                         pixel_clock_mhz=40.0,   hsync=(840, 968),   vsync=(601, 605)),
+    "1024x768@60":  dict(width=1024, height=768,  h_total=1344, v_total=806,
+                         pixel_clock_mhz=65.0,   hsync=(1048, 1184), vsync=(771, 777)),
+    "1280x720@60":  dict(width=1280, height=720,  h_total=1650, v_total=750,
+                         pixel_clock_mhz=74.25,  hsync=(1390, 1430), vsync=(725, 730)),
+    "1920x1080@60": dict(width=1920, height=1080, h_total=2200, v_total=1125,
+                         pixel_clock_mhz=148.5,  hsync=(2008, 2052), vsync=(1084, 1089)),
+}
+
+DEFAULT_SCENE_TOML = """\
+# The built-in default scene: 640x480 at 60 Hz, 300 m over flat ground, nose 3 degrees down,
+# banked 5 degrees to the right, the horizon in view.
+[aircraft]
+position_m = [0.0, 300.0, 0.0]
+yaw_deg = 30.0
+pitch_deg = -3.0
+roll_deg = 5.0
+
+[eye]
+offset_m = [0.5, 1.2, -0.3]
+
+[screen]
+width_px = 640
+height_px = 480
+pixel_pitch_m = 0.000625
+center_m = [1.5, 1.2, -0.3]
+
+[timing]
+mode = "640x480@60"
+
+[[surface]]
+kind = "horizontal"
+height_m = 0.0
+"""
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Video timing: active area first, then blanking; sync pulses as [start, stop)."""
+    width: int
+    height: int
+    h_total: int
+    v_total: int
+    pixel_clock_mhz: float
+    hsync: tuple
+    vsync: tuple
+    mode: str = None
+
+    @property
+    def period_ns(self):
+        return 1000.0 / self.pixel_clock_mhz
+
+    @property
+    def frame_cycles(self):
+        return self.h_total * self.v_total
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A displayed surface. Planes (``horizontal`` and ``plane``) are ``r·normal = d_m`` with a unit
+    normal; a ``sphere`` of ``radius_m`` touches the plane XZ at the origin from below."""
+    kind: str
+    normal: tuple = None
+    d_m: float = None
+    radius_m: float = None
+
+    @property
+    def is_plane(self):
+        return self.kind != "sphere"
+
+
+@dataclass(frozen=True)
+class Scene:
+    position_m: tuple
+    yaw_deg: float
+    pitch_deg: float
+    roll_deg: float
+    eye_offset_m: tuple
+    width_px: int
+    height_px: int
+    pixel_pitch_m: float
+    screen_center_m: tuple
+    timing: Timing
+    surfaces: tuple
+    source: str = "<default>"
+
+    def attitude(self):
+        """The rotation A = R_Y(yaw)·R_Z(pitch)·R_X(roll) of eq. 17, v-system to g-system."""
+        return attitude_matrix(self.yaw_deg, self.pitch_deg, self.roll_deg)
+
+    def eye_position(self):
+        """r_h = r0 + A·h: the eye in the g-system (eqs. 16, 21)."""
+        return np.asarray(self.position_m) + self.attitude() @ np.asarray(self.eye_offset_m)
+
+    def view_constants(self):
+        """(U_3, V_0, W_0, pitch): the view vector of pixel (r, c) is
+        V_v = (U_3, V_0 - r·pitch, W_0 + c·pitch), the centre of pixel (0, 0) being at
+        Y_3 = (height/2 - 0.5)·pitch, Z_3 = (0.5 - width/2)·pitch."""
+        u_h, v_h, w_h = self.eye_offset_m
+        o_u, o_v, o_w = self.screen_center_m
+        p = self.pixel_pitch_m
+        return (o_u - u_h,
+                o_v - v_h + (self.height_px / 2 - 0.5) * p,
+                o_w - w_h + (0.5 - self.width_px / 2) * p,
+                p)
+
+    def view_vectors(self, rows=None, cols=None):
+        """V_v for every pixel, shape (height, width, 3), in metres, in the v-system."""
+        u3, v0, w0, p = self.view_constants()
+        rows = np.arange(self.height_px) if rows is None else rows
+        cols = np.arange(self.width_px) if cols is None else cols
+        vv = np.empty((len(rows), len(cols), 3))
+        vv[..., 0] = u3
+        vv[..., 1] = (v0 - rows * p)[:, None]
+        vv[..., 2] = (w0 + cols * p)[None, :]
+        return vv
+
+
+def attitude_matrix(yaw_deg, pitch_deg, roll_deg):
+    """A = R_Y(psi)·R_Z(theta)·R_X(gamma), right-handed active rotations (eq. 17)."""
+    psi, theta, gamma = (math.radians(a) for a in (yaw_deg, pitch_deg, roll_deg))
+    cy, sy = math.cos(psi), math.sin(psi)
+    cz, sz = math.cos(theta), math.sin(theta)
+    cx, sx = math.cos(gamma), math.sin(gamma)
+    r_y = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
+    r_z = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    r_x = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+    return r_y @ r_z @ r_x
+
+
+# Checking fields.
+
+def _fmt(value):
+    return repr(value)
+
+
+class _Fields:
+    """One TOML table being read: every read is checked, and what was not read is unknown."""
+
+    def __init__(self, table, path):
+        self.path = path
+        if not isinstance(table, dict):
+            raise SceneError(f"{path} = {_fmt(table)}: must be a table")
+        self.table = table
+        self.read = set()
+
+    def name(self, key):
+        return f"{self.path}.{key}" if self.path else key
+
+    def has(self, key):
+        return key in self.table
+
+    def raw(self, key, allowed):
+        self.read.add(key)
+        if key not in self.table:
+            raise SceneError(f"{self.name(key)} is missing: {allowed}")
+        return self.table[key]
+
+    def number(self, key, allowed="must be a finite number", low=None, high=None,
+               low_open=False):
+        value = self.raw(key, allowed)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            raise SceneError(f"{self.name(key)} = {_fmt(value)}: {allowed}")
+        if (low is not None and (value < low or (low_open and value == low))) \
+                or (high is not None and value > high):
+            raise SceneError(f"{self.name(key)} = {_fmt(value)}: {allowed}")
+        return float(value)
+
+    def integer(self, key, allowed, low=1, high=None):
+        value = self.raw(key, allowed)
+        if isinstance(value, bool) or not isinstance(value, int) or value < low \
+                or (high is not None and value > high):
+            raise SceneError(f"{self.name(key)} = {_fmt(value)}: {allowed}")
+        return value
+
+    def vector(self, key, allowed, limit=None):
+        value = self.raw(key, allowed)
+        if not isinstance(value, list) or len(value) != 3 or any(
+                isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x)
+                or (limit is not None and abs(x) > limit) for x in value):
+            raise SceneError(f"{self.name(key)} = {_fmt(value)}: {allowed}")
+        return tuple(float(x) for x in value)
+
+    def interval(self, key, allowed, low, high):
+        value = self.raw(key, allowed)
+        if not isinstance(value, list) or len(value) != 2 or any(
+                isinstance(x, bool) or not isinstance(x, int) for x in value) \
+                or not low <= value[0] < value[1] <= high:
+            raise SceneError(f"{self.name(key)} = {_fmt(value)}: {allowed}")
+        return tuple(value)
+
+    def string(self, key, choices):
+        allowed = f"must be one of {', '.join(repr(c) for c in choices)}"
+        value = self.raw(key, allowed)
+        if value not in choices:
+            raise SceneError(f"{self.name(key)} = {_fmt(value)}: {allowed}")
+        return value
+
+    def done(self, allowed_keys=None):
+        unknown = sorted(set(self.table) - self.read)
+        if unknown:
+            known = ", ".join(sorted(allowed_keys if allowed_keys is not None else self.read))
+            raise SceneError(f"{self.name(unknown[0])} = {_fmt(self.table[unknown[0]])}: "
+                             f"unknown field; {self.path or 'a scene'} has {known}")
+
+
+_POSITION = f"must be 3 finite numbers in metres, each within ±{POSITION_LIMIT_M:g}"
+
+
+def parse_scene(document, source="<scene>"):
+    """Build a :class:`Scene` from a parsed TOML document (a dict), checking every field."""
+    top = _Fields(document, "")
+    sections = ("aircraft", "eye", "screen", "timing", "surface")
+    for key in sections[:-1]:
+        top.raw(key, "the section is required")
+
+    aircraft = _Fields(document["aircraft"], "aircraft")
+    position = aircraft.vector("position_m", _POSITION, POSITION_LIMIT_M)
+    yaw = aircraft.number("yaw_deg", "must be a finite number of degrees in [-360, 360]",
+                          -360, 360)
+    pitch = aircraft.number("pitch_deg", "must be a finite number of degrees in [-90, 90]",
+                            -90, 90)
+    roll = aircraft.number("roll_deg", "must be a finite number of degrees in [-180, 180]",
+                           -180, 180)
+    aircraft.done()
+
+    eye = _Fields(document["eye"], "eye")
+    offset = eye.vector("offset_m", f"must be 3 finite numbers in metres, each within "
+                                    f"±{EYE_LIMIT_M:g}", EYE_LIMIT_M)
+    eye.done()
+
+    screen = _Fields(document["screen"], "screen")
+    width = screen.integer("width_px", "must be a positive integer number of pixels")
+    height = screen.integer("height_px", "must be a positive integer number of pixels")
+    pixel_pitch = screen.number("pixel_pitch_m", "must be a positive finite number of metres",
+                                0.0, None, low_open=True)
+    center = screen.vector("center_m", f"must be 3 finite numbers in metres, each within "
+                                       f"±{EYE_LIMIT_M:g}", EYE_LIMIT_M)
+    screen.done()
+    if center[0] - offset[0] <= 0:
+        raise SceneError(f"screen.center_m = {list(center)!r}: its first coordinate "
+                         f"U_3 + U_h must exceed the eye's U_h = {offset[0]!r}; "
+                         f"the eye is behind or on the screen")
+
+    timing = _parse_timing(_Fields(document["timing"], "timing"), width, height)
+
+    surfaces = top.raw("surface", "at least one [[surface]] is required")
+    if not isinstance(surfaces, list) or not surfaces:
+        raise SceneError(f"surface = {_fmt(surfaces)}: at least one [[surface]] table is "
+                         f"required")
+    surfaces = tuple(_parse_surface(_Fields(s, f"surface[{i}]")) for i, s in enumerate(surfaces))
+    top.done(sections)
+
+    scene = Scene(position, yaw, pitch, roll, offset, width, height, pixel_pitch, center,
+                  timing, surfaces, source)
+    _check_view_vectors(scene)
+    return scene
+
+
+def _parse_timing(fields, width, height):
+    if fields.has("mode"):
+        mode = fields.string("mode", tuple(MODES))
+        fields.done(["mode"])
+        params = MODES[mode]
+        if (params["width"], params["height"]) != (width, height):
+            raise SceneError(f"timing.mode = {mode!r}: its active area is "
+                             f"{params['width']}x{params['height']}, but the screen is "
+                             f"{width}x{height}; choose a mode of that size or give h_total, "
+                             f"v_total and pixel_clock_mhz")
+        return Timing(mode=mode, **params)
+    h_total = fields.integer("h_total", f"must be an integer greater than screen.width_px = "
+                                        f"{width} (at least one blanking pixel per line), or "
+                                        f"give timing.mode", width + 1)
+    v_total = fields.integer("v_total", f"must be an integer greater than screen.height_px = "
+                                        f"{height} (at least one blanking line), or give "
+                                        f"timing.mode", height + 1)
+    clock = fields.number("pixel_clock_mhz", "must be a finite number of MHz")
+    if clock <= 0 or 1000.0 / clock > BUDGET_NS:
+        period = f"{1000.0 / clock:.4g} ns" if clock > 0 else "no period"
+        raise SceneError(f"timing.pixel_clock_mhz = {clock!r}: gives {period} per pixel; "
+                         f"the budget is at most {BUDGET_NS:g} ns, so at least "
+                         f"{1000.0 / BUDGET_NS:g} MHz")
+    hsync = (fields.interval("hsync_px", f"must be [start, stop] columns with "
+                                         f"{width} <= start < stop <= {h_total}", width, h_total)
+             if fields.has("hsync_px") else (width, width + max(1, (h_total - width) // 2)))
+    vsync = (fields.interval("vsync_lines", f"must be [start, stop] lines with "
+                                            f"{height} <= start < stop <= {v_total}",
+                             height, v_total)
+             if fields.has("vsync_lines") else (height, height + 1))
+    fields.done(["h_total", "v_total", "pixel_clock_mhz", "hsync_px", "vsync_lines"])
+    return Timing(width, height, h_total, v_total, clock, hsync, vsync)
+
+
+def _parse_surface(fields):
+    kind = fields.string("kind", ("horizontal", "plane", "sphere"))
+    limit = f"must be a finite number of metres within ±{POSITION_LIMIT_M:g}"
+    if kind == "horizontal":
+        height = fields.number("height_m", limit, -POSITION_LIMIT_M, POSITION_LIMIT_M)
+        fields.done(["kind", "height_m"])
+        return Surface(kind, (0.0, 1.0, 0.0), height)
+    if kind == "plane":
+        normal = fields.vector("normal", "must be 3 finite numbers, not all zero")
+        norm = math.sqrt(sum(x * x for x in normal))
+        if norm < 1e-9:
+            raise SceneError(f"{fields.name('normal')} = {list(normal)!r}: must be 3 finite "
+                             f"numbers, not all zero")
+        d = fields.number("d_m", limit, -POSITION_LIMIT_M, POSITION_LIMIT_M)
+        fields.done(["kind", "normal", "d_m"])
+        return Surface(kind, tuple(x / norm for x in normal), d)
+    radius = fields.number("radius_m", "must be a finite number of metres, at least 1",
+                           1.0, None)
+    fields.done(["kind", "radius_m"])
+    return Surface(kind, radius_m=radius)
+
+
+def _check_view_vectors(scene):
+    u3, v0, w0, p = scene.view_constants()
+    corners = [(u3, v, w) for v in (v0, v0 - (scene.height_px - 1) * p)
+               for w in (w0, w0 + (scene.width_px - 1) * p)]
+    longest = max(math.sqrt(sum(x * x for x in c)) for c in corners)
+    if longest >= VIEW_NORM_LIMIT_M:
+        raise SceneError(f"screen.pixel_pitch_m = {p!r}: with this screen and eye the longest "
+                         f"view vector is {longest:.4g} m; it must be shorter than "
+                         f"{VIEW_NORM_LIMIT_M:g} m for the view-vector format")
+
+
+def load_scene(path):
+    """Read and check a scene file; None gives the built-in default scene."""
+    if path is None:
+        return default_scene()
+    try:
+        with open(path, "rb") as f:
+            document = tomllib.load(f)
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read the scene file: {e.strerror}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(f"{path}: not valid TOML: {e}") from None
+    try:
+        return parse_scene(document, str(path))
+    except SceneError as e:
+        raise SceneError(f"{path}: {e}") from None
+
+
+def default_scene():
+    return parse_scene(tomllib.loads(DEFAULT_SCENE_TOML), "<default>")

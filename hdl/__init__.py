@@ -1,0 +1,1 @@
+"""The processor in Amaranth HDL, parameterized by golden.formats.Formats."""

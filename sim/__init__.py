@@ -1,0 +1,1 @@
+"""Simulation, comparison against the golden model, reports and the cpproc command."""

@@ -1,0 +1,115 @@
+"""The ``cpproc`` command."""
+
+import argparse
+import sys
+from pathlib import Path
+
+from golden.accuracy import FOOTPRINT_BOUND, RANGE_M, measure, random_scenes
+from golden.fixed import trace_fixed
+from golden.formats import Formats
+from golden.reference import trace_float
+from golden.scene import SceneError, load_scene
+
+from .render import render, save_png
+
+
+class CommandError(Exception):
+    """A user-facing error: printed as one line, exit status 2."""
+
+
+def _scene_argument(parser):
+    parser.add_argument("scene", nargs="?", default=None, metavar="SCENE",
+                        help="scene file (TOML, see docs/scene.md); the built-in default scene "
+                             "when omitted")
+
+
+def _output_path(path):
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def cmd_golden(args):
+    scene = load_scene(args.scene)
+    formats = Formats()
+    frame = trace_float(scene) if args.model == "float" else trace_fixed(scene, formats)
+    if not args.out.endswith(".npz"):
+        raise CommandError(f"--out {args.out!r}: must name a .npz file")
+    frame.save(_output_path(args.out))
+    print(f"wrote {args.out}: {args.model} model, {frame.hit.sum()} of {frame.hit.size} "
+          f"pixels hit")
+    if args.png:
+        save_png(render(frame, scene.eye_position()), _output_path(args.png))
+        print(f"wrote {args.png}")
+    return 0
+
+
+def format_accuracy(rows):
+    lines = [f"| scene | max error | 99.9th pct | farthest hit | float hits missed "
+             f"< {RANGE_M / 1000:g} km | extra hits | within 1/8 |",
+             "|---|---|---|---|---|---|---|"]
+    for a in rows:
+        lines.append(f"| {a.name} | {a.max_error:.4f} | {a.p999_error:.4f} | "
+                     f"{a.farthest_hit_m / 1000:.1f} km | {a.missed_in_range} | "
+                     f"{a.extra_hits} | {'yes' if a.ok else 'NO'} |")
+    return "\n".join(lines)
+
+
+def cmd_accuracy(args):
+    formats = Formats()
+    rows = [measure(load_scene(args.scene), formats)]
+    if args.random:
+        randoms = [measure(s, formats) for s in random_scenes(args.random, args.seed)]
+        worst = max(randoms, key=lambda a: a.max_error)
+        rows.append(worst.__class__(**{**worst.__dict__, "name": (
+            f"{args.random} random scenes (seed {args.seed}), worst: {worst.name}")}))
+        failing = [a for a in randoms if not a.ok]
+        rows.extend(failing)
+    print(f"Error of the fixed-point model against the float reference, in pixel footprints "
+          f"(lambda·pitch); bound {FOOTPRINT_BOUND:g}.")
+    print(format_accuracy(rows))
+    return 0 if all(a.ok for a in rows) else 1
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog="cpproc", description="A cycle-accurate model of a real-time ray-casting special "
+                                   "processor for flight-simulator visual systems.")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    golden = commands.add_parser("golden", help="trace a frame with the golden model",
+                                 description="Trace a frame with the float reference or the "
+                                             "bit-exact fixed-point model.")
+    _scene_argument(golden)
+    golden.add_argument("--model", choices=("float", "fixed"), default="fixed",
+                        help="which golden model (default: fixed)")
+    golden.add_argument("--out", required=True, metavar="FILE.npz",
+                        help="write x, y, z, lam, hit, surface arrays here")
+    golden.add_argument("--png", metavar="FILE", help="also draw the frame as a PNG")
+    golden.set_defaults(run=cmd_golden)
+
+    accuracy = commands.add_parser("accuracy", help="fixed-point error against the float "
+                                                    "reference",
+                                   description="Print the error of the fixed-point model "
+                                               "against the float reference, in pixel "
+                                               "footprints.")
+    _scene_argument(accuracy)
+    accuracy.add_argument("--random", type=int, default=0, metavar="N",
+                          help="also measure N seeded random scenes and show the worst")
+    accuracy.add_argument("--seed", type=int, default=2026, help="seed of the random scenes")
+    accuracy.set_defaults(run=cmd_accuracy)
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (SceneError, CommandError) as e:
+        print(f"cpproc {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

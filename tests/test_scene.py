@@ -1,0 +1,174 @@
+import math
+import re
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from golden.scene import (MODES, SceneError, attitude_matrix, default_scene, load_scene,
+                          parse_scene)
+
+
+def test_default_scene():
+    scene = default_scene()
+    assert (scene.width_px, scene.height_px) == (640, 480)
+    assert scene.timing.mode == "640x480@60"
+    assert round(scene.timing.period_ns, 1) == 39.7
+    assert scene.timing.frame_cycles == 800 * 525
+
+
+@pytest.mark.parametrize("yaw, pitch, roll", [(0, 0, 0), (30, -3, 5), (-120, 45, -170),
+                                              (90, 89, 90), (10, -89, 180)])
+def test_attitude_matches_scipy(yaw, pitch, roll):
+    # Intrinsic Y, then Z, then X: the active product R_Y(yaw)·R_Z(pitch)·R_X(roll).
+    expected = Rotation.from_euler("YZX", [yaw, pitch, roll], degrees=True).as_matrix()
+    assert np.allclose(attitude_matrix(yaw, pitch, roll), expected, atol=1e-15)
+
+
+def test_attitude_conventions():
+    nose = attitude_matrix(0, 10, 0) @ [1, 0, 0]
+    assert nose[1] > 0                                  # positive pitch raises the nose
+    right_wing = attitude_matrix(0, 0, 10) @ [0, 0, 1]
+    assert right_wing[1] < 0                            # positive roll lowers the right wing
+    nose = attitude_matrix(10, 0, 0) @ [1, 0, 0]
+    assert nose[2] < 0                                  # positive yaw turns the nose to -Z
+
+
+def test_pixel_centres(default_doc):
+    default_doc["screen"].update(width_px=4, height_px=2, pixel_pitch_m=0.5,
+                                 center_m=[2.0, 1.0, 0.25])
+    default_doc["eye"]["offset_m"] = [0.5, 0.75, -0.25]
+    default_doc["timing"] = dict(h_total=5, v_total=3, pixel_clock_mhz=25.0)
+    vv = parse_scene(default_doc).view_vectors()
+    # U_3 = 2.0 - 0.5; V_3 - V_h = 0.25, W_3 - W_h = 0.5; Y_3 of row 0 = (1 - 0.5)·0.5,
+    # Z_3 of column 0 = (0.5 - 2)·0.5.
+    assert vv.shape == (2, 4, 3)
+    assert vv[0, 0].tolist() == [1.5, 0.25 + 0.25, 0.5 - 0.75]
+    assert vv[1, 3].tolist() == [1.5, 0.25 - 0.25, 0.5 + 0.75]
+
+
+def test_modes_are_consistent():
+    for name, m in MODES.items():
+        assert name.startswith(f"{m['width']}x{m['height']}")
+        assert m["width"] <= m["hsync"][0] < m["hsync"][1] <= m["h_total"]
+        assert m["height"] <= m["vsync"][0] < m["vsync"][1] <= m["v_total"]
+        # 60 Hz within a percent.
+        assert abs(m["pixel_clock_mhz"] * 1e6 / (m["h_total"] * m["v_total"]) - 60) < 0.6
+
+
+def test_explicit_timing_and_sync(default_doc):
+    default_doc["screen"].update(width_px=64, height_px=48)
+    default_doc["timing"] = dict(h_total=80, v_total=52, pixel_clock_mhz=25.0,
+                                 hsync_px=[66, 70], vsync_lines=[49, 50])
+    timing = parse_scene(default_doc).timing
+    assert (timing.h_total, timing.v_total, timing.hsync, timing.vsync) == \
+        (80, 52, (66, 70), (49, 50))
+
+
+def _set(path, value):
+    def edit(doc):
+        *parents, key = path
+        for p in parents:
+            doc = doc[p]
+        if value is _DELETE:
+            del doc[key]
+        else:
+            doc[key] = value
+    return edit
+
+
+_DELETE = object()
+
+BAD = [
+    (_set(("aircraft", "pitch_deg"), _DELETE),
+     "aircraft.pitch_deg is missing: must be a finite number of degrees in [-90, 90]"),
+    (_set(("aircraft", "pich_deg"), 1.0),
+     "aircraft.pich_deg = 1.0: unknown field; aircraft has pitch_deg, position_m, roll_deg, "
+     "yaw_deg"),
+    (_set(("aircraft", "roll_deg"), "5"),
+     "aircraft.roll_deg = '5': must be a finite number of degrees in [-180, 180]"),
+    (_set(("aircraft", "yaw_deg"), math.nan),
+     "aircraft.yaw_deg = nan: must be a finite number of degrees in [-360, 360]"),
+    (_set(("aircraft", "pitch_deg"), 91.0),
+     "aircraft.pitch_deg = 91.0: must be a finite number of degrees in [-90, 90]"),
+    (_set(("aircraft", "position_m"), [0.0, math.inf, 0.0]),
+     "aircraft.position_m = [0.0, inf, 0.0]: must be 3 finite numbers in metres, each within "
+     "±65536"),
+    (_set(("aircraft", "position_m"), [0.0, 300.0, 70000.0]),
+     "aircraft.position_m = [0.0, 300.0, 70000.0]: must be 3 finite numbers in metres, each "
+     "within ±65536"),
+    (_set(("aircraft", "position_m"), [0.0, 300.0]),
+     "aircraft.position_m = [0.0, 300.0]: must be 3 finite numbers in metres, each within "
+     "±65536"),
+    (_set(("eye",), _DELETE), "eye is missing: the section is required"),
+    (_set(("eye", "offset_m"), [0.5, 20.0, 0.0]),
+     "eye.offset_m = [0.5, 20.0, 0.0]: must be 3 finite numbers in metres, each within ±16"),
+    (_set(("screen", "width_px"), 0),
+     "screen.width_px = 0: must be a positive integer number of pixels"),
+    (_set(("screen", "height_px"), 480.0),
+     "screen.height_px = 480.0: must be a positive integer number of pixels"),
+    (_set(("screen", "pixel_pitch_m"), 0.0),
+     "screen.pixel_pitch_m = 0.0: must be a positive finite number of metres"),
+    (_set(("screen", "pixel_pitch_m"), -0.001),
+     "screen.pixel_pitch_m = -0.001: must be a positive finite number of metres"),
+    # Corner: sqrt(1 + (319.5·0.02)² + (239.5·0.02)²) = 8.048 m.
+    (_set(("screen", "pixel_pitch_m"), 0.02),
+     "screen.pixel_pitch_m = 0.02: with this screen and eye the longest view vector is 8.048 m; "
+     "it must be shorter than 7.99 m for the view-vector format"),
+    (_set(("screen", "center_m"), [0.5, 1.2, -0.3]),
+     "screen.center_m = [0.5, 1.2, -0.3]: its first coordinate U_3 + U_h must exceed the eye's "
+     "U_h = 0.5; the eye is behind or on the screen"),
+    (_set(("screen", "center_m"), [0.2, 1.2, -0.3]),
+     "screen.center_m = [0.2, 1.2, -0.3]: its first coordinate U_3 + U_h must exceed the eye's "
+     "U_h = 0.5; the eye is behind or on the screen"),
+    (_set(("timing", "mode"), "640x480@75"),
+     "timing.mode = '640x480@75': must be one of '640x480@60', '800x600@60', '1024x768@60', "
+     "'1280x720@60', '1920x1080@60'"),
+    (_set(("timing", "mode"), "800x600@60"),
+     "timing.mode = '800x600@60': its active area is 800x600, but the screen is 640x480; choose "
+     "a mode of that size or give h_total, v_total and pixel_clock_mhz"),
+    (_set(("timing",), dict(h_total=800, v_total=525, pixel_clock_mhz=19.9)),
+     "timing.pixel_clock_mhz = 19.9: gives 50.25 ns per pixel; the budget is at most 50 ns, so "
+     "at least 20 MHz"),
+    (_set(("timing",), dict(h_total=640, v_total=525, pixel_clock_mhz=25.0)),
+     "timing.h_total = 640: must be an integer greater than screen.width_px = 640 (at least one "
+     "blanking pixel per line), or give timing.mode"),
+    (_set(("timing",), dict(h_total=800, v_total=525, pixel_clock_mhz=25.0,
+                            hsync_px=[600, 700])),
+     "timing.hsync_px = [600, 700]: must be [start, stop] columns with 640 <= start < stop <= "
+     "800"),
+    (_set(("timing",), dict(h_total=800, v_total=525, pixel_clock_mhz=25.0, vsync=[480, 482])),
+     "timing.vsync = [480, 482]: unknown field; timing has h_total, hsync_px, pixel_clock_mhz, "
+     "v_total, vsync_lines"),
+    (_set(("surface",), []), "surface = []: at least one [[surface]] table is required"),
+    (_set(("surface",), [dict(kind="cone")]),
+     "surface[0].kind = 'cone': must be one of 'horizontal', 'plane', 'sphere'"),
+    (_set(("surface",), [dict(kind="plane", normal=[0.0, 0.0, 0.0], d_m=0.0)]),
+     "surface[0].normal = [0.0, 0.0, 0.0]: must be 3 finite numbers, not all zero"),
+    (_set(("surface",), [dict(kind="plane", normal=[0.0, 1.0, 0.0])]),
+     "surface[0].d_m is missing: must be a finite number of metres within ±65536"),
+    (_set(("surface",), [dict(kind="horizontal", height_m=0.0), dict(kind="sphere",
+                                                                      radius_m=0.5)]),
+     "surface[1].radius_m = 0.5: must be a finite number of metres, at least 1"),
+    (_set(("surface",), [dict(kind="horizontal", height_m=0.0, d_m=1.0)]),
+     "surface[0].d_m = 1.0: unknown field; surface[0] has height_m, kind"),
+    (_set(("wind",), dict(speed=3)),
+     "wind = {'speed': 3}: unknown field; a scene has aircraft, eye, screen, surface, timing"),
+]
+
+
+@pytest.mark.parametrize("edit, message", BAD, ids=[m.split(" ")[0] + str(i)
+                                                    for i, (_, m) in enumerate(BAD)])
+def test_bad_scene_is_refused(default_doc, edit, message):
+    edit(default_doc)
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
+        parse_scene(default_doc)
+
+
+def test_load_scene_names_the_file(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text("[aircraft\n")
+    with pytest.raises(SceneError, match=rf"^{re.escape(str(path))}: not valid TOML: "):
+        load_scene(path)
+    with pytest.raises(SceneError, match=r"cannot read the scene file: No such file"):
+        load_scene(tmp_path / "missing.toml")
