@@ -25,7 +25,7 @@ from .scene import SceneError
 
 
 __all__ = ["FrameRegisters", "frame_registers", "view_vectors", "rotate", "dot_normal",
-           "divide", "nearest", "intersect", "trace_fixed_raw", "decode", "trace_fixed"]
+           "divide", "divide_int", "nearest", "intersect", "trace_fixed_raw", "decode", "trace_fixed"]
 
 
 @dataclass(frozen=True)
@@ -102,11 +102,17 @@ def dot_normal(formats, normal, vg):
 
 def divide(formats, f, g):
     """lambda = F/G (eq. 15) as the divider computes it: (quotient, hit), quotient 0 on a miss."""
+    return divide_int(f, g, formats.lam.width, formats.div_shift)
+
+
+def divide_int(f, g, q_bits, shift):
+    """floor(|f|·2**shift / |g|) where it is a hit: g != 0, f and g of the same sign, and
+    0 < quotient < 2**q_bits. Returns (quotient, hit), quotient 0 on a miss."""
     f = np.asarray(f, dtype=np.int64)
     g = np.asarray(g, dtype=np.int64)
     positive = ((f > 0) & (g > 0)) | ((f < 0) & (g < 0))
-    q = (np.abs(f) << formats.div_shift) // np.where(g == 0, 1, np.abs(g))
-    hit = positive & (q > 0) & (q < (1 << formats.lam.width))
+    q = (np.abs(f) << shift) // np.where(g == 0, 1, np.abs(g))
+    hit = positive & (q > 0) & (q < (1 << q_bits))
     return np.where(hit, q, 0), hit
 
 

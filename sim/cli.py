@@ -71,6 +71,51 @@ def cmd_accuracy(args):
     return 0 if all(a.ok for a in rows) else 1
 
 
+def _processor(args):
+    from hdl.processor import Processor
+    return Processor(Formats(), surfaces=args.surfaces)
+
+
+def _hardware_arguments(parser):
+    parser.add_argument("--surfaces", type=int, default=2, metavar="K",
+                        help="number of surface units in the hardware (default 2)")
+
+
+def cmd_sim(args):
+    from .run import simulate, summary, write_outputs
+    scene = load_scene(args.scene)
+    if args.frames < 1:
+        raise CommandError(f"--frames {args.frames}: must be at least 1")
+    window = None
+    if args.vcd_window:
+        try:
+            first, last = (int(x) for x in args.vcd_window.split(":"))
+        except ValueError:
+            raise CommandError(f"--vcd-window {args.vcd_window!r}: must be FIRST:LAST cycles") \
+                from None
+        window = (first, last)
+    processor = _processor(args)
+    result = simulate(processor, [scene] * args.frames, backend=args.backend,
+                      vcd=args.vcd, vcd_window=window)
+    write_outputs(result, scene, args.out)
+    print(summary(result.report))
+    print(f"wrote {args.out}/frame.npz, frame.png, diff.png, report.json")
+    return 0 if result.report["mismatches"] == 0 else 1
+
+
+def cmd_verilog(args):
+    from amaranth.back import verilog
+    scene = load_scene(args.scene)
+    processor = _processor(args)
+    # Refuse a scene this configuration cannot draw, as the simulator would.
+    from .host import program_for
+    program_for(processor, [scene])
+    text = verilog.convert(processor, name=args.top)
+    _output_path(args.out).write_text(text)
+    print(f"wrote {args.out}: top module {args.top}, latency {processor.latency} cycles")
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="cpproc", description="A cycle-accurate model of a real-time ray-casting special "
@@ -98,6 +143,36 @@ def build_parser():
                           help="also measure N seeded random scenes and show the worst")
     accuracy.add_argument("--seed", type=int, default=2026, help="seed of the random scenes")
     accuracy.set_defaults(run=cmd_accuracy)
+
+    sim = commands.add_parser("sim", help="simulate the hardware and compare with the golden "
+                                          "model",
+                              description="Run whole frames of the scene on the processor in "
+                                          "a simulator, compare every pixel, cycle and sync "
+                                          "signal with the bit-exact golden model, and write "
+                                          "DIR/frame.npz, frame.png, diff.png and report.json. "
+                                          "Exit status 1 on any mismatch.")
+    _scene_argument(sim)
+    from .run import BACKENDS
+    sim.add_argument("--backend", choices=sorted(BACKENDS), default="amaranth",
+                     help="simulator (default: amaranth)")
+    sim.add_argument("--out", default="build/sim", metavar="DIR",
+                     help="output directory (default: build/sim)")
+    sim.add_argument("--frames", type=int, default=1, metavar="N",
+                     help="frames to run back to back (default 1)")
+    sim.add_argument("--vcd", metavar="FILE", help="write a waveform")
+    sim.add_argument("--vcd-window", metavar="FIRST:LAST",
+                     help="only these cycles in the waveform")
+    _hardware_arguments(sim)
+    sim.set_defaults(run=cmd_sim)
+
+    verilog = commands.add_parser("verilog", help="write the processor's Verilog",
+                                  description="Write the synthesizable Verilog of the top "
+                                              "level for the scene's configuration.")
+    _scene_argument(verilog)
+    verilog.add_argument("--out", required=True, metavar="FILE.v")
+    verilog.add_argument("--top", default="cpproc", help="top module name (default cpproc)")
+    _hardware_arguments(verilog)
+    verilog.set_defaults(run=cmd_verilog)
     return parser
 
 

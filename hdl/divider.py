@@ -1,0 +1,124 @@
+from amaranth.hdl import Cat, Module, Mux, Signal, signed, unsigned
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
+
+
+__all__ = ["Divider"]
+
+
+class Divider(wiring.Component):
+    """The pipelined divider of eq. 15: lambda = F / G, one quotient per clock.
+
+    A restoring divider, one quotient bit per stage, exactly ``golden.fixed.divide``: for a
+    dividend N = |F|·2**div_shift and divisor D = |G| it gives q = floor(N / D) with
+    ``lam.width`` bits, and ``hit`` only when G != 0, F and G have the same sign, and
+    0 < q < 2**lam.width. Stage 0 takes the magnitudes and checks for overflow: q fits exactly
+    when the top part of N, N >> lam.width, is below D, which also keeps every later partial
+    remainder below D, so each stage needs only a (D + 1)-bit subtractor. Stages 1 .. lam.width
+    each shift one more bit of N into the remainder and subtract D where it fits.
+
+    Latency ``1 + lam.width`` cycles; throughput one division per clock. ``q`` is 0 on a miss.
+
+    Parameters
+    ----------
+    f_bits, g_bits : int
+        Widths of the signed dividend F and divisor G.
+    q_bits : int
+        Width of the unsigned quotient.
+    shift : int
+        The dividend is |F|·2**shift.
+
+    Members
+    -------
+    f : In(signed(f_bits))
+    g : In(signed(g_bits))
+    q : Out(q_bits)
+    hit : Out(1)
+    """
+
+    def __init__(self, f_bits, g_bits, q_bits, shift):
+        for name, value in (("f_bits", f_bits), ("g_bits", g_bits), ("q_bits", q_bits)):
+            if not isinstance(value, int) or value < 2:
+                raise ValueError(f"divider {name} must be an integer of at least 2, "
+                                 f"not {value!r}")
+        if not isinstance(shift, int) or shift < 0:
+            raise ValueError(f"divider shift must be a non-negative integer, not {shift!r}")
+        self._f_bits, self._g_bits, self._q_bits, self._shift = f_bits, g_bits, q_bits, shift
+        super().__init__({
+            "f": In(signed(f_bits)),
+            "g": In(signed(g_bits)),
+            "q": Out(q_bits),
+            "hit": Out(1),
+        })
+
+    @classmethod
+    def for_formats(cls, formats):
+        """The divider of eq. 15: F in ``Formats.offset``, G in ``Formats.g``, lambda in
+        ``Formats.lam``."""
+        return cls(formats.offset.width, formats.g.width, formats.lam.width, formats.div_shift)
+
+    @property
+    def latency(self):
+        return 1 + self._q_bits
+
+    def elaborate(self, platform):
+        m = Module()
+        bits = self._q_bits
+        # |G| and |F| need all their bits: the magnitude of the most negative value included.
+        d_bits = self._g_bits
+        n_bits = self._f_bits + self._shift
+        f_mag = Signal(unsigned(self._f_bits))
+        g_mag = Signal(unsigned(d_bits))
+        m.d.comb += [
+            f_mag.eq(Mux(self.f[-1], -self.f, self.f)),
+            g_mag.eq(Mux(self.g[-1], -self.g, self.g)),
+        ]
+        dividend = Signal(unsigned(n_bits))
+        m.d.comb += dividend.eq(f_mag << self._shift)
+        top = dividend[bits:]
+
+        # Stage 0: magnitudes, signs, overflow.
+        rem = Signal(unsigned(d_bits), name="s0_rem")
+        low = Signal(unsigned(bits), name="s0_low")
+        div = Signal(unsigned(d_bits), name="s0_div")
+        ok = Signal(name="s0_ok")
+        m.d.sync += [
+            rem.eq(top),
+            low.eq(dividend[:bits]),
+            div.eq(g_mag),
+            ok.eq((self.g != 0) & (self.f != 0) & (self.f[-1] == self.g[-1]) & (top < g_mag)),
+        ]
+        quot = Signal(unsigned(bits), name="s0_q")
+        nonzero = Signal(name="s0_nz")
+
+        # Stages 1 .. bits: one quotient bit each, most significant first.
+        for i in range(1, bits + 1):
+            trial = Signal(unsigned(d_bits + 1), name=f"s{i}_trial")
+            fits = Signal(name=f"s{i}_fits")
+            m.d.comb += [
+                trial.eq(Cat(low[-1], rem)),
+                fits.eq(trial >= div),
+            ]
+            n_rem = Signal(unsigned(d_bits), name=f"s{i}_rem")
+            n_low = Signal(unsigned(bits), name=f"s{i}_low")
+            n_div = Signal(unsigned(d_bits), name=f"s{i}_div")
+            n_ok = Signal(name=f"s{i}_ok")
+            n_quot = Signal(unsigned(bits), name=f"s{i}_q")
+            n_nonzero = Signal(name=f"s{i}_nz")
+            m.d.sync += [
+                n_rem.eq(Mux(fits, trial - div, trial)),
+                n_low.eq(low << 1),
+                n_div.eq(div),
+                n_ok.eq(ok),
+                n_quot.eq(Cat(fits, quot)),
+                n_nonzero.eq(nonzero | fits),
+            ]
+            rem, low, div, ok, quot, nonzero = n_rem, n_low, n_div, n_ok, n_quot, n_nonzero
+
+        hit = Signal()
+        m.d.comb += [
+            hit.eq(ok & nonzero),
+            self.hit.eq(hit),
+            self.q.eq(Mux(hit, quot, 0)),
+        ]
+        return m

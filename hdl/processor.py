@@ -1,0 +1,198 @@
+"""The special processor: one ray per pixel, one pixel per clock."""
+
+from amaranth.hdl import Module
+from amaranth.lib import data, wiring
+from amaranth.lib.wiring import In, Out
+
+from golden.formats import Formats
+from golden.scene import SceneError
+
+from .delay import Delay
+from .intersect import Intersect
+from .nearest import NearestHit
+from .raster import Raster, RasterTag
+from .regs import RegisterFile, RegisterMap
+from .shapes import shape_of
+from .surface import SurfaceUnit
+from .view import Rotation, ViewVector
+
+
+__all__ = ["Processor", "output_layout"]
+
+
+def output_layout(formats, surfaces):
+    """The processor's per-cycle output: the raster's sync signals and the pixel's result."""
+    return data.StructLayout({
+        "tag": RasterTag,
+        "hit": 1,
+        "surface": NearestHit.index_bits(surfaces),
+        "lam": shape_of(formats.lam),
+        "p": data.ArrayLayout(shape_of(formats.point), 3),
+    })
+
+
+class Processor(wiring.Component):
+    """The top level: raster generator, view-vector unit, rotation, K surface units with their
+    dividers, nearest hit, and the eq. 20 unit, fed by the frame registers.
+
+    Every pixel leaves ``latency`` cycles after the raster reaches it, with its sync signals
+    delayed alike; the pipeline never stalls. The register bank swaps at each frame boundary, so
+    the timing must leave the pipeline at least ``latency`` cycles of blanking after the last
+    active pixel to drain (``check_timing``).
+
+    Parameters
+    ----------
+    formats : golden.formats.Formats
+    surfaces : int
+        K, the number of surface units (default 2).
+    counter_bits : int
+        Width of the raster counters (default 12: up to 4096 columns and lines).
+
+    Members
+    -------
+    reg_addr, reg_data, reg_we : In
+        The frame-register write port (see ``RegisterMap``).
+    run : In(1)
+        Starts the raster; the first frame begins on the next cycle.
+    unknown_writes : Out(16)
+        Writes to unknown register addresses so far.
+    out : Out(output_layout(formats, surfaces))
+    """
+
+    def __init__(self, formats=None, surfaces=2, counter_bits=12):
+        formats = Formats() if formats is None else formats
+        if not isinstance(surfaces, int) or surfaces < 1:
+            raise ValueError(f"the number of surface units must be a positive integer, "
+                             f"not {surfaces!r}")
+        if not isinstance(counter_bits, int) or not 2 <= counter_bits <= 16:
+            raise ValueError(f"counter_bits must be an integer in [2, 16], not {counter_bits!r}")
+        self._formats = formats
+        self._map = RegisterMap(formats, surfaces, counter_bits)
+        self._view = ViewVector(formats)
+        self._rotation = Rotation(formats)
+        self._surface_units = [SurfaceUnit(formats) for _ in range(surfaces)]
+        self._nearest = NearestHit(surfaces, formats.lam.width)
+        self._intersect = Intersect(formats)
+        super().__init__({
+            "reg_addr": In(self._map.addr_bits),
+            "reg_data": In(self._map.data_bits),
+            "reg_we": In(1),
+            "run": In(1),
+            "unknown_writes": Out(16),
+            "out": Out(output_layout(formats, surfaces)),
+        })
+
+    @property
+    def formats(self):
+        return self._formats
+
+    @property
+    def register_map(self):
+        return self._map
+
+    @property
+    def surfaces(self):
+        return self._map.surfaces
+
+    def stages(self):
+        """(unit name, first stage, latency) in pipeline order, stages counted from the
+        raster's counters."""
+        stages, start = [], 0
+        for name, unit in (("view vector", self._view), ("rotation", self._rotation),
+                           ("surface units", self._surface_units[0]),
+                           ("nearest hit", self._nearest), ("eq. 20", self._intersect)):
+            stages.append((name, start, unit.latency))
+            start += unit.latency
+        return stages
+
+    def _stage(self, name):
+        return next(start for unit, start, _ in self.stages() if unit == name)
+
+    @property
+    def latency(self):
+        """Cycles from the raster's counters reaching a pixel to its result at ``out``."""
+        _, start, latency = self.stages()[-1]
+        return start + latency
+
+    def elaborate(self, platform):
+        m = Module()
+        fm = self._formats
+        m.submodules.regs = regs = RegisterFile(self._map)
+        m.submodules.raster = raster = Raster(self._map.counter_bits)
+        active = regs.active
+        m.d.comb += [
+            regs.addr.eq(self.reg_addr),
+            regs.data.eq(self.reg_data),
+            regs.we.eq(self.reg_we),
+            regs.swap.eq(raster.frame_end),
+            self.unknown_writes.eq(regs.unknown_writes),
+            raster.run.eq(self.run),
+        ]
+        for name in RegisterMap.TIMING:
+            m.d.comb += getattr(raster, name).eq(active[name])
+
+        m.submodules.view = view = self._view
+        m.d.comb += [
+            view.first_col.eq(raster.first_col),
+            view.first_row.eq(raster.first_row),
+            view.u3.eq(active.u3), view.v0.eq(active.v0),
+            view.w0.eq(active.w0), view.pitch.eq(active.pitch),
+        ]
+
+        m.submodules.rotation = rotation = self._rotation
+        m.d.comb += rotation.vv.eq(view.vv)
+        for i in range(9):
+            m.d.comb += rotation.a[i].eq(active[f"a{i}"])
+
+        m.submodules.nearest = nearest = self._nearest
+        for k, unit in enumerate(self._surface_units):
+            m.submodules[f"surface{k}"] = unit
+            m.d.comb += [
+                unit.vg.eq(rotation.vg),
+                unit.f.eq(active[f"f{k}"]),
+                nearest.q[k].eq(unit.q),
+                nearest.hits[k].eq(unit.hit),
+            ]
+            for i in range(3):
+                m.d.comb += unit.normal[i].eq(active[f"n{k}_{i}"])
+
+        # V_g waits for its lambda; the pixel's index and hit wait for its point.
+        m.submodules.vg_delay = vg_delay = Delay(
+            rotation.vg.shape(), self._stage("eq. 20") - self._stage("surface units"))
+        m.submodules.intersect = intersect = self._intersect
+        m.d.comb += [
+            vg_delay.i.eq(rotation.vg),
+            intersect.vg.eq(vg_delay.o),
+            intersect.lam.eq(nearest.best_q),
+            intersect.hit.eq(nearest.best_hit),
+        ]
+        for i in range(3):
+            m.d.comb += intersect.eye[i].eq(active[f"eye{i}"])
+
+        result = data.StructLayout({"hit": 1, "surface": nearest.index.shape(),
+                                    "lam": nearest.best_q.shape()})
+        m.submodules.result_delay = result_delay = Delay(result, intersect.latency)
+        m.submodules.tag_delay = tag_delay = Delay(RasterTag, self.latency)
+        m.d.comb += [
+            result_delay.i.hit.eq(nearest.best_hit),
+            result_delay.i.surface.eq(nearest.index),
+            result_delay.i.lam.eq(nearest.best_q),
+            tag_delay.i.eq(raster.tag),
+            self.out.tag.eq(tag_delay.o),
+            self.out.hit.eq(result_delay.o.hit),
+            self.out.surface.eq(result_delay.o.surface),
+            self.out.lam.eq(result_delay.o.lam),
+            self.out.p.eq(intersect.p),
+        ]
+        return m
+
+    def check_timing(self, timing):
+        """Raise ``SceneError`` unless ``timing`` leaves the pipeline time to drain before the
+        register bank swaps."""
+        drain = (timing.v_total - timing.height) * timing.h_total + \
+            (timing.h_total - timing.width)
+        if drain < self.latency:
+            raise SceneError(f"timing: {drain} blanking cycles follow the last active pixel, "
+                             f"fewer than the pipeline latency of {self.latency} cycles; the "
+                             f"registers of the next frame would reach pixels still in the "
+                             f"pipeline; add blanking lines (v_total)")

@@ -1,0 +1,89 @@
+from amaranth.hdl import Module, Mux, Signal
+from amaranth.lib import data, wiring
+from amaranth.lib.wiring import In, Out
+
+
+__all__ = ["RasterTag", "Raster"]
+
+
+#: What travels with every pixel down the pipeline.
+RasterTag = data.StructLayout({
+    "de": 1,             # an active pixel
+    "hsync": 1,
+    "vsync": 1,
+    "frame_start": 1,    # pixel (0, 0)
+})
+
+
+class Raster(wiring.Component):
+    """The raster generator: column and line counters over the whole video timing.
+
+    After reset the counters wait at (0, 0) until ``run`` is high; from then on they advance one
+    pixel per clock, forever. ``frame_end`` is high on the last cycle before each frame,
+    including the cycle ``run`` first rises, so the register bank swapped then is in force from
+    the frame's first pixel. The timing is read from the active frame registers, so a new video
+    timing takes effect at a frame boundary.
+
+    Latency 0: ``col``, ``row`` and ``tag`` are the counters' registered state and functions of it.
+
+    Parameters
+    ----------
+    counter_bits : int
+
+    Members
+    -------
+    run : In(1)
+    width, height, h_total, v_total, hsync_start, hsync_stop, vsync_start, vsync_stop :
+        In(counter_bits), the timing.
+    col, row : Out(counter_bits)
+    first_col, first_row : Out(1)
+    tag : Out(RasterTag)
+    frame_end : Out(1)
+    """
+
+    def __init__(self, counter_bits):
+        self._bits = counter_bits
+        timing = {name: In(counter_bits) for name in (
+            "width", "height", "h_total", "v_total",
+            "hsync_start", "hsync_stop", "vsync_start", "vsync_stop")}
+        super().__init__({
+            "run": In(1),
+            **timing,
+            "col": Out(counter_bits),
+            "row": Out(counter_bits),
+            "first_col": Out(1),
+            "first_row": Out(1),
+            "tag": Out(RasterTag),
+            "frame_end": Out(1),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        running = Signal()
+        last_col = Signal()
+        last_row = Signal()
+        m.d.comb += [
+            last_col.eq(self.col == self.h_total - 1),
+            last_row.eq(self.row == self.v_total - 1),
+            self.frame_end.eq(Mux(running, last_col & last_row, self.run)),
+            self.first_col.eq(self.col == 0),
+            self.first_row.eq(self.row == 0),
+            self.tag.de.eq(running & (self.col < self.width) & (self.row < self.height)),
+            self.tag.hsync.eq(running & (self.col >= self.hsync_start)
+                              & (self.col < self.hsync_stop)),
+            self.tag.vsync.eq(running & (self.row >= self.vsync_start)
+                              & (self.row < self.vsync_stop)),
+            self.tag.frame_start.eq(running & self.first_col & self.first_row),
+        ]
+        with m.If(self.run):
+            m.d.sync += running.eq(1)
+        with m.If(running):
+            with m.If(last_col):
+                m.d.sync += self.col.eq(0)
+                with m.If(last_row):
+                    m.d.sync += self.row.eq(0)
+                with m.Else():
+                    m.d.sync += self.row.eq(self.row + 1)
+            with m.Else():
+                m.d.sync += self.col.eq(self.col + 1)
+        return m

@@ -1,0 +1,55 @@
+"""Runs the processor in Amaranth's Python simulator."""
+
+import time
+from pathlib import Path
+
+from amaranth.sim import Simulator
+
+from .stream import pack_ints
+from .vcd import trim_vcd
+
+
+__all__ = ["run_amaranth"]
+
+
+def run_amaranth(processor, program, vcd=None, vcd_window=None):
+    """Replay ``program`` on ``processor``; returns the packed output words, (cycles, words)
+    uint64, and the simulation's wall time in seconds.
+
+    With ``vcd`` (a path), writes a waveform of the cycles in ``vcd_window`` = (first, last),
+    the whole run when it is None.
+    """
+    writes = {t: (addr, value) for t, addr, value in program.writes}
+    raw = []
+
+    async def host(ctx):
+        out = processor.out.as_value()
+        for t in range(program.cycles):
+            write = writes.get(t)
+            if write is not None:
+                ctx.set(processor.reg_addr, write[0])
+                ctx.set(processor.reg_data, write[1])
+            ctx.set(processor.reg_we, write is not None)
+            ctx.set(processor.run, t >= program.run_cycle)
+            raw.append(ctx.get(out))
+            await ctx.tick()
+
+    period = program.timing.period_ns * 1e-9
+    sim = Simulator(processor)
+    sim.add_clock(period)
+    sim.add_testbench(host)
+    start = time.perf_counter()
+    if vcd is None:
+        sim.run()
+    else:
+        # Amaranth dumps from time 0 only: dump the run, then cut the window out of it.
+        vcd = Path(vcd)
+        vcd.parent.mkdir(parents=True, exist_ok=True)
+        whole = vcd.with_suffix(".whole.vcd")
+        with sim.write_vcd(str(whole)):
+            sim.run()
+        first, last = vcd_window if vcd_window is not None else (0, program.cycles)
+        trim_vcd(whole, vcd, first * period, last * period)
+        whole.unlink()
+    elapsed = time.perf_counter() - start
+    return pack_ints(raw, processor.out.shape()), elapsed
