@@ -1,0 +1,140 @@
+"""The whole pipeline on small frames, every bit of every pixel and its cycle against the
+golden model."""
+
+import re
+
+import numpy as np
+import pytest
+
+from golden.fixed import frame_registers, trace_fixed_raw
+from golden.formats import Formats
+from golden.scene import SceneError, parse_scene
+from hdl.processor import Processor
+from sim.compare import compare
+from sim.host import program_for
+from sim.run import BACKENDS, simulate
+from tests.conftest import small_scene
+
+
+GROUND = dict(kind="horizontal", height_m=0.0)
+RIDGE = dict(kind="plane", normal=[0.0, 1.0, 0.6], d_m=120.0)
+
+# name: (scene keyword arguments, property of the golden frame that makes the case a stress)
+SCENES = {
+    "level": (dict(pitch_deg=0.0, roll_deg=0.0), "horizon"),
+    "straight_down": (dict(pitch_deg=-90.0), "all_hit"),
+    "horizon_across": (dict(pitch_deg=-3.0, roll_deg=5.0), "horizon"),
+    "bank_90": (dict(roll_deg=90.0, pitch_deg=0.0), "horizon"),
+    "inverted": (dict(roll_deg=180.0, pitch_deg=3.0), "horizon"),
+    "pitch_up_89": (dict(pitch_deg=89.0), "no_hit"),
+    "pitch_down_89": (dict(pitch_deg=-89.0, yaw_deg=-75.0), "all_hit"),
+    "all_sky": (dict(pitch_deg=30.0, position_m=[0.0, 5000.0, 0.0]), "no_hit"),
+    "two_planes_crossing": (dict(pitch_deg=-8.0, yaw_deg=0.0, surfaces=[GROUND, RIDGE]),
+                            "both_surfaces"),
+}
+
+
+def _frame_property(scene, formats):
+    regs = frame_registers(scene, formats)
+    raw = trace_fixed_raw(regs, formats, np.arange(scene.height_px), np.arange(scene.width_px))
+    hit = raw["hit"]
+    return {"horizon": hit.any() and not hit.all(), "all_hit": hit.all(),
+            "no_hit": not hit.any(),
+            "both_surfaces": set(raw["surface"][hit].tolist()) == {0, 1}}
+
+
+def _eye_far_from_centre():
+    scene = small_scene()
+    doc = {"aircraft": dict(position_m=list(scene.position_m), yaw_deg=10.0, pitch_deg=-4.0,
+                            roll_deg=30.0),
+           "eye": dict(offset_m=[10.0, 5.0, -8.0]),
+           "screen": dict(width_px=64, height_px=48, pixel_pitch_m=scene.pixel_pitch_m,
+                          center_m=[11.0, 5.0, -8.0]),
+           "timing": dict(h_total=80, v_total=52, pixel_clock_mhz=25.0),
+           "surface": [GROUND]}
+    return parse_scene(doc, "<eye far>")
+
+
+@pytest.fixture(scope="module")
+def processor():
+    return Processor(Formats(), surfaces=2)
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_scene(processor, backend, name):
+    kwargs, stress = SCENES[name]
+    scene = small_scene(**kwargs)
+    assert _frame_property(scene, processor.formats)[stress], f"{name} does not stress {stress}"
+    result = simulate(processor, [scene], backend=backend)
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert result.report["pixels_checked"] == 64 * 48
+    assert len(result.frames) == 1
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+def test_eye_far_from_centre_of_gravity(processor, backend):
+    scene = _eye_far_from_centre()
+    assert _frame_property(scene, processor.formats)["horizon"]
+    result = simulate(processor, [scene], backend=backend)
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+def test_back_to_back_frames_with_new_registers(processor, backend):
+    scenes = [small_scene(pitch_deg=-5.0, surfaces=[GROUND, RIDGE]),
+              small_scene(pitch_deg=-10.0, roll_deg=-40.0, yaw_deg=120.0),
+              small_scene(pitch_deg=-2.0, position_m=[100.0, 50.0, -300.0],
+                          surfaces=[RIDGE, GROUND])]
+    result = simulate(processor, scenes, backend=backend)
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert len(result.frames) == 3
+    # Each frame was drawn with its own registers: the frames differ.
+    assert not np.array_equal(result.frames[0].hit, result.frames[1].hit)
+
+
+def test_comparison_catches_an_off_by_one_latency(processor):
+    scene = small_scene()
+    program = program_for(processor, [scene])
+    result = simulate(processor, [scene])
+    wrong = compare(result.stream, program, processor.formats, processor.latency + 1)
+    assert wrong.mismatches > 0
+    assert wrong.first[0]["field"] in ("de", "hsync", "vsync", "frame_start")
+
+
+def test_comparison_catches_a_wrong_bit(processor):
+    scene = small_scene()
+    program = program_for(processor, [scene])
+    result = simulate(processor, [scene])
+    stream = {k: v.copy() for k, v in result.stream.items()}
+    t = int(np.flatnonzero(stream["hit"] & stream["de"])[100])
+    stream["z"][t] ^= 1
+    wrong = compare(stream, program, processor.formats, processor.latency)
+    assert wrong.mismatches == 1
+    assert wrong.first[0]["field"] == "z" and wrong.first[0]["cycle"] == t
+    assert wrong.mismatch_map[0].sum() == 1
+
+
+def test_too_many_surfaces_refused():
+    scene = small_scene(surfaces=[GROUND, RIDGE, GROUND])
+    with pytest.raises(SceneError, match=re.escape(
+            "surface: the scene has 3 surfaces, but this processor has 2 surface units; build "
+            "it with --surfaces 3 or remove surfaces")):
+        program_for(Processor(Formats(), surfaces=2), [scene])
+
+
+def test_sphere_refused():
+    scene = small_scene(surfaces=[dict(kind="sphere", radius_m=6371000.0)])
+    with pytest.raises(SceneError, match=r"^surface\[0\]\.kind = 'sphere': the fixed-point "
+                                         r"model and the hardware have no sphere unit"):
+        program_for(Processor(), [scene])
+
+
+def test_short_vertical_blanking_refused(processor):
+    scene = small_scene(width=16, height=12, h_blank=2, v_blank=1)
+    drain = 1 * 18 + 2
+    assert drain < processor.latency
+    with pytest.raises(SceneError, match=re.escape(
+            f"timing: {drain} blanking cycles follow the last active pixel, fewer than the "
+            f"pipeline latency of {processor.latency} cycles")):
+        program_for(processor, [scene])
