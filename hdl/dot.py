@@ -3,49 +3,67 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 
-__all__ = ["DotProduct3"]
+__all__ = ["DotProduct"]
 
 
-class DotProduct3(wiring.Component):
-    """A three-term signed dot product, truncated: ``y = (a·b) >> shift``.
+class DotProduct(wiring.Component):
+    """A signed dot product of ``terms`` terms, plus an optional exact bias, truncated:
+    ``y = (a·b + bias) >> shift``.
 
-    Latency 2 (the three exact products registered, then their sum shifted and registered),
-    one result per clock. The shift is arithmetic, so the sum is rounded towards minus infinity;
+    Latency 2 (the exact products registered, then their sum shifted and registered), one
+    result per clock. The shift is arithmetic, so the sum is rounded towards minus infinity;
     ``y`` keeps the low bits of the shifted sum, so the caller's ranges must make it fit.
 
     Parameters
     ----------
+    terms : int
     a_shape, b_shape : signed shapes
         Shapes of the elements of ``a`` and ``b``.
     y_shape : signed shape
     shift : int
+    bias_shape : signed shape or None
+        With a shape, the ``bias`` input is added to the products before the shift.
 
     Members
     -------
-    a, b : In(ArrayLayout(.., 3))
+    a, b : In(ArrayLayout(.., terms))
+    bias : In(bias_shape), only with ``bias_shape``
     y : Out(y_shape)
     """
 
     latency = 2
 
-    def __init__(self, a_shape, b_shape, y_shape, shift):
+    def __init__(self, terms, a_shape, b_shape, y_shape, shift, bias_shape=None):
+        if not isinstance(terms, int) or terms < 1:
+            raise ValueError(f"a dot product needs at least one term, not {terms!r}")
         if shift < 0:
             raise ValueError(f"dot-product shift must be non-negative, not {shift!r}")
+        self._terms = terms
         self._shift = shift
-        super().__init__({
-            "a": In(data.ArrayLayout(a_shape, 3)),
-            "b": In(data.ArrayLayout(b_shape, 3)),
+        ports = {
+            "a": In(data.ArrayLayout(a_shape, terms)),
+            "b": In(data.ArrayLayout(b_shape, terms)),
             "y": Out(y_shape),
-        })
+        }
+        if bias_shape is not None:
+            ports["bias"] = In(bias_shape)
+        super().__init__(ports)
 
     def elaborate(self, platform):
         m = Module()
         width = self.a.shape().elem_shape.width + self.b.shape().elem_shape.width
-        products = [Signal(signed(width), name=f"p{i}") for i in range(3)]
-        for i, p in enumerate(products):
+        addends = []
+        for i in range(self._terms):
+            p = Signal(signed(width), name=f"p{i}")
             m.d.sync += p.eq(self.a[i] * self.b[i])
-        # Three products need two more bits; the sum is exact before the shift.
-        total = Signal(signed(width + 2))
-        m.d.comb += total.eq(products[0] + products[1] + products[2])
+            addends.append(p)
+        if hasattr(self, "bias"):
+            bias = Signal.like(self.bias, name="bias_r")
+            m.d.sync += bias.eq(self.bias)
+            addends.append(bias)
+            width = max(width, bias.shape().width)
+        # The sum is exact before the shift: log2(addends) more bits.
+        total = Signal(signed(width + (len(addends) - 1).bit_length()))
+        m.d.comb += total.eq(sum(addends))
         m.d.sync += self.y.eq(total >> self._shift)
         return m

@@ -14,7 +14,7 @@ from .raster import Raster, RasterTag
 from .regs import RegisterFile, RegisterMap
 from .shapes import shape_of
 from .surface import SurfaceUnit
-from .view import Rotation, ViewVector
+from .view import ROTATIONS, ViewUnit
 
 
 __all__ = ["Processor", "output_layout"]
@@ -47,6 +47,11 @@ class Processor(wiring.Component):
         K, the number of surface units (default 2).
     counter_bits : int
         Width of the raster counters (default 12: up to 4096 columns and lines).
+    rotation : str
+        The form of V_g = A·V_v, one of ``hdl.view.ROTATIONS`` (default ``"canonical"``).
+    horizontal : int
+        How many of the K surface units, the first ones, are specialized to horizontal planes
+        (G = V_y, eq. 13); the others draw any plane (default 0).
 
     Members
     -------
@@ -59,18 +64,24 @@ class Processor(wiring.Component):
     out : Out(output_layout(formats, surfaces))
     """
 
-    def __init__(self, formats=None, surfaces=2, counter_bits=12):
+    def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
+                 horizontal=0):
         formats = Formats() if formats is None else formats
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surface units must be a positive integer, "
                              f"not {surfaces!r}")
         if not isinstance(counter_bits, int) or not 2 <= counter_bits <= 16:
             raise ValueError(f"counter_bits must be an integer in [2, 16], not {counter_bits!r}")
+        if rotation not in ROTATIONS:
+            raise ValueError(f"rotation must be one of {', '.join(ROTATIONS)}, not {rotation!r}")
+        if not isinstance(horizontal, int) or not 0 <= horizontal <= surfaces:
+            raise ValueError(f"horizontal units must be an integer in [0, {surfaces}], "
+                             f"not {horizontal!r}")
         self._formats = formats
-        self._map = RegisterMap(formats, surfaces, counter_bits)
-        self._view = ViewVector(formats)
-        self._rotation = Rotation(formats)
-        self._surface_units = [SurfaceUnit(formats) for _ in range(surfaces)]
+        kinds = ("horizontal",) * horizontal + ("plane",) * (surfaces - horizontal)
+        self._map = RegisterMap(formats, kinds, counter_bits, rotation)
+        self._view = ViewUnit(self._map)
+        self._surface_units = [SurfaceUnit(formats, kind) for kind in kinds]
         self._nearest = NearestHit(surfaces, formats.lam.width)
         self._intersect = Intersect(formats)
         super().__init__({
@@ -94,12 +105,19 @@ class Processor(wiring.Component):
     def surfaces(self):
         return self._map.surfaces
 
+    @property
+    def rotation(self):
+        return self._map.rotation
+
+    @property
+    def surface_kinds(self):
+        return self._map.surface_kinds
+
     def stages(self):
         """(unit name, first stage, latency) in pipeline order, stages counted from the
         raster's counters."""
         stages, start = [], 0
-        for name, unit in (("view vector", self._view), ("rotation", self._rotation),
-                           ("surface units", self._surface_units[0]),
+        for name, unit in (("view unit", self._view), ("surface units", self._surface_units[0]),
                            ("nearest hit", self._nearest), ("eq. 20", self._intersect)):
             stages.append((name, start, unit.latency))
             start += unit.latency
@@ -116,7 +134,6 @@ class Processor(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        fm = self._formats
         m.submodules.regs = regs = RegisterFile(self._map)
         m.submodules.raster = raster = Raster(self._map.counter_bits)
         active = regs.active
@@ -135,33 +152,28 @@ class Processor(wiring.Component):
         m.d.comb += [
             view.first_col.eq(raster.first_col),
             view.first_row.eq(raster.first_row),
-            view.u3.eq(active.u3), view.v0.eq(active.v0),
-            view.w0.eq(active.w0), view.pitch.eq(active.pitch),
+            view.regs.eq(active),
         ]
-
-        m.submodules.rotation = rotation = self._rotation
-        m.d.comb += rotation.vv.eq(view.vv)
-        for i in range(9):
-            m.d.comb += rotation.a[i].eq(active[f"a{i}"])
 
         m.submodules.nearest = nearest = self._nearest
         for k, unit in enumerate(self._surface_units):
             m.submodules[f"surface{k}"] = unit
             m.d.comb += [
-                unit.vg.eq(rotation.vg),
+                unit.vg.eq(view.vg),
                 unit.f.eq(active[f"f{k}"]),
                 nearest.q[k].eq(unit.q),
                 nearest.hits[k].eq(unit.hit),
             ]
-            for i in range(3):
-                m.d.comb += unit.normal[i].eq(active[f"n{k}_{i}"])
+            if hasattr(unit, "normal"):
+                for i in range(3):
+                    m.d.comb += unit.normal[i].eq(active[f"n{k}_{i}"])
 
         # V_g waits for its lambda; the pixel's index and hit wait for its point.
         m.submodules.vg_delay = vg_delay = Delay(
-            rotation.vg.shape(), self._stage("eq. 20") - self._stage("surface units"))
+            view.vg.shape(), self._stage("eq. 20") - self._stage("surface units"))
         m.submodules.intersect = intersect = self._intersect
         m.d.comb += [
-            vg_delay.i.eq(rotation.vg),
+            vg_delay.i.eq(view.vg),
             intersect.vg.eq(vg_delay.o),
             intersect.lam.eq(nearest.best_q),
             intersect.hit.eq(nearest.best_hit),

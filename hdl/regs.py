@@ -26,28 +26,53 @@ class RegisterMap:
     Parameters
     ----------
     formats : golden.formats.Formats
-    surfaces : int
-        K, the number of surface units.
+    surface_kinds : tuple of str
+        One entry per surface unit: ``"plane"`` (G = n·V_g, any plane) or ``"horizontal"``
+        (G = V_y, eq. 13: only planes with n = (0, 1, 0), no multiplier).
     counter_bits : int
         Width of the raster's column and line counters and of the timing registers.
+    rotation : str
+        The form of V_g = A·V_v, one of ``hdl.view.ROTATIONS``; it decides which constants the
+        host loads.
     """
     formats: object
-    surfaces: int
+    surface_kinds: tuple
     counter_bits: int
+    rotation: str = "canonical"
 
     TIMING = ("width", "height", "h_total", "v_total",
               "hsync_start", "hsync_stop", "vsync_start", "vsync_stop")
+
+    @property
+    def surfaces(self):
+        return len(self.surface_kinds)
+
+    def exact_sum_shape(self, terms=3):
+        """The exact sum of ``terms`` products A_ij·V_j."""
+        fm = self.formats
+        return signed(fm.coef.width + fm.view.width + (terms - 1).bit_length())
 
     @property
     def fields(self):
         """(name, shape) in address order."""
         fm = self.formats
         coef, view, pos, offset = (shape_of(f) for f in (fm.coef, fm.view, fm.pos, fm.offset))
-        fields = [(f"a{i}", coef) for i in range(9)]
+        if self.rotation == "canonical":
+            fields = [(f"a{i}", coef) for i in range(9)]
+            fields += [(name, view) for name in ("u3", "v0", "w0", "pitch")]
+        elif self.rotation == "first_column":
+            fields = [(f"col0_{i}", self.exact_sum_shape(terms=1)) for i in range(3)]
+            fields += [(f"a{3 * i + j}", coef) for i in range(3) for j in (1, 2)]
+            fields += [(name, view) for name in ("v0", "w0", "pitch")]
+        else:
+            fields = [(f"base{i}", self.exact_sum_shape()) for i in range(3)]
+            fields += [(f"{name}{i}", self.exact_sum_shape(terms=1))
+                       for name in ("drow", "dcol") for i in range(3)]
         fields += [(f"eye{i}", pos) for i in range(3)]
-        fields += [(name, view) for name in ("u3", "v0", "w0", "pitch")]
-        for k in range(self.surfaces):
-            fields += [(f"n{k}_{i}", coef) for i in range(3)] + [(f"f{k}", offset)]
+        for k, kind in enumerate(self.surface_kinds):
+            if kind == "plane":
+                fields += [(f"n{k}_{i}", coef) for i in range(3)]
+            fields += [(f"f{k}", offset)]
         fields += [(name, unsigned(self.counter_bits)) for name in self.TIMING]
         return fields
 
@@ -67,16 +92,17 @@ class RegisterMap:
     def data_bits(self):
         return max(shape.width for _, shape in self.fields)
 
-    def writes(self, regs, timing):
-        """The host's write sequence, [(address, data)], for golden ``FrameRegisters`` ``regs``
-        and a ``golden.scene.Timing``; surface units beyond the scene's are disabled (n = 0 and
-        F = 0 can never hit).
+    def values(self, regs, timing):
+        """Every register's value, by name, for golden ``FrameRegisters`` ``regs`` and a
+        ``golden.scene.Timing``. The constants of the specialized forms are exact integer
+        products of the quantized registers, so every form computes the same sums. Surface
+        units beyond the scene's are disabled: F = 0 never hits.
 
         Raises
         ------
         SceneError
-            If the scene has more surfaces than the hardware has units, or a timing larger than
-            the counters hold.
+            If the scene has more surfaces than the hardware has units, a tilted plane for a
+            horizontal unit, or a timing larger than the counters hold.
         """
         if len(regs.normals) > self.surfaces:
             raise SceneError(f"surface: the scene has {len(regs.normals)} surfaces, but this "
@@ -86,20 +112,36 @@ class RegisterMap:
         if timing.h_total > limit or timing.v_total > limit:
             raise SceneError(f"timing: h_total = {timing.h_total}, v_total = {timing.v_total}; "
                              f"the raster counters hold at most {limit}")
-        values = {f"a{i}": v for i, v in enumerate(regs.a)}
+        a = regs.a
+        u3, v0, w0, pitch = regs.view
+        values = {f"a{i}": v for i, v in enumerate(a)}
+        values.update(u3=u3, v0=v0, w0=w0, pitch=pitch)
+        for i in range(3):
+            values[f"col0_{i}"] = a[3 * i] * u3
+            values[f"base{i}"] = a[3 * i] * u3 + a[3 * i + 1] * v0 + a[3 * i + 2] * w0
+            values[f"drow{i}"] = a[3 * i + 1] * pitch
+            values[f"dcol{i}"] = a[3 * i + 2] * pitch
         values.update({f"eye{i}": v for i, v in enumerate(regs.eye)})
-        values.update(zip(("u3", "v0", "w0", "pitch"), regs.view))
-        for k in range(self.surfaces):
+        one = 1 << self.formats.coef_frac
+        for k, kind in enumerate(self.surface_kinds):
             normal = regs.normals[k] if k < len(regs.normals) else (0, 0, 0)
+            if kind == "horizontal" and k < len(regs.normals) and tuple(normal) != (0, one, 0):
+                raise SceneError(f"surface[{k}]: surface unit {k} of this processor draws only "
+                                 f"horizontal planes, normal (0, 1, 0); list the horizontal "
+                                 f"surfaces first or build it with fewer horizontal units")
             values.update({f"n{k}_{i}": v for i, v in enumerate(normal)})
             values[f"f{k}"] = regs.offsets[k] if k < len(regs.offsets) else 0
         values.update(width=timing.width, height=timing.height, h_total=timing.h_total,
                       v_total=timing.v_total, hsync_start=timing.hsync[0],
                       hsync_stop=timing.hsync[1], vsync_start=timing.vsync[0],
                       vsync_stop=timing.vsync[1])
-        addresses = self.addresses
-        return [(addresses[name], values[name] & ((1 << shape.width) - 1))
-                for name, shape in self.fields]
+        return values
+
+    def writes(self, regs, timing):
+        """The host's write sequence, [(address, data)], every register once."""
+        values = self.values(regs, timing)
+        return [(addr, values[name] & ((1 << shape.width) - 1))
+                for addr, (name, shape) in enumerate(self.fields)]
 
 
 class RegisterFile(wiring.Component):

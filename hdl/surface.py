@@ -3,7 +3,8 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from .divider import Divider
-from .dot import DotProduct3
+from .delay import Delay
+from .dot import DotProduct
 from .shapes import shape_of
 
 
@@ -11,27 +12,42 @@ __all__ = ["SurfaceUnit"]
 
 
 class SurfaceUnit(wiring.Component):
-    """One plane: G = n·V_g (a dot product), then lambda = F/G from the pipelined divider.
+    """One plane: G = n·V_g, then lambda = F/G from the pipelined divider.
 
     F = d - n·r_h is a frame register, computed and quantized by the host once per frame; it
-    is sampled as the pixel's G enters the divider. Latency: the dot product's plus the
+    is sampled as the pixel's G enters the divider. A ``"plane"`` unit forms G with a dot
+    product; a ``"horizontal"`` unit draws only n = (0, 1, 0) and takes G = V_y (eq. 13), the
+    same bits as the dot product with that normal gives, through registers instead of
+    multipliers so that both kinds have the same latency: the dot product's plus the
     divider's.
+
+    Parameters
+    ----------
+    formats : golden.formats.Formats
+    kind : str
+        ``"plane"`` or ``"horizontal"``.
 
     Members
     -------
-    normal : In(ArrayLayout(Formats.coef, 3))
+    normal : In(ArrayLayout(Formats.coef, 3)), ``"plane"`` units only
     f : In(Formats.offset)
     vg : In(ArrayLayout(Formats.vg, 3))
     q : Out(Formats.lam)
     hit : Out(1)
     """
 
-    def __init__(self, formats):
-        self._dot = DotProduct3(shape_of(formats.coef), shape_of(formats.vg),
-                                shape_of(formats.g), formats.g_shift)
+    def __init__(self, formats, kind="plane"):
+        if kind not in ("plane", "horizontal"):
+            raise ValueError(f"a surface unit is 'plane' or 'horizontal', not {kind!r}")
+        self._formats = formats
+        self._kind = kind
+        self._dot = DotProduct(3, shape_of(formats.coef), shape_of(formats.vg),
+                               shape_of(formats.g), formats.g_shift) if kind == "plane" else None
         self._div = Divider.for_formats(formats)
+        ports = {"normal": In(data.ArrayLayout(shape_of(formats.coef), 3))} \
+            if kind == "plane" else {}
         super().__init__({
-            "normal": In(data.ArrayLayout(shape_of(formats.coef), 3)),
+            **ports,
             "f": In(shape_of(formats.offset)),
             "vg": In(data.ArrayLayout(shape_of(formats.vg), 3)),
             "q": Out(shape_of(formats.lam)),
@@ -40,16 +56,22 @@ class SurfaceUnit(wiring.Component):
 
     @property
     def latency(self):
-        return self._dot.latency + self._div.latency
+        return DotProduct.latency + self._div.latency
 
     def elaborate(self, platform):
         m = Module()
-        m.submodules.dot = dot = self._dot
         m.submodules.div = div = self._div
+        if self._kind == "plane":
+            m.submodules.dot = dot = self._dot
+            m.d.comb += [dot.a.eq(self.normal), dot.b.eq(self.vg), div.g.eq(dot.y)]
+        else:
+            # (V_y·2**coef_frac) >> g_shift, without the product.
+            fm = self._formats
+            up = fm.g_frac - fm.vg_frac
+            g = self.vg[1] << up if up >= 0 else self.vg[1] >> -up
+            m.submodules.g_delay = g_delay = Delay(shape_of(fm.g), DotProduct.latency)
+            m.d.comb += [g_delay.i.eq(g), div.g.eq(g_delay.o)]
         m.d.comb += [
-            dot.a.eq(self.normal),
-            dot.b.eq(self.vg),
-            div.g.eq(dot.y),
             div.f.eq(self.f),
             self.q.eq(div.q),
             self.hit.eq(div.hit),

@@ -2,11 +2,15 @@ from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
-from .dot import DotProduct3
+from .dot import DotProduct
 from .shapes import shape_of
 
 
-__all__ = ["ViewVector", "Rotation"]
+__all__ = ["ROTATIONS", "ViewVector", "ViewUnit"]
+
+
+#: The forms of V_g = A·V_v, all bit-identical (see ``ViewUnit``).
+ROTATIONS = ("canonical", "first_column", "incremental")
 
 
 class ViewVector(wiring.Component):
@@ -50,39 +54,92 @@ class ViewVector(wiring.Component):
         return m
 
 
-class Rotation(wiring.Component):
-    """V_g = A·V_v (eqs. 19, 21): three 3-term dot products, one per row of A, the canonical
-    form with nine multipliers. Latency 2, each component truncated as ``golden.fixed.rotate``.
+class ViewUnit(wiring.Component):
+    """V_g = A·V_v (eqs. 19, 21) for the pixel at the raster's counters, in one of three
+    bit-identical forms. Every form truncates the same exact sum S_i = sum_j A_ij·V_j, which
+    is what makes them identical:
+
+    - ``canonical``: the view-vector accumulators, then three 3-term dot products (nine
+      multipliers). Latency 3.
+    - ``first_column``: V_v's first component U_3 is constant through a frame, so the host
+      loads A_i0·U_3 and each row of A needs two products (six multipliers). Latency 3.
+    - ``incremental``: S_i itself is stepped, by -A_i1·pitch per line and A_i2·pitch per pixel,
+      constants the host loads (no multiplier). Latency 1.
+
+    Parameters
+    ----------
+    register_map : hdl.regs.RegisterMap
+        Gives the formats, the form (``register_map.rotation``) and the registers it reads.
 
     Members
     -------
-    a : In(ArrayLayout(Formats.coef, 9))
-        A, row-major, from the frame registers.
-    vv : In(ArrayLayout(Formats.view, 3))
+    first_col, first_row : In(1)
+    regs : In(register_map.layout)
+        The active frame registers.
     vg : Out(ArrayLayout(Formats.vg, 3))
     """
 
-    latency = DotProduct3.latency
-
-    def __init__(self, formats):
-        self._formats = formats
+    def __init__(self, register_map):
+        self._map = register_map
+        self._formats = fm = register_map.formats
+        if register_map.rotation == "incremental":
+            self._parts = []
+        else:
+            terms = 3 if register_map.rotation == "canonical" else 2
+            bias = None if terms == 3 else register_map.exact_sum_shape(terms=1)
+            self._view = ViewVector(fm)
+            self._dots = [DotProduct(terms, shape_of(fm.coef), shape_of(fm.view),
+                                     shape_of(fm.vg), fm.vg_shift, bias) for _ in range(3)]
+            self._parts = [self._view, self._dots[0]]
         super().__init__({
-            "a": In(data.ArrayLayout(shape_of(formats.coef), 9)),
-            "vv": In(data.ArrayLayout(shape_of(formats.view), 3)),
-            "vg": Out(data.ArrayLayout(shape_of(formats.vg), 3)),
+            "first_col": In(1),
+            "first_row": In(1),
+            "regs": In(register_map.layout),
+            "vg": Out(data.ArrayLayout(shape_of(fm.vg), 3)),
         })
+
+    @property
+    def latency(self):
+        return sum(part.latency for part in self._parts) if self._parts else 1
 
     def elaborate(self, platform):
         m = Module()
-        fm = self._formats
-        for i in range(3):
-            dot = DotProduct3(shape_of(fm.coef), shape_of(fm.view), shape_of(fm.vg),
-                              fm.vg_shift)
+        regs = self.regs
+        if self._map.rotation == "incremental":
+            self._elaborate_incremental(m)
+            return m
+        m.submodules.view = view = self._view
+        m.d.comb += [
+            view.first_col.eq(self.first_col), view.first_row.eq(self.first_row),
+            view.v0.eq(regs.v0), view.w0.eq(regs.w0), view.pitch.eq(regs.pitch),
+        ]
+        canonical = self._map.rotation == "canonical"
+        if canonical:
+            m.d.comb += view.u3.eq(regs.u3)
+        for i, dot in enumerate(self._dots):
             m.submodules[f"row{i}"] = dot
-            m.d.comb += [
-                dot.b.eq(self.vv),
-                self.vg[i].eq(dot.y),
-            ]
-            for j in range(3):
-                m.d.comb += dot.a[j].eq(self.a[3 * i + j])
+            columns = range(3) if canonical else range(1, 3)
+            for t, j in enumerate(columns):
+                m.d.comb += [dot.a[t].eq(regs[f"a{3 * i + j}"]), dot.b[t].eq(view.vv[j])]
+            if not canonical:
+                m.d.comb += dot.bias.eq(regs[f"col0_{i}"])
+            m.d.comb += self.vg[i].eq(dot.y)
         return m
+
+    def _elaborate_incremental(self, m):
+        regs = self.regs
+        shift = self._formats.vg_shift
+        for i in range(3):
+            line = Signal(self._map.exact_sum_shape(), name=f"line{i}")
+            total = Signal(self._map.exact_sum_shape(), name=f"sum{i}")
+            # Outside the active area the sums run past the screen and may wrap; both are
+            # reloaded at the next line and frame, so active pixels are always exact.
+            with m.If(self.first_col):
+                with m.If(self.first_row):
+                    m.d.sync += [line.eq(regs[f"base{i}"]), total.eq(regs[f"base{i}"])]
+                with m.Else():
+                    m.d.sync += [line.eq(line - regs[f"drow{i}"]),
+                                 total.eq(line - regs[f"drow{i}"])]
+            with m.Else():
+                m.d.sync += total.eq(total + regs[f"dcol{i}"])
+            m.d.comb += self.vg[i].eq(total >> shift)

@@ -93,6 +93,34 @@ def test_back_to_back_frames_with_new_registers(processor, backend):
     assert not np.array_equal(result.frames[0].hit, result.frames[1].hit)
 
 
+FORMS = {"first_column": dict(rotation="first_column"),
+         "incremental": dict(rotation="incremental"),
+         "horizontal_unit": dict(horizontal=1),
+         "incremental_horizontal": dict(rotation="incremental", horizontal=1)}
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+@pytest.mark.parametrize("form", sorted(FORMS))
+def test_specialized_forms_are_bit_identical(form, backend):
+    """Each specialized form against the same golden model as the canonical one."""
+    processor = Processor(Formats(), surfaces=2, **FORMS[form])
+    scenes = [small_scene(pitch_deg=-8.0, surfaces=[GROUND, RIDGE]),
+              small_scene(pitch_deg=-60.0, roll_deg=120.0, yaw_deg=-30.0),
+              small_scene(pitch_deg=5.0, roll_deg=170.0, position_m=[50.0, 900.0, 20.0])]
+    result = simulate(processor, scenes, backend=backend)
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert len(result.frames) == 3
+
+
+def test_horizontal_unit_refuses_a_tilted_plane():
+    processor = Processor(Formats(), surfaces=2, horizontal=1)
+    with pytest.raises(SceneError, match=re.escape(
+            "surface[0]: surface unit 0 of this processor draws only horizontal planes, normal "
+            "(0, 1, 0); list the horizontal surfaces first or build it with fewer horizontal "
+            "units")):
+        program_for(processor, [small_scene(surfaces=[RIDGE, GROUND])])
+
+
 def test_comparison_catches_an_off_by_one_latency(processor):
     scene = small_scene()
     program = program_for(processor, [scene])

@@ -4,7 +4,7 @@ from golden.formats import Formats
 from hdl.regs import RegisterFile, RegisterMap
 
 
-MAP = RegisterMap(Formats(), surfaces=2, counter_bits=12)
+MAP = RegisterMap(Formats(), ("plane", "plane"), counter_bits=12)
 
 
 def test_map_is_dense_and_holds_every_register():
