@@ -1,0 +1,45 @@
+"""docs/ARCHITECTURE.md stays true to the code."""
+
+import re
+from pathlib import Path
+
+from hdl.processor import Processor
+
+
+DOC = Path(__file__).parent.parent / "docs" / "ARCHITECTURE.md"
+
+
+def _pipeline_rows():
+    text = DOC.read_text().split("## The pipeline", 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in text.splitlines():
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
+        if len(cells) == 5 and re.fullmatch(r"\d+( → \d+)?", cells[0]):
+            rows.append(cells)
+    return rows, text
+
+
+def test_stage_table_matches_processor():
+    processor = Processor()
+    rows, text = _pipeline_rows()
+    per_unit = {}
+    for stages, unit, _, _, latency in rows:
+        first, *last = (int(s) for s in stages.split(" → "))
+        assert int(latency) == (last[0] - first if last else 0), stages
+        per_unit[unit] = per_unit.get(unit, 0) + int(latency)
+    per_unit.pop("raster")
+    assert per_unit == {name: latency for name, _, latency in processor.stages()}
+    # Stages follow on: each row starts where the previous one ended.
+    ends = [int(r[0].split(" → ")[-1]) for r in rows]
+    starts = [int(r[0].split(" → ")[0]) for r in rows]
+    assert starts[1:] == ends[:-1]
+    assert f"**total latency** | | **{processor.latency}**" in text
+
+
+def test_forms_table_latencies_match():
+    text = DOC.read_text().split("## Specialized forms", 1)[1]
+    for form, kwargs in (("canonical", {}), ('`rotation="first_column"`',
+                                             dict(rotation="first_column")),
+                         ('`rotation="incremental"`', dict(rotation="incremental"))):
+        row = next(line for line in text.splitlines() if line.startswith(f"| {form} |"))
+        assert row.rstrip(" |").endswith(f"| {Processor(**kwargs).latency}"), row
