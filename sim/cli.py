@@ -116,6 +116,21 @@ def cmd_verilog(args):
     return 0
 
 
+def cmd_fly(args):
+    from .fly import flight_path, write_animation
+    from .run import simulate, summary
+    if args.frames < 2:
+        raise CommandError(f"--frames {args.frames}: a fly-through needs at least 2 frames")
+    if not args.out.lower().endswith(".gif"):
+        raise CommandError(f"--out {args.out!r}: must name a .gif file")
+    scenes = flight_path(load_scene(args.scene), args.frames)
+    result = simulate(_processor(args), scenes, backend=args.backend)
+    print(summary(result.report))
+    write_animation(result.frames, scenes, _output_path(args.out))
+    print(f"wrote {args.out}: {len(result.frames)} frames")
+    return 0 if result.report["mismatches"] == 0 else 1
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="cpproc", description="A cycle-accurate model of a real-time ray-casting special "
@@ -152,9 +167,9 @@ def build_parser():
                                           "DIR/frame.npz, frame.png, diff.png and report.json. "
                                           "Exit status 1 on any mismatch.")
     _scene_argument(sim)
-    from .run import BACKENDS
-    sim.add_argument("--backend", choices=sorted(BACKENDS), default="amaranth",
-                     help="simulator (default: amaranth)")
+    from .run import BACKENDS, DEFAULT_BACKEND
+    sim.add_argument("--backend", choices=sorted(BACKENDS), default=DEFAULT_BACKEND,
+                     help=f"simulator (default: {DEFAULT_BACKEND})")
     sim.add_argument("--out", default="build/sim", metavar="DIR",
                      help="output directory (default: build/sim)")
     sim.add_argument("--frames", type=int, default=1, metavar="N",
@@ -164,6 +179,22 @@ def build_parser():
                      help="only these cycles in the waveform")
     _hardware_arguments(sim)
     sim.set_defaults(run=cmd_sim)
+
+    fly = commands.add_parser("fly", help="a fly-through drawn by the hardware model",
+                              description="Fly the aircraft along a path (forward, climbing, "
+                                          "banking into a turn and out), draw every frame on "
+                                          "the hardware model, check each against the golden "
+                                          "model, and write an animated GIF. Exit status 1 on "
+                                          "any mismatch.")
+    _scene_argument(fly)
+    fly.add_argument("--frames", type=int, default=30, metavar="N",
+                     help="frames (default 30)")
+    fly.add_argument("--out", default="build/fly.gif", metavar="FILE.gif",
+                     help="the animation (default build/fly.gif)")
+    fly.add_argument("--backend", choices=sorted(BACKENDS), default=DEFAULT_BACKEND,
+                     help=f"simulator (default: {DEFAULT_BACKEND})")
+    _hardware_arguments(fly)
+    fly.set_defaults(run=cmd_fly)
 
     verilog = commands.add_parser("verilog", help="write the processor's Verilog",
                                   description="Write the synthesizable Verilog of the top "

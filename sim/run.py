@@ -26,6 +26,7 @@ def _amaranth(processor, program, **kwargs):
 
 #: Backend name -> function(processor, program, vcd=, vcd_window=) -> (words, seconds).
 BACKENDS = {"amaranth": _amaranth}
+DEFAULT_BACKEND = "verilator" if "verilator" in BACKENDS else "amaranth"
 
 
 @dataclass

@@ -1,3 +1,4 @@
+import json
 import re
 
 import numpy as np
@@ -58,9 +59,63 @@ def test_out_must_be_npz(tmp_path, capsys):
     assert re.search(r"--out '.*f\.txt': must name a \.npz file", capsys.readouterr().err)
 
 
-@pytest.mark.parametrize("command", ["golden", "accuracy"])
+@pytest.mark.parametrize("command", ["golden", "accuracy", "sim", "verilog", "fly"])
 def test_help(command, capsys):
     with pytest.raises(SystemExit) as e:
         main([command, "--help"])
     assert e.value.code == 0
     assert "usage: cpproc" in capsys.readouterr().out
+
+
+SMALL_SCENE = DEFAULT_SCENE_TOML.replace(
+    "width_px = 640\nheight_px = 480\npixel_pitch_m = 0.000625",
+    "width_px = 32\nheight_px = 24\npixel_pitch_m = 0.0125").replace(
+    'mode = "640x480@60"', "h_total = 40\nv_total = 27\npixel_clock_mhz = 25.0")
+
+
+def test_sim_writes_frame_diff_and_report(tmp_path, capsys):
+    scene = tmp_path / "small.toml"
+    scene.write_text(SMALL_SCENE)
+    out = tmp_path / "out"
+    assert main(["sim", str(scene), "--backend", "amaranth", "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["mismatches"] == 0 and report["pixels_checked"] == 32 * 24
+    assert report["backend"] == "amaranth" and report["budget_ns"] == 50
+    assert report["clock_period_ns"] == pytest.approx(40.0)
+    assert report["cycles"] > 40 * 27 and report["cycles_per_second"] > 0
+    from hdl.processor import Processor
+    assert report["latency_cycles"] == Processor().latency
+    with np.load(out / "frame.npz") as data:
+        assert data["hit"].shape == (24, 32) and data["hit"].any()
+    for png in ("frame.png", "diff.png"):
+        assert (out / png).read_bytes()[:4] == b"\x89PNG"
+    assert "PASS: 768 pixels" in capsys.readouterr().out
+
+
+def test_sim_exits_1_on_mismatch(tmp_path, monkeypatch):
+    import sim.run
+    real = sim.run.compare
+
+    def off_by_one(stream, program, formats, latency):
+        return real(stream, program, formats, latency + 1)
+
+    monkeypatch.setattr(sim.run, "compare", off_by_one)
+    scene = tmp_path / "small.toml"
+    scene.write_text(SMALL_SCENE)
+    assert main(["sim", str(scene), "--backend", "amaranth", "--out",
+                 str(tmp_path / "out")]) == 1
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["mismatches"] > 0 and report["first_mismatches"]
+
+
+def test_verilog_writes_top_module(tmp_path):
+    out = tmp_path / "cpproc.v"
+    assert main(["verilog", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert re.search(r"^module cpproc\(", text, re.M)
+    assert "reg_we" in text and "run" in text
+
+
+def test_fly_refuses_a_single_frame(capsys):
+    assert main(["fly", "--frames", "1", "--out", "x.gif"]) == 2
+    assert "--frames 1: a fly-through needs at least 2 frames" in capsys.readouterr().err

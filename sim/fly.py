@@ -1,0 +1,56 @@
+"""``cpproc fly``: a fly-through, every frame drawn by the hardware model and checked."""
+
+import math
+
+import numpy as np
+from PIL import Image
+
+from golden.scene import POSITION_LIMIT_M, SceneError, Scene
+
+from .progress import Progress
+from .render import render
+
+
+__all__ = ["flight_path", "write_animation"]
+
+
+def flight_path(scene, frames, step_m=40.0, climb_m=150.0, bank_deg=30.0, turn_deg=45.0):
+    """``frames`` scenes along a path from ``scene``: flying forward ``step_m`` per frame,
+    climbing ``climb_m`` in all, rolling into a ``bank_deg`` bank and out again while the heading
+    turns by ``turn_deg``."""
+    scenes = []
+    x, y, z = scene.position_m
+    for i in range(frames):
+        t = i / max(1, frames - 1)
+        yaw = scene.yaw_deg + turn_deg * t
+        roll = scene.roll_deg + bank_deg * math.sin(math.pi * t)
+        heading = math.radians(yaw)
+        if i:
+            # The nose's direction in the ground plane: R_Y(yaw)·(1, 0, 0).
+            x += step_m * math.cos(heading)
+            z -= step_m * math.sin(heading)
+        position = (x, y + climb_m * t, z)
+        if max(abs(c) for c in position) > POSITION_LIMIT_M:
+            raise SceneError(f"fly: frame {i} would put the aircraft at {position!r}, beyond "
+                             f"±{POSITION_LIMIT_M:g} m; use fewer frames")
+        scenes.append(Scene(position, _wrap(yaw), scene.pitch_deg, _wrap(roll),
+                            scene.eye_offset_m, scene.width_px, scene.height_px,
+                            scene.pixel_pitch_m, scene.screen_center_m, scene.timing,
+                            scene.surfaces, f"{scene.source} frame {i}"))
+    return scenes
+
+
+def _wrap(angle_deg):
+    """The same angle in [-180, 180)."""
+    return (angle_deg + 180.0) % 360.0 - 180.0
+
+
+def write_animation(frames, scenes, path, fps=15):
+    """An animated GIF of the decoded hardware frames."""
+    progress = Progress(len(frames), "rendering")
+    images = []
+    for frame, scene in zip(frames, scenes):
+        images.append(Image.fromarray(render(frame, scene.eye_position()), "RGB"))
+        progress.step()
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
+                   loop=0)
