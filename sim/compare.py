@@ -27,9 +27,10 @@ def raster_position(program, latency, cycles):
             np.where(running, col, -1))
 
 
-def expected_stream(program, formats, latency):
+def expected_stream(program, formats, latency, progress=None):
     """What the processor must output at every cycle of ``program``: the sync signals on every
-    cycle, and on active pixels the golden model's fields."""
+    cycle, and on active pixels the golden model's fields. ``progress.step()`` is called after
+    each frame."""
     timing = program.timing
     frame, row, col = raster_position(program, latency, program.cycles)
     running = frame >= 0
@@ -48,6 +49,8 @@ def expected_stream(program, formats, latency):
         here = de & (frame == n)
         for name in PIXEL_FIELDS:
             out[name][here] = raw[name][row[here], col[here]]
+        if progress is not None:
+            progress.step()
     return out, (frame, row, col)
 
 
@@ -64,9 +67,9 @@ class Comparison:
         return self.mismatches == 0
 
 
-def compare(got, program, formats, latency, limit=20):
+def compare(got, program, formats, latency, limit=20, progress=None):
     """Every sync field on every cycle, every pixel field on every active pixel."""
-    want, (frame, row, col) = expected_stream(program, formats, latency)
+    want, (frame, row, col) = expected_stream(program, formats, latency, progress)
     timing = program.timing
     cycles = program.cycles
     de = want["de"].astype(bool)

@@ -12,6 +12,7 @@ from golden.scene import BUDGET_NS
 
 from .compare import compare, frames_from_stream
 from .host import program_for
+from .progress import Progress
 from .render import render, render_diff, save_png
 from .stream import unpack
 
@@ -42,7 +43,8 @@ def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None):
     program = program_for(processor, scenes)
     words, seconds = BACKENDS[backend](processor, program, vcd=vcd, vcd_window=vcd_window)
     stream = unpack(words, processor.out.shape())
-    comparison = compare(stream, program, processor.formats, processor.latency)
+    comparison = compare(stream, program, processor.formats, processor.latency,
+                         progress=Progress(len(scenes), "checking"))
     frames = [decode(raw, processor.formats)
               for raw in frames_from_stream(stream, program.timing)]
     timing = program.timing

@@ -96,8 +96,8 @@ def test_sim_exits_1_on_mismatch(tmp_path, monkeypatch):
     import sim.run
     real = sim.run.compare
 
-    def off_by_one(stream, program, formats, latency):
-        return real(stream, program, formats, latency + 1)
+    def off_by_one(stream, program, formats, latency, **kwargs):
+        return real(stream, program, formats, latency + 1, **kwargs)
 
     monkeypatch.setattr(sim.run, "compare", off_by_one)
     scene = tmp_path / "small.toml"
