@@ -77,15 +77,19 @@ def measure(scene, formats, name=None):
 
 
 def random_scenes(count, seed=2026, width=320, height=240):
-    """``count`` seeded random scenes: attitude anywhere, 100-3000 m above one or two planes
-    (horizontal or tilted up to 20 degrees), eye and screen placed at random."""
+    """``count`` seeded random scenes above one or two planes (horizontal or tilted up to 20
+    degrees), eye and screen placed at random. Four in five fly 100-3000 m high in any attitude,
+    the horizon often in view; every fifth is a close-up, 5-100 m high looking steeply down
+    (pitch -65 to -90 degrees), where the footprints are millimetres."""
     rng = np.random.default_rng(seed)
     base = tomllib.loads(DEFAULT_SCENE_TOML)
     for i in range(count):
         doc = {key: dict(value) for key, value in base.items() if key != "surface"}
+        close_up = i % 5 == 4
         position = [rng.uniform(-5000, 5000), 0.0, rng.uniform(-5000, 5000)]
+        pitch = rng.uniform(-90, -65) if close_up else rng.uniform(-60, 30)
         doc["aircraft"] = dict(position_m=position, yaw_deg=rng.uniform(-180, 180),
-                               pitch_deg=rng.uniform(-60, 30), roll_deg=rng.uniform(-90, 90))
+                               pitch_deg=pitch, roll_deg=rng.uniform(-90, 90))
         eye = [rng.uniform(-2, 2), rng.uniform(-1, 2), rng.uniform(-1, 1)]
         doc["eye"] = dict(offset_m=eye)
         doc["screen"] = dict(width_px=width, height_px=height,
@@ -94,9 +98,9 @@ def random_scenes(count, seed=2026, width=320, height=240):
                                        eye[1] + rng.uniform(-0.05, 0.05),
                                        eye[2] + rng.uniform(-0.05, 0.05)])
         doc["timing"] = dict(h_total=width + 16, v_total=height + 4, pixel_clock_mhz=25.0)
-        # Lift the aircraft so the eye is 100-3000 m above the highest point of the ground
-        # directly below it, then place the surfaces relative to it.
-        altitude = rng.uniform(100, 3000)
+        # Lift the aircraft so the eye is at that height above the highest point of the
+        # ground directly below it, then place the surfaces relative to it.
+        altitude = rng.uniform(5, 100) if close_up else rng.uniform(100, 3000)
         surfaces = []
         for _ in range(rng.integers(1, 3)):
             if rng.random() < 0.5:

@@ -49,10 +49,10 @@ class Formats:
         If a fraction size is negative, a truncating shift would have to go left, or an
         intermediate product would exceed 63 bits (NumPy's int64 must be exact).
     """
-    coef_frac: int = 24
-    view_frac: int = 30
-    vg_frac: int = 28
-    g_frac: int = 30
+    coef_frac: int = 22
+    view_frac: int = 27
+    vg_frac: int = 22
+    g_frac: int = 22
     pos_frac: int = 12
     lam_int: int = 16
     lam_frac: int = 12

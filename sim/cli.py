@@ -44,13 +44,17 @@ def cmd_golden(args):
     return 0
 
 
+def _distance(metres):
+    return f"{metres / 1000:.1f} km" if metres >= 1000 else f"{metres:.0f} m"
+
+
 def format_accuracy(rows):
     lines = [f"| scene | max error | 99.9th pct | farthest hit | float hits missed "
              f"< {RANGE_M / 1000:g} km | extra hits | within 1/8 |",
              "|---|---|---|---|---|---|---|"]
     for a in rows:
         lines.append(f"| {a.name} | {a.max_error:.4f} | {a.p999_error:.4f} | "
-                     f"{a.farthest_hit_m / 1000:.1f} km | {a.missed_in_range} | "
+                     f"{_distance(a.farthest_hit_m)} | {a.missed_in_range} | "
                      f"{a.extra_hits} | {'yes' if a.ok else 'NO'} |")
     return "\n".join(lines)
 

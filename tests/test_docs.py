@@ -43,3 +43,18 @@ def test_forms_table_latencies_match():
                          ('`rotation="incremental"`', dict(rotation="incremental"))):
         row = next(line for line in text.splitlines() if line.startswith(f"| {form} |"))
         assert row.rstrip(" |").endswith(f"| {Processor(**kwargs).latency}"), row
+
+
+def test_formats_table_matches_formats():
+    from golden.formats import Formats
+    fm = Formats()
+    text = DOC.read_text().split("## Formats", 1)[1].split("\n## ", 1)[0]
+    expected = {"A's entries, normals n": fm.coef, "V_v, U_3, V_0, W_0, pitch": fm.view,
+                "V_g = A·V_v": fm.vg, "G = n·V_g": fm.g, "r_h = r0 + A·h": fm.pos,
+                "F = d - n·r_h": fm.offset, "lambda": fm.lam, "P = r_h + lambda·V_g": fm.point}
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
+        if len(cells) == 5 and cells[0] in expected:
+            rows[cells[0]] = (cells[1], cells[2])
+    assert rows == {name: (str(f), str(f.width)) for name, f in expected.items()}
