@@ -2,6 +2,9 @@ from amaranth.hdl import Module, Signal, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
+from .delay import Delay
+from .multiply import registered_partial_products
+
 
 __all__ = ["DotProduct"]
 
@@ -10,8 +13,9 @@ class DotProduct(wiring.Component):
     """A signed dot product of ``terms`` terms, plus an optional exact bias, truncated:
     ``y = (a·b + bias) >> shift``.
 
-    Latency 2 (the exact products registered, then their sum shifted and registered), one
-    result per clock. The shift is arithmetic, so the sum is rounded towards minus infinity;
+    Latency 3, one result per clock: the partial products of each term registered (one
+    hardware multiplier each, ``hdl.multiply``), then each term's exact product, then the sum
+    of the terms shifted. The shift is arithmetic, so the sum is rounded towards minus infinity;
     ``y`` keeps the low bits of the shifted sum, so the caller's ranges must make it fit.
 
     Parameters
@@ -31,7 +35,7 @@ class DotProduct(wiring.Component):
     y : Out(y_shape)
     """
 
-    latency = 2
+    latency = 3
 
     def __init__(self, terms, a_shape, b_shape, y_shape, shift, bias_shape=None):
         if not isinstance(terms, int) or terms < 1:
@@ -55,13 +59,14 @@ class DotProduct(wiring.Component):
         addends = []
         for i in range(self._terms):
             p = Signal(signed(width), name=f"p{i}")
-            m.d.sync += p.eq(self.a[i] * self.b[i])
+            m.d.sync += p.eq(registered_partial_products(m, self.a[i], self.b[i], f"t{i}"))
             addends.append(p)
         if hasattr(self, "bias"):
-            bias = Signal.like(self.bias, name="bias_r")
-            m.d.sync += bias.eq(self.bias)
-            addends.append(bias)
-            width = max(width, bias.shape().width)
+            # The bias meets the products two stages in.
+            m.submodules.bias_delay = bias = Delay(self.bias.shape(), 2)
+            m.d.comb += bias.i.eq(self.bias)
+            addends.append(bias.o)
+            width = max(width, self.bias.shape().width)
         # The sum is exact before the shift: log2(addends) more bits.
         total = Signal(signed(width + (len(addends) - 1).bit_length()))
         m.d.comb += total.eq(sum(addends))

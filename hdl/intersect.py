@@ -2,6 +2,8 @@ from amaranth.hdl import Module, Mux, Signal, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
+from .delay import Delay
+from .multiply import registered_partial_products
 from .shapes import shape_of
 
 
@@ -11,8 +13,9 @@ __all__ = ["Intersect"]
 class Intersect(wiring.Component):
     """Eq. 20: P = r_h + lambda·V_g, three multiply-adds, zero where there is no hit.
 
-    Latency 2: the exact products lambda·V_g registered, then truncated (>> p_shift), added to
-    r_h and registered, as ``golden.fixed.intersect``.
+    Latency 3: the partial products of lambda·V_g registered (``hdl.multiply``), then the
+    exact products, then truncated (>> p_shift), added to r_h and registered, as
+    ``golden.fixed.intersect``.
 
     Members
     -------
@@ -24,7 +27,7 @@ class Intersect(wiring.Component):
     p : Out(ArrayLayout(Formats.point, 3))
     """
 
-    latency = 2
+    latency = 3
 
     def __init__(self, formats):
         self._formats = formats
@@ -39,11 +42,11 @@ class Intersect(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         fm = self._formats
-        hit = Signal()
-        m.d.sync += hit.eq(self.hit)
+        m.submodules.hit_delay = hit = Delay(1, 2)
+        m.d.comb += hit.i.eq(self.hit)
         for i in range(3):
             # lambda is unsigned: one more bit makes it a signed operand.
             product = Signal(signed(fm.lam.width + 1 + fm.vg.width), name=f"prod{i}")
-            m.d.sync += product.eq(self.lam * self.vg[i])
-            m.d.sync += self.p[i].eq(Mux(hit, self.eye[i] + (product >> fm.p_shift), 0))
+            m.d.sync += product.eq(registered_partial_products(m, self.lam, self.vg[i], f"p{i}"))
+            m.d.sync += self.p[i].eq(Mux(hit.o, self.eye[i] + (product >> fm.p_shift), 0))
         return m

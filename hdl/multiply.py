@@ -1,0 +1,38 @@
+"""Wide multiplications split for the FPGA's 18x18 multipliers, with a register after them."""
+
+from amaranth.hdl import Signal
+
+
+__all__ = ["CHUNK_BITS", "registered_partial_products"]
+
+#: The low pieces of an operand are unsigned and this wide, so that with the sign bit of an
+#: 18-bit signed multiplier they fit one MULT18X18D or SB_MAC16.
+CHUNK_BITS = 17
+
+
+def _pieces(value):
+    """``value`` as (piece, shift) with value = sum(piece << shift): the low pieces unsigned
+    ``CHUNK_BITS`` wide, the top one keeping the value's signedness."""
+    width = len(value)
+    pieces = []
+    shift = 0
+    while width - shift > CHUNK_BITS + 1:
+        pieces.append((value[shift:shift + CHUNK_BITS], shift))
+        shift += CHUNK_BITS
+    top = value[shift:]
+    pieces.append((top.as_signed() if value.shape().signed else top, shift))
+    return pieces
+
+
+def registered_partial_products(m, a, b, name):
+    """Register every partial product of ``a·b``, each small enough for one hardware
+    multiplier, and return an expression for their exact sum: one cycle of latency, and the
+    wide additions left for the next stage instead of behind the multipliers."""
+    terms = []
+    for i, (pa, sa) in enumerate(_pieces(a)):
+        for j, (pb, sb) in enumerate(_pieces(b)):
+            product = pa * pb
+            partial = Signal(product.shape(), name=f"{name}_pp{i}{j}")
+            m.d.sync += partial.eq(product)
+            terms.append(partial << (sa + sb))
+    return sum(terms)
