@@ -75,14 +75,25 @@ def cmd_accuracy(args):
     return 0 if all(a.ok for a in rows) else 1
 
 
-def _processor(args):
+def hardware_from_arguments(args):
+    """The processor that the command-line options configure."""
     from hdl.processor import Processor
-    return Processor(Formats(), surfaces=args.surfaces)
+    try:
+        return Processor(Formats(), surfaces=args.surfaces, rotation=args.rotation,
+                         horizontal=args.horizontal)
+    except ValueError as e:
+        raise CommandError(e) from None
 
 
-def _hardware_arguments(parser):
+def add_hardware_arguments(parser):
+    from hdl.view import ROTATIONS
     parser.add_argument("--surfaces", type=int, default=2, metavar="K",
                         help="number of surface units in the hardware (default 2)")
+    parser.add_argument("--rotation", choices=ROTATIONS, default="canonical",
+                        help="form of V_g = A·V_v (default canonical)")
+    parser.add_argument("--horizontal", type=int, default=0, metavar="N",
+                        help="the first N surface units draw only horizontal planes, G = V_y "
+                             "(default 0)")
 
 
 def cmd_sim(args):
@@ -98,7 +109,7 @@ def cmd_sim(args):
             raise CommandError(f"--vcd-window {args.vcd_window!r}: must be FIRST:LAST cycles") \
                 from None
         window = (first, last)
-    processor = _processor(args)
+    processor = hardware_from_arguments(args)
     result = simulate(processor, [scene] * args.frames, backend=args.backend,
                       vcd=args.vcd, vcd_window=window)
     write_outputs(result, scene, args.out)
@@ -110,7 +121,7 @@ def cmd_sim(args):
 def cmd_verilog(args):
     from amaranth.back import verilog
     scene = load_scene(args.scene)
-    processor = _processor(args)
+    processor = hardware_from_arguments(args)
     # Refuse a scene this configuration cannot draw, as the simulator would.
     from .host import program_for
     program_for(processor, [scene])
@@ -128,7 +139,7 @@ def cmd_fly(args):
     if not args.out.lower().endswith(".gif"):
         raise CommandError(f"--out {args.out!r}: must name a .gif file")
     scenes = flight_path(load_scene(args.scene), args.frames)
-    result = simulate(_processor(args), scenes, backend=args.backend)
+    result = simulate(hardware_from_arguments(args), scenes, backend=args.backend)
     print(summary(result.report))
     write_animation(result.frames, scenes, _output_path(args.out))
     print(f"wrote {args.out}: {len(result.frames)} frames")
@@ -181,7 +192,7 @@ def build_parser():
     sim.add_argument("--vcd", metavar="FILE", help="write a waveform")
     sim.add_argument("--vcd-window", metavar="FIRST:LAST",
                      help="only these cycles in the waveform")
-    _hardware_arguments(sim)
+    add_hardware_arguments(sim)
     sim.set_defaults(run=cmd_sim)
 
     fly = commands.add_parser("fly", help="a fly-through drawn by the hardware model",
@@ -197,7 +208,7 @@ def build_parser():
                      help="the animation (default build/fly.gif)")
     fly.add_argument("--backend", choices=sorted(BACKENDS), default=DEFAULT_BACKEND,
                      help=f"simulator (default: {DEFAULT_BACKEND})")
-    _hardware_arguments(fly)
+    add_hardware_arguments(fly)
     fly.set_defaults(run=cmd_fly)
 
     verilog = commands.add_parser("verilog", help="write the processor's Verilog",
@@ -206,8 +217,11 @@ def build_parser():
     _scene_argument(verilog)
     verilog.add_argument("--out", required=True, metavar="FILE.v")
     verilog.add_argument("--top", default="cpproc", help="top module name (default cpproc)")
-    _hardware_arguments(verilog)
+    add_hardware_arguments(verilog)
     verilog.set_defaults(run=cmd_verilog)
+
+    from .synth import add_synth_command
+    add_synth_command(commands, add_hardware_arguments)
     return parser
 
 
