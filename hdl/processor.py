@@ -58,7 +58,8 @@ class Processor(wiring.Component):
     reg_addr, reg_data, reg_we : In
         The frame-register write port (see ``RegisterMap``).
     run : In(1)
-        Starts the raster; the first frame begins on the next cycle.
+        Starts the raster; the first frame's pixel (0, 0) reaches the raster's counters
+        ``start_latency`` cycles after the first cycle it is high.
     unknown_writes : Out(16)
         Writes to unknown register addresses so far.
     out : Out(output_layout(formats, surfaces))
@@ -104,6 +105,10 @@ class Processor(wiring.Component):
     @property
     def surfaces(self):
         return self._map.surfaces
+
+    @property
+    def start_latency(self):
+        return Raster.start_cycles
 
     @property
     def rotation(self):

@@ -1,4 +1,4 @@
-from amaranth.hdl import Module, Mux, Signal
+from amaranth.hdl import Module, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -18,11 +18,13 @@ RasterTag = data.StructLayout({
 class Raster(wiring.Component):
     """The raster generator: column and line counters over the whole video timing.
 
-    After reset the counters wait at (0, 0) until ``run`` is high; from then on they advance one
-    pixel per clock, forever. ``frame_end`` is high on the last cycle before each frame,
-    including the cycle ``run`` first rises, so the register bank swapped then is in force from
-    the frame's first pixel. The timing is read from the active frame registers, so a new video
-    timing takes effect at a frame boundary.
+    After reset the counters wait at (0, 0) until ``run`` is high; ``start_cycles`` cycles after
+    the first cycle it is, they show the first frame's pixel (0, 0), and from then on they
+    advance one pixel per clock, forever. ``frame_end`` is high on the last cycle before each
+    frame, so the register bank swapped then is in force from the frame's first pixel. It comes
+    straight from a flip-flop, decided a cycle ahead, because it enables every flip-flop of the
+    active register bank. The timing is read from the active frame registers, so a new video
+    timing takes effect at a frame boundary; ``h_total`` must be at least 2.
 
     Latency 0: ``col``, ``row`` and ``tag`` are the counters' registered state and functions of it.
 
@@ -40,6 +42,8 @@ class Raster(wiring.Component):
     tag : Out(RasterTag)
     frame_end : Out(1)
     """
+
+    start_cycles = 2
 
     def __init__(self, counter_bits):
         self._bits = counter_bits
@@ -65,7 +69,6 @@ class Raster(wiring.Component):
         m.d.comb += [
             last_col.eq(self.col == self.h_total - 1),
             last_row.eq(self.row == self.v_total - 1),
-            self.frame_end.eq(Mux(running, last_col & last_row, self.run)),
             self.first_col.eq(self.col == 0),
             self.first_row.eq(self.row == 0),
             self.tag.de.eq(running & (self.col < self.width) & (self.row < self.height)),
@@ -75,8 +78,15 @@ class Raster(wiring.Component):
                               & (self.row < self.vsync_stop)),
             self.tag.frame_start.eq(running & self.first_col & self.first_row),
         ]
-        with m.If(self.run):
-            m.d.sync += running.eq(1)
+        # Before the first frame, run starts it: frame_end for one cycle, then running. After,
+        # frame_end is set on the cycle before the last position of the raster.
+        with m.If(running):
+            m.d.sync += self.frame_end.eq((self.col == self.h_total - 2) & last_row)
+        with m.Else():
+            m.d.sync += [
+                self.frame_end.eq(self.run & ~self.frame_end),
+                running.eq(self.frame_end),
+            ]
         with m.If(running):
             with m.If(last_col):
                 m.d.sync += self.col.eq(0)

@@ -17,20 +17,15 @@ __all__ = ["Program", "program_for"]
 @dataclass(frozen=True)
 class Program:
     """Register writes ``(cycle, address, data)``, the cycle ``run`` rises, and the run's
-    length; ``frames`` holds each frame's golden registers and ``timing`` the common timing."""
+    length; ``frames`` holds each frame's golden registers, ``timing`` the common timing, and
+    ``first_frame_cycle`` the cycle at which the raster's counters show pixel (0, 0) of frame
+    0."""
     writes: tuple
     run_cycle: int
     cycles: int
     frames: tuple
     timing: object
-
-    @property
-    def first_frame_cycle(self):
-        """The cycle at which the raster's counters show pixel (0, 0) of frame 0."""
-        return self.run_cycle + 1
-
-    def frame_cycle(self, frame):
-        return self.first_frame_cycle + frame * self.timing.frame_cycles
+    first_frame_cycle: int
 
 
 def program_for(processor, scenes):
@@ -57,12 +52,13 @@ def program_for(processor, scenes):
     first = [(t, addr, value) for t, (addr, value) in enumerate(regmap.writes(frames[0], timing))]
     writes += first
     run_cycle = len(first)
+    first_frame = run_cycle + processor.start_latency
     for n, regs in enumerate(frames[1:]):
-        start = run_cycle + 1 + n * timing.frame_cycles + 1
+        start = first_frame + n * timing.frame_cycles + 1
         batch = regmap.writes(regs, timing)
         if len(batch) >= timing.frame_cycles - 1:
             raise SceneError(f"timing: a frame of {timing.frame_cycles} cycles is too short for "
                              f"the host's {len(batch)} register writes")
         writes += [(start + t, addr, value) for t, (addr, value) in enumerate(batch)]
-    cycles = run_cycle + 1 + len(scenes) * timing.frame_cycles
-    return Program(tuple(writes), run_cycle, cycles, frames, timing)
+    cycles = first_frame + len(scenes) * timing.frame_cycles
+    return Program(tuple(writes), run_cycle, cycles, frames, timing, first_frame)

@@ -14,7 +14,7 @@ def test_counters_sync_and_frame_end():
                                 hsync_start=hs[0], hsync_stop=hs[1], vsync_start=vs[0],
                                 vsync_stop=vs[1]).items():
             ctx.set(getattr(dut, name), value)
-        for t in range(3 + 2 * h_total * v_total + 2):
+        for t in range(3 + dut.start_cycles + 2 * h_total * v_total):
             ctx.set(dut.run, t >= 3)
             got.append((ctx.get(dut.col), ctx.get(dut.row), ctx.get(dut.tag.de),
                         ctx.get(dut.tag.hsync), ctx.get(dut.tag.vsync),
@@ -26,10 +26,11 @@ def test_counters_sync_and_frame_end():
     sim.add_testbench(testbench)
     sim.run()
 
-    # Waiting at (0, 0) with no sync until run; run rising is a frame end.
-    assert got[:3] == [(0, 0, 0, 0, 0, 0, 0)] * 3
-    assert got[3][6] == 1
-    for t, state in enumerate(got[4:]):
+    # Waiting at (0, 0) with no sync until run; then one frame end, then the first frame.
+    start = 3 + dut.start_cycles
+    assert got[:start - 1] == [(0, 0, 0, 0, 0, 0, 0)] * (start - 1)
+    assert got[start - 1] == (0, 0, 0, 0, 0, 0, 1)
+    for t, state in enumerate(got[start:]):
         pos = t % (h_total * v_total)
         row, col = divmod(pos, h_total)
         assert state == (col, row, int(col < width and row < height),
