@@ -74,7 +74,7 @@ class Divider(wiring.Component):
             g_mag.eq(Mux(self.g[-1], -self.g, self.g)),
         ]
         dividend = Signal(unsigned(n_bits))
-        m.d.comb += dividend.eq(f_mag << self._shift)
+        m.d.comb += dividend.eq(f_mag.shift_left(self._shift))
         top = dividend[bits:]
 
         # Stage 0: magnitudes, signs, overflow.
@@ -107,7 +107,7 @@ class Divider(wiring.Component):
             n_nonzero = Signal(name=f"s{i}_nz")
             m.d.sync += [
                 n_rem.eq(Mux(fits, trial - div, trial)),
-                n_low.eq(low << 1),
+                n_low.eq(low.shift_left(1)),
                 n_div.eq(div),
                 n_ok.eq(ok),
                 n_quot.eq(Cat(fits, quot)),

@@ -59,7 +59,8 @@ class DotProduct(wiring.Component):
         addends = []
         for i in range(self._terms):
             p = Signal(signed(width), name=f"p{i}")
-            m.d.sync += p.eq(registered_partial_products(m, self.a[i], self.b[i], f"t{i}"))
+            m.d.sync += p.eq(registered_partial_products(m, self.a[i], self.b[i], f"t{i}",
+                                                         width))
             addends.append(p)
         if hasattr(self, "bias"):
             # The bias meets the products two stages in.
@@ -70,5 +71,5 @@ class DotProduct(wiring.Component):
         # The sum is exact before the shift: log2(addends) more bits.
         total = Signal(signed(width + (len(addends) - 1).bit_length()))
         m.d.comb += total.eq(sum(addends))
-        m.d.sync += self.y.eq(total >> self._shift)
+        m.d.sync += self.y.eq(total.shift_right(self._shift))
         return m

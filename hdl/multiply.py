@@ -1,6 +1,6 @@
 """Wide multiplications split for the FPGA's 18x18 multipliers, with a register after them."""
 
-from amaranth.hdl import Signal
+from amaranth.hdl import Cat, Const, Signal
 
 
 __all__ = ["CHUNK_BITS", "registered_partial_products"]
@@ -24,15 +24,24 @@ def _pieces(value):
     return pieces
 
 
-def registered_partial_products(m, a, b, name):
+def registered_partial_products(m, a, b, name, width):
     """Register every partial product of ``a·b``, each small enough for one hardware
-    multiplier, and return an expression for their exact sum: one cycle of latency, and the
-    wide additions left for the next stage instead of behind the multipliers."""
+    multiplier, and return an expression for their sum modulo 2**``width``: one cycle of
+    latency, and the wide additions left for the next stage instead of behind the multipliers.
+
+    The caller assigns the sum to a signal of ``width`` bits that holds the exact product, so
+    the modular sum is exact; keeping every term ``width`` bits wide, instead of letting the
+    shifts grow it, also keeps the simulators' arithmetic within 64 bits."""
     terms = []
     for i, (pa, sa) in enumerate(_pieces(a)):
         for j, (pb, sb) in enumerate(_pieces(b)):
             product = pa * pb
             partial = Signal(product.shape(), name=f"{name}_pp{i}{j}")
             m.d.sync += partial.eq(product)
-            terms.append(partial << (sa + sb))
+            shift = sa + sb
+            if shift + len(partial) <= width:
+                terms.append(partial.shift_left(shift))
+            elif shift < width:
+                # Only the low bits count modulo 2**width.
+                terms.append(Cat(Const(0, shift), partial[:width - shift]))
     return sum(terms)

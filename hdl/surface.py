@@ -68,7 +68,7 @@ class SurfaceUnit(wiring.Component):
             # (V_y·2**coef_frac) >> g_shift, without the product.
             fm = self._formats
             up = fm.g_frac - fm.vg_frac
-            g = self.vg[1] << up if up >= 0 else self.vg[1] >> -up
+            g = self.vg[1].shift_left(up) if up >= 0 else self.vg[1].shift_right(-up)
             m.submodules.g_delay = g_delay = Delay(shape_of(fm.g), DotProduct.latency)
             m.d.comb += [g_delay.i.eq(g), div.g.eq(g_delay.o)]
         m.d.comb += [

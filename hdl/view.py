@@ -142,4 +142,4 @@ class ViewUnit(wiring.Component):
                                  total.eq(line - regs[f"drow{i}"])]
             with m.Else():
                 m.d.sync += total.eq(total + regs[f"dcol{i}"])
-            m.d.comb += self.vg[i].eq(total >> shift)
+            m.d.comb += self.vg[i].eq(total.shift_right(shift))
