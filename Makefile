@@ -1,6 +1,7 @@
-# make sim    run the main job on the built-in default scene, results in build/sim/
-# make test   run the whole test suite
-# make bench  measure speed, results in docs/benchmarks.md
+# make sim    the main job: the default scene on the Verilator backend; results in build/sim/
+# make test   the whole test suite
+# make bench  speed, results in docs/benchmarks.md
+# make synth  synthesis for every target, form and formats point; results in docs/
 # Each target creates .venv and installs the project into it when missing or stale.
 
 PYTHON ?= python3
@@ -8,22 +9,25 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: sim test bench clean
+.PHONY: sim test bench synth clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,synth]'
 	touch $@
 
 sim: $(STAMP)
-	$(BIN)/cpproc golden --model fixed --out build/sim/frame.npz --png build/sim/frame.png
+	$(BIN)/cpproc sim --backend verilator --out build/sim
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 -q
 
 bench: $(STAMP)
 	$(BIN)/python -m sim.bench --out docs/benchmarks.md
+
+synth: $(STAMP)
+	$(BIN)/python -m sim.sweep --out build/synth --docs docs
 
 clean:
 	rm -rf build

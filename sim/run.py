@@ -25,8 +25,13 @@ def _amaranth(processor, program, **kwargs):
     return run_amaranth(processor, program, **kwargs)
 
 
+def _verilator(processor, program, **kwargs):
+    from .verilator_backend import run_verilator
+    return run_verilator(processor, program, **kwargs)
+
+
 #: Backend name -> function(processor, program, vcd=, vcd_window=) -> (words, seconds).
-BACKENDS = {"amaranth": _amaranth}
+BACKENDS = {"amaranth": _amaranth, "verilator": _verilator}
 DEFAULT_BACKEND = "verilator" if "verilator" in BACKENDS else "amaranth"
 
 

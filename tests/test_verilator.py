@@ -1,0 +1,188 @@
+"""The Verilator backend: Amaranth's output stream cycle for cycle, whole frames against the
+golden model, its build cache, its waveforms, and lint of the processor's Verilog."""
+
+import re
+import subprocess
+
+import numpy as np
+import pytest
+
+from golden.scene import default_scene, parse_scene
+from hdl.processor import Processor
+from sim.amaranth_backend import run_amaranth
+from sim.cli import main
+from sim.compare import compare
+from sim.host import program_for
+from sim.run import simulate
+from sim.stream import unpack, words_per_cycle
+from sim.verilator_backend import run_verilator, verilator_build, verilator_command
+from tests.conftest import small_scene
+
+
+GROUND = dict(kind="horizontal", height_m=0.0)
+RIDGE = dict(kind="plane", normal=[0.0, 1.0, 0.6], d_m=120.0)
+
+# name: the scenes of the program, one frame each
+PROGRAMS = {
+    "level_two_surfaces": [small_scene(pitch_deg=0.0, roll_deg=0.0, yaw_deg=0.0,
+                                       surfaces=[GROUND, RIDGE])],
+    "steep_bank": [small_scene(pitch_deg=-5.0, roll_deg=70.0, yaw_deg=0.0,
+                               surfaces=[RIDGE, GROUND])],
+    "scene_changes_between_frames": [
+        small_scene(pitch_deg=-4.0, roll_deg=-50.0, yaw_deg=10.0, position_m=[0.0, 200.0, 0.0],
+                    surfaces=[RIDGE, GROUND]),
+        small_scene(pitch_deg=10.0, roll_deg=150.0, yaw_deg=0.0, surfaces=[GROUND, RIDGE])],
+}
+
+#: Lint warnings of Amaranth's Verilog that say nothing about the design, and why.
+ACCEPTED_LINT = {
+    "UNUSEDSIGNAL": "Amaranth declares every intermediate signal, and bits of it go unread",
+    "PROCASSINIT": "Amaranth gives each register its init value in its declaration",
+    "DECLFILENAME": "one file holds every module of the hierarchy",
+    "CASEINCOMPLETE": "decoders assign their default before the case, which has no default",
+}
+#: WIDTHTRUNC is accepted only in this form: Amaranth writes ``value == 0`` as ``!value``.
+LOGNOT = re.compile(r"^Logical operator LOGNOT expects 1 bit on the LHS")
+
+
+@pytest.fixture(scope="module")
+def processor():
+    return Processor()
+
+
+@pytest.mark.parametrize("name", sorted(PROGRAMS))
+def test_same_stream_as_amaranth(processor, name):
+    program = program_for(processor, PROGRAMS[name])
+    want, _ = run_amaranth(processor, program)
+    got, _ = run_verilator(processor, program)
+    layout = processor.out.shape()
+    assert got.dtype == np.uint64
+    assert got.shape == want.shape == (program.cycles, words_per_cycle(layout))
+    differ = np.flatnonzero(np.any(got != want, axis=1))
+    assert differ.size == 0, f"first differing cycle {differ[0]} of {differ.size}"
+    # The case draws sky and ground, and both surfaces.
+    fields = unpack(got, layout)
+    hit = fields["hit"] & fields["de"]
+    assert 0 < hit.sum() < fields["de"].sum()
+    assert set(fields["surface"][hit.astype(bool)].tolist()) == {0, 1}
+
+
+def test_default_frame_matches_golden(processor):
+    result = simulate(processor, [default_scene()], backend="verilator")
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert result.report["pixels_checked"] == 640 * 480
+    assert len(result.frames) == 1
+
+
+def test_fly_through_matches_golden(processor, default_doc):
+    scenes = []
+    for i in range(4):
+        default_doc["aircraft"].update(position_m=[60.0 * i, 300.0 - 40.0 * i, -25.0 * i],
+                                       yaw_deg=30.0 + 4.0 * i, pitch_deg=-3.0 - 2.0 * i,
+                                       roll_deg=5.0 + 12.0 * i)
+        scenes.append(parse_scene(default_doc, f"<fly-through frame {i}>"))
+    result = simulate(processor, scenes, backend="verilator")
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert result.report["pixels_checked"] == 4 * 640 * 480
+    assert len(result.frames) == 4
+    for a, b in zip(result.frames, result.frames[1:]):
+        assert not np.array_equal(a.x, b.x, equal_nan=True)
+
+
+def test_build_is_cached(processor):
+    build = verilator_build(processor)
+    stamp = build.executable.stat().st_mtime_ns
+    again = verilator_build(processor)
+    assert not again.built and again.executable == build.executable
+    # The same configuration, converted anew; and a new scene, which only the program carries.
+    twin = verilator_build(Processor())
+    assert not twin.built and twin.executable == build.executable
+    run_verilator(processor, program_for(processor, [small_scene(pitch_deg=-45.0)]))
+    assert build.executable.stat().st_mtime_ns == stamp
+
+
+def _flip(words, cycle, bit):
+    bad = words.copy()
+    bad[cycle, bit // 64] ^= np.uint64(1 << bit % 64)
+    return bad
+
+
+@pytest.mark.parametrize("field", ["lam", "hsync"])
+def test_comparison_catches_one_corrupted_word(processor, field):
+    program = program_for(processor, [small_scene()])
+    words, _ = run_verilator(processor, program)
+    layout = processor.out.shape()
+    fields = unpack(words, layout)
+    assert compare(fields, program, processor.formats, processor.latency).ok
+    if field == "lam":
+        # An active pixel that hits, where lambda is checked.
+        cycle = int(np.flatnonzero(fields["de"] & fields["hit"])[100])
+        bit = layout["lam"].offset
+    else:
+        # The first blanking cycle of the frame, where only the sync signals are checked.
+        start = program.first_frame_cycle + processor.latency
+        cycle = start + int(np.flatnonzero(fields["de"][start:] == 0)[0])
+        bit = layout["tag"].offset + layout["tag"].shape["hsync"].offset
+    wrong = compare(unpack(_flip(words, cycle, bit), layout), program, processor.formats,
+                    processor.latency)
+    assert wrong.mismatches == 1
+    assert (wrong.first[0]["cycle"], wrong.first[0]["field"]) == (cycle, field)
+
+
+def test_vcd_window(processor, tmp_path):
+    program = program_for(processor, [small_scene()])
+    plain, _ = run_verilator(processor, program)
+    first = program.first_frame_cycle + processor.latency
+    last = first + 9
+    vcd = tmp_path / "w.vcd"
+    words, _ = run_verilator(processor, program, vcd=vcd, vcd_window=(first, last))
+    assert np.array_equal(words, plain)
+    text = vcd.read_text()
+    assert "$timescale 1ps $end" in text
+    size = processor.out.shape().size
+    assert re.search(rf"\$var wire +{size} \S+ out \[{size - 1}:0\] \$end", text)
+    # Each cycle: its state, then the rising edge half a period later.
+    period = round(program.timing.period_ns * 1000)
+    times = [int(line[1:]) for line in text.splitlines() if line.startswith("#")]
+    assert times == [t * period + half for t in range(first, last + 1)
+                     for half in (0, period // 2)]
+
+
+def test_fst_waveform(processor, tmp_path):
+    program = program_for(processor, [small_scene()])
+    fst = tmp_path / "w.fst"
+    try:
+        run_verilator(processor, program, vcd=fst, vcd_window=(0, 50))
+    except RuntimeError as error:
+        if "LZ4 headers" not in str(error):
+            raise
+        pytest.skip(str(error))
+    assert fst.read_bytes()[:1] == b"\x00"  # the FST header block
+
+
+def test_waveform_errors(processor):
+    program = program_for(processor, [small_scene()])
+    with pytest.raises(ValueError, match=r"^waveform 'w\.gtkw': must end in \.vcd or \.fst for "
+                                         r"Verilator$"):
+        run_verilator(processor, program, vcd="w.gtkw")
+    with pytest.raises(ValueError, match=re.escape(
+            f"waveform window (20, 10): must have 0 <= first <= last and first below the run's "
+            f"{program.cycles} cycles")):
+        run_verilator(processor, program, vcd="w.vcd", vcd_window=(20, 10))
+
+
+def test_verilog_lints_without_errors(tmp_path, capsys):
+    verilog = tmp_path / "x.v"
+    assert main(["verilog", "--out", str(verilog)]) == 0
+    capsys.readouterr()
+    result = subprocess.run([verilator_command(), "--lint-only", "-Wall", "-Wno-WIDTHEXPAND",
+                             "-Wno-fatal", "--top-module", "cpproc", str(verilog)],
+                            capture_output=True, text=True)
+    log = result.stdout + result.stderr
+    assert result.returncode == 0, log
+    assert "%Error" not in log
+    warnings = re.findall(r"^%Warning-(\w+): [^:]+:\d+:\d+: (.*)$", log, re.MULTILINE)
+    unexpected = [(code, message) for code, message in warnings
+                  if code not in ACCEPTED_LINT
+                  and not (code == "WIDTHTRUNC" and LOGNOT.match(message))]
+    assert not unexpected, unexpected
