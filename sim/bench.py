@@ -49,7 +49,79 @@ def bench_golden():
     ]
 
 
-BENCHMARKS = [("Golden models", bench_golden)]
+def _scene(width, height, mode=None):
+    """The default scene's geometry on another raster: the pitch scaled so the field of view
+    stays the same; a named mode, or a small frame with a little blanking."""
+    import tomllib
+    from golden.scene import DEFAULT_SCENE_TOML, parse_scene
+    doc = tomllib.loads(DEFAULT_SCENE_TOML)
+    doc["screen"].update(width_px=width, height_px=height,
+                         pixel_pitch_m=doc["screen"]["pixel_pitch_m"] * 640 / width)
+    doc["timing"] = dict(mode=mode) if mode else dict(h_total=width + 16, v_total=height + 4,
+                                                      pixel_clock_mhz=25.0)
+    return parse_scene(doc, f"<{width}x{height}>")
+
+
+def bench_backends():
+    """Cycles per second of both backends on the same design."""
+    from hdl.processor import Processor
+    from .amaranth_backend import run_amaranth
+    from .host import program_for
+    from .verilator_backend import run_verilator
+    processor = Processor()
+    small = program_for(processor, [_scene(64, 48)] * 2)
+    full = program_for(processor, [_scene(640, 480, "640x480@60")])
+    amaranth = small.cycles / run_amaranth(processor, small)[1]
+    run_verilator(processor, full)                   # builds, if it is not cached
+    verilator = full.cycles / min(run_verilator(processor, full)[1] for _ in range(5))
+    return [
+        (f"amaranth backend, 2 frames of 64x48 ({small.cycles:,} cycles)",
+         f"{amaranth:,.0f} cycles/s", "", ""),
+        (f"verilator backend, a 640x480 frame ({full.cycles:,} cycles), with the capture",
+         f"{verilator:,.0f} cycles/s", ">= 5,000,000 cycles/s", verdict(verilator, 5e6, False)),
+        ("ratio verilator / amaranth", f"{verilator / amaranth:,.0f}x", "", ""),
+    ]
+
+
+def bench_end_to_end():
+    """``cpproc sim`` without the build: simulation and capture, then the comparison."""
+    import tempfile
+    from hdl.processor import Processor
+    from . import verilator_backend
+    from .run import simulate
+    processor = Processor()
+    rows = []
+    for (width, height, mode), target in (((640, 480, "640x480@60"), 0.2),
+                                          ((1920, 1080, "1920x1080@60"), 1.0)):
+        scene = _scene(width, height, mode)
+        simulate(processor, [scene], backend="verilator")
+        best = min((simulate(processor, [scene], backend="verilator") for _ in range(3)),
+                   key=lambda r: r.report["sim_seconds"] + r.report["compare_seconds"])
+        r = best.report
+        assert r["mismatches"] == 0
+        rows += [
+            (f"{width}x{height}: simulation and capture ({r['cycles']:,} cycles)",
+             f"{r['sim_seconds']:.3f} s", f"< {target:g} s", verdict(r["sim_seconds"], target)),
+            (f"{width}x{height}: comparison with the golden model", f"{r['compare_seconds']:.3f} s",
+             "<= the simulation", verdict(r["compare_seconds"], r["sim_seconds"])),
+        ]
+    # A cold build, in a cache of its own.
+    with tempfile.TemporaryDirectory() as cache:
+        saved = verilator_backend.BUILD_ROOT
+        verilator_backend.BUILD_ROOT = Path(cache)
+        try:
+            start = time.perf_counter()
+            verilator_backend.verilator_build(processor)
+            build = time.perf_counter() - start
+        finally:
+            verilator_backend.BUILD_ROOT = saved
+    rows.append(("Verilator build (Verilog generation, verilate, C++ compile), cold",
+                 f"{build:.1f} s", "", ""))
+    return rows
+
+
+BENCHMARKS = [("Golden models", bench_golden), ("Simulator backends", bench_backends),
+              ("cpproc sim, end to end", bench_end_to_end)]
 
 
 def machine():

@@ -113,8 +113,13 @@ def cmd_sim(args):
     result = simulate(processor, [scene] * args.frames, backend=args.backend,
                       vcd=args.vcd, vcd_window=window)
     write_outputs(result, scene, args.out)
+    written = "frame.npz, frame.png, diff.png, report.json"
+    if args.backend == "verilator":
+        from .verilator_backend import verilog_text
+        (Path(args.out) / "cpproc.v").write_text(verilog_text(processor))
+        written += ", cpproc.v (the Verilog simulated)"
     print(summary(result.report))
-    print(f"wrote {args.out}/frame.npz, frame.png, diff.png, report.json")
+    print(f"wrote {args.out}/{written}")
     return 0 if result.report["mismatches"] == 0 else 1
 
 

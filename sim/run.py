@@ -2,6 +2,7 @@
 write the frame, the difference map and the report."""
 
 import json
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,9 +48,11 @@ def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None):
     """Draw ``scenes`` (one frame each) on ``backend`` and compare with the golden model."""
     program = program_for(processor, scenes)
     words, seconds = BACKENDS[backend](processor, program, vcd=vcd, vcd_window=vcd_window)
+    start = time.perf_counter()
     stream = unpack(words, processor.out.shape())
     comparison = compare(stream, program, processor.formats, processor.latency,
                          progress=Progress(len(scenes), "checking"))
+    compare_seconds = time.perf_counter() - start
     frames = [decode(raw, processor.formats)
               for raw in frames_from_stream(stream, program.timing)]
     timing = program.timing
@@ -68,6 +71,7 @@ def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None):
         "within_budget": timing.period_ns <= BUDGET_NS,
         "sim_seconds": seconds,
         "cycles_per_second": program.cycles / seconds if seconds > 0 else None,
+        "compare_seconds": compare_seconds,
         "first_mismatches": comparison.first,
     }
     return SimResult(report, comparison, frames, stream)
@@ -96,7 +100,8 @@ def summary(report):
         f"latency {r['latency_cycles']} cycles = {r['latency_ns']:.1f} ns; pixel period "
         f"{r['clock_period_ns']:.2f} ns of the {r['budget_ns']:g} ns budget",
         f"{r['cycles']} cycles simulated by {r['backend']} in {r['sim_seconds']:.2f} s "
-        f"({r['cycles_per_second']:,.0f} cycles/s)",
+        f"({r['cycles_per_second']:,.0f} cycles/s); compared with the golden model in "
+        f"{r['compare_seconds']:.2f} s",
     ]
     for m in r["first_mismatches"][:10]:
         lines.append(f"  mismatch at cycle {m['cycle']} (frame {m['frame']}, row {m['row']}, "

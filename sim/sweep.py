@@ -1,0 +1,179 @@
+"""``make synth``: every target, every specialized form and a sweep of the formats, placed and
+routed, written to docs/synthesis.md, docs/widths.md and docs/widths.png.
+
+Run as ``python -m sim.sweep``; two flows run at a time, one per core.
+"""
+
+import argparse
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
+from pathlib import Path
+
+from golden.accuracy import FOOTPRINT_BOUND, measure, random_scenes
+from golden.formats import Formats
+from golden.scene import default_scene
+from hdl.processor import Processor
+
+from .bench import machine
+from .synth import BUDGET_MHZ, TARGETS, synthesize
+
+
+#: Specialized forms of the paper's claim, all on ECP5-85k.
+FORMS = {
+    "canonical": {},
+    "first column per frame": dict(rotation="first_column"),
+    "incremental": dict(rotation="incremental"),
+    "horizontal units (G = V_y)": dict(horizontal=2),
+    "incremental + horizontal units": dict(rotation="incremental", horizontal=2),
+}
+
+def sweep_points():
+    """Points of the formats sweep: the defaults, bits off each fraction, and coarser and finer
+    overall, as Formats keyword arguments by name."""
+    base = asdict(Formats())
+    points = {"default": base}
+    for name, delta in (("coef_frac", -2), ("view_frac", -2), ("vg_frac", -2),
+                        ("pos_frac", -4)):
+        points[f"{name} {base[name] + delta}"] = {**base, name: base[name] + delta}
+    points["finer (24/30/28/30)"] = {**base, "coef_frac": 24, "view_frac": 30, "vg_frac": 28,
+                                     "g_frac": 30}
+    return points
+
+
+def worst_error(formats):
+    scenes = [default_scene()] + list(random_scenes(50))
+    rows = [measure(s, formats) for s in scenes]
+    worst = max(r.max_error for r in rows)
+    ok = worst < FOOTPRINT_BOUND and all(r.missed_in_range == 0 and r.extra_hits == 0
+                                         for r in rows)
+    return worst, ok
+
+
+def _run(job):
+    """One flow, in a process of its own: Amaranth's conversion is not made for threads."""
+    key, target, processor_kwargs, formats_kwargs, out, pixel_clock = job
+    processor = Processor(Formats(**formats_kwargs), **processor_kwargs)
+    directory = out / "-".join(key).replace(" ", "_").replace("/", "_").replace("=", "")
+    print(f"synthesizing {key[1]} ({target}) ...", file=sys.stderr, flush=True)
+    report = synthesize(processor, target, TARGETS[target].default_freq_mhz, directory,
+                        pixel_clock_mhz=pixel_clock)
+    print(f"  {key[1]}: Fmax {report['fmax_mhz']}, {report['seconds']['total']:.0f} s",
+          file=sys.stderr, flush=True)
+    return key, report
+
+
+def _row(report):
+    c = report["cells"]
+    fmax = f"{report['fmax_mhz']:.1f}" if report["fmax_mhz"] else "-"
+    fits = "yes" if report["fits"] else "no: " + ", ".join(
+        f"{o['resource']} {o['used']}/{o['available']}" for o in report["overused"])
+    return c, fmax, fits
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m sim.sweep", description=__doc__)
+    parser.add_argument("--out", default="build/synth", help="build directory")
+    parser.add_argument("--docs", default="docs", help="where the Markdown and plot go")
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    pixel_clock = default_scene().timing.pixel_clock_mhz
+    started = time.time()
+
+    # (kind, name) -> (target, Processor keyword arguments, Formats keyword arguments)
+    jobs = {("target", target): (target, {}, {}) for target in TARGETS}
+    for name, kwargs in FORMS.items():
+        if kwargs:
+            jobs[("form", name)] = ("ecp5-85k", kwargs, {})
+    points = sweep_points()
+    for name, kwargs in points.items():
+        if name != "default":
+            jobs[("width", name)] = ("ecp5-85k", {}, kwargs)
+    with ProcessPoolExecutor(args.jobs) as pool:
+        reports = dict(pool.map(_run, [(key, *job, out, pixel_clock)
+                                       for key, job in jobs.items()]))
+    reports[("form", "canonical")] = reports[("target", "ecp5-85k")]
+    reports[("width", "default")] = reports[("target", "ecp5-85k")]
+
+    docs = Path(args.docs)
+    lines = ["# Synthesis", "", f"Written by `make synth` on {time.strftime('%Y-%m-%d')}, "
+             f"{(time.time() - started) / 60:.0f} minutes on {machine()}. Default formats, "
+             f"K = 2 surface units, every port registered; ECP5 placed out of context. "
+             f"The scene's pixel clock is the default scene's {pixel_clock:g} MHz; the budget "
+             f"is {BUDGET_MHZ:g} MHz (50 ns).", "",
+             "## Targets", "",
+             "| target | fits | LUTs | flip-flops | carry cells | multipliers | block RAM | "
+             "Fmax (MHz) | over pixel clock | over 20 MHz |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for target in TARGETS:
+        r = reports[("target", target)]
+        c, fmax, fits = _row(r)
+        m = r["margins"]
+        lines.append(f"| {target} | {fits} | {c['luts']} | {c['flip_flops']} | {c['carry']} | "
+                     f"{c['multipliers']} | {c['block_ram']} | {fmax} | "
+                     f"{m['pixel_clock']['ratio']:.2f}x | {m['budget']['ratio']:.2f}x |"
+                     if m else
+                     f"| {target} | {fits} | {c['luts']} | {c['flip_flops']} | {c['carry']} | "
+                     f"{c['multipliers']} | {c['block_ram']} | - | - | - |")
+    path = reports[("target", "ecp5-85k")]["critical_path"]
+    if path:
+        lines += ["", f"Critical path on ECP5-85k: {path['delay_ns']:.2f} ns from `{path['from']}` "
+                      f"to `{path['to']}`, through {', '.join(path['units'])}."]
+    lines += ["", "## The paper's claim: canonical against specialized forms (ECP5-85k)", "",
+              "| form | multipliers | LUTs | flip-flops | carry cells | Fmax (MHz) | latency |",
+              "|---|---|---|---|---|---|---|"]
+    for name, kwargs in FORMS.items():
+        r = reports[("form", name)]
+        c, fmax, _ = _row(r)
+        lines.append(f"| {name} | {c['multipliers']} | {c['luts']} | {c['flip_flops']} | "
+                     f"{c['carry']} | {fmax} | {Processor(**kwargs).latency} |")
+    (docs / "synthesis.md").write_text("\n".join(lines) + "\n")
+
+    rows = ["# Widths against accuracy", "",
+            f"Written by `make synth`. Each point is the default formats with the fractions "
+            f"shown changed; error is the worst over the default scene and the 50 random scenes "
+            f"of `cpproc accuracy --random 50`, in pixel footprints (bound "
+            f"{FOOTPRINT_BOUND:g}). Resources and Fmax on ECP5-85k.", "",
+            "| point | coef | view | vg | g | pos | lam | worst error | within bound | "
+            "multipliers | LUTs | flip-flops | Fmax (MHz) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    plot = []
+    for name, kwargs in points.items():
+        formats = Formats(**kwargs)
+        error, ok = worst_error(formats)
+        r = reports[("width", name)]
+        c, fmax, _ = _row(r)
+        rows.append(f"| {name} | {formats.coef_frac} | {formats.view_frac} | {formats.vg_frac} | "
+                    f"{formats.g_frac} | {formats.pos_frac} | {formats.lam_frac} | {error:.4f} | "
+                    f"{'yes' if ok else 'NO'} | {c['multipliers']} | {c['luts']} | "
+                    f"{c['flip_flops']} | {fmax} |")
+        plot.append((name, error, c["luts"] + c["flip_flops"], r["fmax_mhz"] or 0))
+    rows += ["", "![error against size](widths.png)"]
+    (docs / "widths.md").write_text("\n".join(rows) + "\n")
+    _plot(plot, docs / "widths.png")
+    print(f"wrote {docs / 'synthesis.md'}, {docs / 'widths.md'}, {docs / 'widths.png'}")
+    return 0
+
+
+def _plot(points, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=100)
+    for name, error, size, fmax in points:
+        ax.scatter(size, error, color="tab:red" if error >= FOOTPRINT_BOUND else "tab:blue")
+        ax.annotate(f"{name} ({fmax:.0f} MHz)", (size, error), fontsize=7,
+                    xytext=(4, 3), textcoords="offset points")
+    ax.axhline(FOOTPRINT_BOUND, color="gray", linestyle="--", label="bound: 1/8 footprint")
+    ax.set_yscale("log")
+    ax.set_xlabel("LUTs + flip-flops on ECP5-85k")
+    ax.set_ylabel("worst error (pixel footprints)")
+    ax.set_title("cpproc: formats against accuracy")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
