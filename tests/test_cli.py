@@ -119,3 +119,15 @@ def test_verilog_writes_top_module(tmp_path):
 def test_fly_refuses_a_single_frame(capsys):
     assert main(["fly", "--frames", "1", "--out", "x.gif"]) == 2
     assert "--frames 1: a fly-through needs at least 2 frames" in capsys.readouterr().err
+
+
+def test_fly_writes_a_checked_animation(tmp_path, capsys):
+    from PIL import Image
+    scene = tmp_path / "small.toml"
+    scene.write_text(SMALL_SCENE)
+    out = tmp_path / "fly.gif"
+    assert main(["fly", str(scene), "--frames", "3", "--backend", "verilator",
+                 "--out", str(out)]) == 0
+    assert "PASS: 2304 pixels in 3 frame(s)" in capsys.readouterr().out
+    with Image.open(out) as gif:
+        assert gif.n_frames == 3 and gif.size == (32, 24)
