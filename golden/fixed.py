@@ -58,8 +58,17 @@ def frame_registers(scene, formats):
     Raises
     ------
     SceneError
-        If the scene has a surface the fixed-point datapath cannot draw.
+        If the scene has a surface the fixed-point datapath cannot draw, or a pixel pitch too
+        fine for the view-vector format.
     """
+    # The pitch's rounding, stepped across half the screen, must stay below 1/16 of a pixel.
+    steps = max(scene.width_px, scene.height_px)
+    finest = steps * formats.view.lsb * 4
+    if scene.pixel_pitch_m < finest:
+        raise SceneError(f"screen.pixel_pitch_m = {scene.pixel_pitch_m!r}: the view-vector format "
+                         f"{formats.view} rounds it by up to {formats.view.lsb / 2:.3g} m, which "
+                         f"across {steps} pixels must stay below 1/16 of a pixel; the pitch must "
+                         f"be at least {finest:.3g} m")
     for i, surface in enumerate(scene.surfaces):
         if not surface.is_plane:
             raise SceneError(f"surface[{i}].kind = 'sphere': the fixed-point model and the "

@@ -133,11 +133,6 @@ class Formats:
         return self.lam_frac + self.vg_frac - self.pos_frac
 
     @property
-    def divisor_bits(self):
-        """Width of |G|, unsigned: the magnitude of ``g.min_int`` included."""
-        return self.g.width
-
-    @property
     def dividend_bits(self):
         """Width of |F|, unsigned."""
         return self.offset.width

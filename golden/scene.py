@@ -16,11 +16,13 @@ from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M
 
 
 __all__ = ["SceneError", "Timing", "Surface", "Scene", "MODES", "DEFAULT_SCENE_TOML",
-           "BUDGET_NS", "load_scene", "parse_scene", "default_scene", "attitude_matrix"]
+           "BUDGET_NS", "SCREEN_LIMIT_PX", "load_scene", "parse_scene", "default_scene", "attitude_matrix"]
 
 
 #: The paper's real-time budget: one pixel in at most 50 ns.
 BUDGET_NS = 50.0
+#: The largest screen side; the hardware's raster counters bound their totals separately.
+SCREEN_LIMIT_PX = 4096
 
 
 class SceneError(ValueError):
@@ -266,10 +268,12 @@ def parse_scene(document, source="<scene>"):
     eye.done()
 
     screen = _Fields(document["screen"], "screen")
-    width = screen.integer("width_px", "must be a positive integer number of pixels")
-    height = screen.integer("height_px", "must be a positive integer number of pixels")
-    pixel_pitch = screen.number("pixel_pitch_m", "must be a positive finite number of metres",
-                                0.0, None, low_open=True)
+    size = f"must be a positive integer number of pixels, at most {SCREEN_LIMIT_PX}"
+    width = screen.integer("width_px", size, high=SCREEN_LIMIT_PX)
+    height = screen.integer("height_px", size, high=SCREEN_LIMIT_PX)
+    pixel_pitch = screen.number("pixel_pitch_m", f"must be a positive finite number of metres, "
+                                                 f"less than {VIEW_NORM_LIMIT_M:g}",
+                                0.0, VIEW_NORM_LIMIT_M, low_open=True)
     center = screen.vector("center_m", f"must be 3 finite numbers in metres, each within "
                                        f"±{EYE_LIMIT_M:g}", EYE_LIMIT_M)
     screen.done()
@@ -305,11 +309,13 @@ def _parse_timing(fields, width, height):
                              f"v_total and pixel_clock_mhz")
         return Timing(mode=mode, **params)
     h_total = fields.integer("h_total", f"must be an integer greater than screen.width_px = "
-                                        f"{width} (at least one blanking pixel per line), or "
-                                        f"give timing.mode", width + 1)
+                                        f"{width} (at least one blanking pixel per line) and at "
+                                        f"most {2 * SCREEN_LIMIT_PX}, or give timing.mode",
+                             width + 1, 2 * SCREEN_LIMIT_PX)
     v_total = fields.integer("v_total", f"must be an integer greater than screen.height_px = "
-                                        f"{height} (at least one blanking line), or give "
-                                        f"timing.mode", height + 1)
+                                        f"{height} (at least one blanking line) and at most "
+                                        f"{2 * SCREEN_LIMIT_PX}, or give timing.mode",
+                             height + 1, 2 * SCREEN_LIMIT_PX)
     clock = fields.number("pixel_clock_mhz", "must be a finite number of MHz")
     if clock <= 0 or 1000.0 / clock > BUDGET_NS:
         period = f"{1000.0 / clock:.4g} ns" if clock > 0 else "no period"
@@ -336,8 +342,8 @@ def _parse_surface(fields):
         return Surface(kind, (0.0, 1.0, 0.0), height)
     if kind == "plane":
         normal = fields.vector("normal", "must be 3 finite numbers, not all zero")
-        norm = math.sqrt(sum(x * x for x in normal))
-        if norm < 1e-9:
+        norm = math.hypot(*normal)
+        if norm == 0:
             raise SceneError(f"{fields.name('normal')} = {list(normal)!r}: must be 3 finite "
                              f"numbers, not all zero")
         d = fields.number("d_m", limit, -POSITION_LIMIT_M, POSITION_LIMIT_M)

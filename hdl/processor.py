@@ -46,7 +46,7 @@ class Processor(wiring.Component):
     surfaces : int
         K, the number of surface units (default 2).
     counter_bits : int
-        Width of the raster counters (default 12: up to 4096 columns and lines).
+        Width of the raster counters (default 12: totals of up to 4095 columns and lines).
     rotation : str
         The form of V_g = A·V_v, one of ``hdl.view.ROTATIONS`` (default ``"canonical"``).
     horizontal : int

@@ -108,10 +108,11 @@ class RegisterMap:
             raise SceneError(f"surface: the scene has {len(regs.normals)} surfaces, but this "
                              f"processor has {self.surfaces} surface units; build it with "
                              f"--surfaces {len(regs.normals)} or remove surfaces")
-        limit = 1 << self.counter_bits
+        limit = (1 << self.counter_bits) - 1
         if timing.h_total > limit or timing.v_total > limit:
             raise SceneError(f"timing: h_total = {timing.h_total}, v_total = {timing.v_total}; "
-                             f"the raster counters hold at most {limit}")
+                             f"the raster's {self.counter_bits}-bit counters hold totals of at "
+                             f"most {limit}")
         a = regs.a
         u3, v0, w0, pitch = regs.view
         values = {f"a{i}": v for i, v in enumerate(a)}

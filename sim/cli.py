@@ -1,6 +1,7 @@
 """The ``cpproc`` command."""
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -30,11 +31,13 @@ def _output_path(path):
 
 
 def cmd_golden(args):
+    if not args.out.endswith(".npz"):
+        raise CommandError(f"--out {args.out!r}: must name a .npz file")
+    if args.png and not args.png.lower().endswith(".png"):
+        raise CommandError(f"--png {args.png!r}: must name a .png file")
     scene = load_scene(args.scene)
     formats = Formats()
     frame = trace_float(scene) if args.model == "float" else trace_fixed(scene, formats)
-    if not args.out.endswith(".npz"):
-        raise CommandError(f"--out {args.out!r}: must name a .npz file")
     frame.save(_output_path(args.out))
     print(f"wrote {args.out}: {args.model} model, {frame.hit.sum()} of {frame.hit.size} "
           f"pixels hit")
@@ -60,6 +63,8 @@ def format_accuracy(rows):
 
 
 def cmd_accuracy(args):
+    if args.random < 0:
+        raise CommandError(f"--random {args.random}: must be a number of scenes, 0 or more")
     formats = Formats()
     rows = [measure(load_scene(args.scene), formats)]
     if args.random:
@@ -102,29 +107,38 @@ def cmd_sim(args):
     if args.frames < 1:
         raise CommandError(f"--frames {args.frames}: must be at least 1")
     window = None
+    if args.vcd is not None:
+        suffixes = (".vcd", ".fst") if args.backend == "verilator" else (".vcd",)
+        if not args.vcd.endswith(suffixes):
+            raise CommandError(f"--vcd {args.vcd!r}: the {args.backend} backend writes "
+                               f"{' or '.join(suffixes)} files")
     if args.vcd_window:
         try:
             first, last = (int(x) for x in args.vcd_window.split(":"))
         except ValueError:
-            raise CommandError(f"--vcd-window {args.vcd_window!r}: must be FIRST:LAST cycles") \
-                from None
+            first, last = 0, -1
+        if not 0 <= first < last:
+            raise CommandError(f"--vcd-window {args.vcd_window!r}: must be FIRST:LAST cycles "
+                               f"with 0 <= FIRST < LAST")
         window = (first, last)
     processor = hardware_from_arguments(args)
     result = simulate(processor, [scene] * args.frames, backend=args.backend,
                       vcd=args.vcd, vcd_window=window)
-    write_outputs(result, scene, args.out)
-    written = "frame.npz, frame.png, diff.png, report.json"
+    written = write_outputs(result, scene, args.out)
     if args.backend == "verilator":
         from .verilator_backend import verilog_text
         (Path(args.out) / "cpproc.v").write_text(verilog_text(processor))
-        written += ", cpproc.v (the Verilog simulated)"
+        written.append("cpproc.v (the Verilog simulated)")
     print(summary(result.report))
-    print(f"wrote {args.out}/{written}")
+    print(f"wrote {args.out}/: {', '.join(written)}")
     return 0 if result.report["mismatches"] == 0 else 1
 
 
 def cmd_verilog(args):
     from amaranth.back import verilog
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", args.top):
+        raise CommandError(f"--top {args.top!r}: must be a Verilog identifier (letters, digits "
+                           f"and _, not starting with a digit)")
     scene = load_scene(args.scene)
     processor = hardware_from_arguments(args)
     # Refuse a scene this configuration cannot draw, as the simulator would.
@@ -237,6 +251,9 @@ def main(argv=None):
         return args.run(args)
     except (SceneError, CommandError) as e:
         print(f"cpproc {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"cpproc {args.command}: error: {e.filename}: {e.strerror}", file=sys.stderr)
         return 2
 
 

@@ -73,21 +73,17 @@ def compare(got, program, formats, latency, limit=20, progress=None):
     timing = program.timing
     cycles = program.cycles
     de = want["de"].astype(bool)
-    bad = np.zeros(cycles, dtype=bool)
-    diffs = []
+    differs = {}
     for name in SYNC_FIELDS + PIXEL_FIELDS:
         differ = got[name][:cycles] != want[name]
-        if name in PIXEL_FIELDS:
-            differ &= de
-        bad |= differ
-        diffs += [(int(t), name) for t in np.flatnonzero(differ)[:limit]]
-    diffs.sort()
+        differs[name] = differ & de if name in PIXEL_FIELDS else differ
+    bad = np.logical_or.reduce(list(differs.values()))
+    diffs = sorted((int(t), name) for name, differ in differs.items()
+                   for t in np.flatnonzero(differ)[:limit])
     first = [dict(cycle=t, frame=int(frame[t]), row=int(row[t]), col=int(col[t]), field=name,
                   got=int(got[name][t]), expected=int(want[name][t]))
              for t, name in diffs[:limit]]
-    mismatches = sum(int(np.count_nonzero(
-        (got[name][:cycles] != want[name]) & (de if name in PIXEL_FIELDS else True)))
-        for name in SYNC_FIELDS + PIXEL_FIELDS)
+    mismatches = sum(int(np.count_nonzero(differ)) for differ in differs.values())
     maps = []
     for n in range(len(program.frames)):
         m = np.zeros((timing.height, timing.width), dtype=bool)

@@ -2,10 +2,9 @@
 
 import math
 
-import numpy as np
 from PIL import Image
 
-from golden.scene import POSITION_LIMIT_M, SceneError, Scene
+from golden.scene import POSITION_LIMIT_M, Scene, SceneError, attitude_matrix
 
 from .progress import Progress
 from .render import render
@@ -24,11 +23,11 @@ def flight_path(scene, frames, step_m=40.0, climb_m=150.0, bank_deg=30.0, turn_d
         t = i / max(1, frames - 1)
         yaw = scene.yaw_deg + turn_deg * t
         roll = scene.roll_deg + bank_deg * math.sin(math.pi * t)
-        heading = math.radians(yaw)
         if i:
-            # The nose's direction in the ground plane: R_Y(yaw)·(1, 0, 0).
-            x += step_m * math.cos(heading)
-            z -= step_m * math.sin(heading)
+            # Forward along the nose's direction in the ground plane.
+            nose = attitude_matrix(yaw, 0.0, 0.0) @ (1.0, 0.0, 0.0)
+            x += step_m * nose[0]
+            z += step_m * nose[2]
         position = (x, y + climb_m * t, z)
         if max(abs(c) for c in position) > POSITION_LIMIT_M:
             raise SceneError(f"fly: frame {i} would put the aircraft at {position!r}, beyond "

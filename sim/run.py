@@ -33,7 +33,7 @@ def _verilator(processor, program, **kwargs):
 
 #: Backend name -> function(processor, program, vcd=, vcd_window=) -> (words, seconds).
 BACKENDS = {"amaranth": _amaranth, "verilator": _verilator}
-DEFAULT_BACKEND = "verilator" if "verilator" in BACKENDS else "amaranth"
+DEFAULT_BACKEND = "verilator"
 
 
 @dataclass
@@ -68,7 +68,6 @@ def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None):
         "latency_ns": processor.latency * timing.period_ns,
         "clock_period_ns": timing.period_ns,
         "budget_ns": BUDGET_NS,
-        "within_budget": timing.period_ns <= BUDGET_NS,
         "sim_seconds": seconds,
         "cycles_per_second": program.cycles / seconds if seconds > 0 else None,
         "compare_seconds": compare_seconds,
@@ -78,16 +77,22 @@ def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None):
 
 
 def write_outputs(result, scene, out_dir):
-    """DIR/frame.npz, frame.png (the last frame), diff.png and report.json."""
+    """DIR/frame.npz and frame.png (the last frame the hardware completed, if it completed
+    one; stale ones are removed), diff.png and report.json. Returns the names written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in ("frame.npz", "frame.png"):
+        (out_dir / name).unlink(missing_ok=True)
     if result.frames:
         frame = result.frames[-1]
         frame.save(out_dir / "frame.npz")
         save_png(render(frame, scene.eye_position()), out_dir / "frame.png")
+        written += ["frame.npz", "frame.png"]
     mismatch = np.any(result.comparison.mismatch_map, axis=0)
     save_png(render_diff(mismatch), out_dir / "diff.png")
     (out_dir / "report.json").write_text(json.dumps(result.report, indent=2) + "\n")
+    return written + ["diff.png", "report.json"]
 
 
 def summary(report):

@@ -23,8 +23,8 @@ def test_random_scenes_within_bound(scene):
 
 
 def test_coarse_formats_break_the_bound():
-    # The measure can fail: a coarse A and pitch put points many footprints away.
-    a = measure(default_scene(), Formats(coef_frac=12, view_frac=16, vg_frac=16, g_frac=16))
+    # The measure can fail: a coarse A puts points many footprints away.
+    a = measure(default_scene(), Formats(coef_frac=14))
     assert a.max_error > FOOTPRINT_BOUND
 
 

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from golden.fixed import trace_fixed
+from golden.frame import Frame
 from golden.formats import Formats
 from golden.scene import DEFAULT_SCENE_TOML, default_scene
 from sim.cli import main
@@ -15,6 +16,8 @@ def test_golden_writes_arrays(tmp_path):
     png = tmp_path / "f.png"
     assert main(["golden", "--model", "fixed", "--out", str(out), "--png", str(png)]) == 0
     expected = trace_fixed(default_scene(), Formats())
+    loaded = Frame.load(out)
+    assert np.array_equal(loaded.point(), expected.point(), equal_nan=True)
     with np.load(out) as data:
         assert set(data.files) == {"x", "y", "z", "lam", "hit", "surface"}
         for name in ("x", "y", "z", "lam"):

@@ -1,11 +1,15 @@
 """Hand-worked vectors for every rounding, overflow and selection rule of the fixed model."""
 
+import re
+
 import numpy as np
 import pytest
 
 from golden.fixed import divide, dot_normal, intersect, nearest, rotate, view_vectors
-from golden.fixed import FrameRegisters
+from golden.fixed import FrameRegisters, frame_registers
 from golden.formats import Formats
+from golden.scene import SceneError
+from tests.conftest import small_scene
 
 
 F = Formats()
@@ -42,9 +46,12 @@ def test_rotate_truncates_towards_minus_infinity():
 def test_dot_normal():
     one = 1 << F.coef_frac
     vg = np.array([[3, -5, 7], [0, -1, 0]])
-    # n = (0, 1, 0): G = V_y·2**(g_frac - vg_frac); -1 stays exact when the shift goes up.
-    assert dot_normal(F, (0, one, 0), vg).tolist() == [
-        (-5 * one) >> F.g_shift, (-1 * one) >> F.g_shift]
+    # n = (0, 1, 0) with the default formats (G has as many fraction bits as V_g): G = V_y.
+    assert F.g_frac == F.vg_frac
+    assert dot_normal(F, (0, one, 0), vg).tolist() == [-5, -1]
+    # n = (0.5, 0, 0.5): G = (3 + 7)/2 and (0 + 0)/2, and -1/2 LSB floors to -1.
+    half = one // 2
+    assert dot_normal(F, (half, 0, half), np.array([[3, 0, 7], [0, 0, -1]])).tolist() == [5, -1]
 
 
 def _lam(f_metres_raw, g_raw):
@@ -70,16 +77,13 @@ def test_divide_no_hit(f, g):
 
 def test_divide_overflow_boundary():
     limit = 1 << F.lam.width
-    g = 1 << 20
-    # |F|·2**s / G just below 2**width: hit with the largest quotient.
-    f_max = ((limit - 1) * g) >> F.div_shift
-    q, hit = _lam(f_max, g)
-    assert hit and q == (f_max << F.div_shift) // g and q < limit
-    # Choose F so the quotient is exactly 2**width: out of range, no hit, never a wrap.
-    f_over = (limit * g) >> F.div_shift
-    assert (f_over << F.div_shift) // g == limit
-    assert _lam(f_over, g) == (0, False)
-    assert _lam(-f_over, -g) == (0, False)
+    # G = 2**div_shift LSB makes the quotient F itself: the largest that fits is a hit...
+    g = 1 << F.div_shift
+    assert _lam(limit - 1, g) == (limit - 1, True)
+    assert _lam(-(limit - 1), -g) == (limit - 1, True)
+    # ...and one more is out of range: no hit, never a wrap.
+    assert _lam(limit, g) == (0, False)
+    assert _lam(-limit, -g) == (0, False)
 
 
 def test_divide_zero_quotient_is_no_hit():
@@ -103,3 +107,15 @@ def test_intersect_truncates():
     p = intersect(F, eye, lam, vg)
     # lambda = 1: P = r_h + V_g at pos_frac, each floored.
     assert p.tolist() == [[10 + (1 << F.pos_frac), -20 - 1, 30 + (3 >> (F.vg_frac - F.pos_frac))]]
+
+
+def test_refuses_a_pitch_too_fine_for_the_view_format():
+    scene = small_scene()
+    fine = scene.__class__(**{**scene.__dict__, "pixel_pitch_m": 1e-9})
+    finest = 64 * F.view.lsb * 4
+    with pytest.raises(SceneError, match=re.escape(
+            f"screen.pixel_pitch_m = 1e-09: the view-vector format {F.view} rounds it by up to "
+            f"{F.view.lsb / 2:.3g} m, which across 64 pixels must stay below 1/16 of a pixel; "
+            f"the pitch must be at least {finest:.3g} m")):
+        frame_registers(fine, F)
+    frame_registers(scene.__class__(**{**scene.__dict__, "pixel_pitch_m": finest}), F)

@@ -1,7 +1,13 @@
+import re
+
+import pytest
 from amaranth.sim import Simulator
 
+from golden.fixed import frame_registers
 from golden.formats import Formats
+from golden.scene import SceneError, Timing
 from hdl.regs import RegisterFile, RegisterMap
+from tests.conftest import small_scene
 
 
 MAP = RegisterMap(Formats(), ("plane", "plane"), counter_bits=12)
@@ -69,3 +75,14 @@ def test_unknown_write_counter_saturates():
     sim.add_testbench(testbench)
     sim.run()
     assert result == [0xFFFF]
+
+
+def test_timing_beyond_the_counters_is_refused():
+    scene = small_scene()
+    regs = frame_registers(scene, MAP.formats)
+    fits = Timing(64, 48, 4095, 52, 25.0, (64, 65), (48, 49))
+    assert dict(zip(MAP.addresses, (v for _, v in MAP.writes(regs, fits))))["h_total"] == 4095
+    with pytest.raises(SceneError, match=re.escape(
+            "timing: h_total = 4096, v_total = 52; the raster's 12-bit counters hold totals of "
+            "at most 4095")):
+        MAP.writes(regs, Timing(64, 48, 4096, 52, 25.0, (64, 65), (48, 49)))

@@ -104,13 +104,19 @@ BAD = [
     (_set(("eye", "offset_m"), [0.5, 20.0, 0.0]),
      "eye.offset_m = [0.5, 20.0, 0.0]: must be 3 finite numbers in metres, each within ±16"),
     (_set(("screen", "width_px"), 0),
-     "screen.width_px = 0: must be a positive integer number of pixels"),
+     "screen.width_px = 0: must be a positive integer number of pixels, at most 4096"),
     (_set(("screen", "height_px"), 480.0),
-     "screen.height_px = 480.0: must be a positive integer number of pixels"),
+     "screen.height_px = 480.0: must be a positive integer number of pixels, at most 4096"),
     (_set(("screen", "pixel_pitch_m"), 0.0),
-     "screen.pixel_pitch_m = 0.0: must be a positive finite number of metres"),
+     "screen.pixel_pitch_m = 0.0: must be a positive finite number of metres, less than 7.99"),
     (_set(("screen", "pixel_pitch_m"), -0.001),
-     "screen.pixel_pitch_m = -0.001: must be a positive finite number of metres"),
+     "screen.pixel_pitch_m = -0.001: must be a positive finite number of metres, less than 7.99"),
+    (_set(("screen", "pixel_pitch_m"), 1e6),
+     "screen.pixel_pitch_m = 1000000.0: must be a positive finite number of metres, less than "
+     "7.99"),
+    (_set(("screen", "width_px"), 10 ** 12),
+     "screen.width_px = 1000000000000: must be a positive integer number of pixels, at most "
+     "4096"),
     # Corner: sqrt(1 + (319.5·0.02)² + (239.5·0.02)²) = 8.048 m.
     (_set(("screen", "pixel_pitch_m"), 0.02),
      "screen.pixel_pitch_m = 0.02: with this screen and eye the longest view vector is 8.048 m; "
@@ -132,7 +138,7 @@ BAD = [
      "at least 20 MHz"),
     (_set(("timing",), dict(h_total=640, v_total=525, pixel_clock_mhz=25.0)),
      "timing.h_total = 640: must be an integer greater than screen.width_px = 640 (at least one "
-     "blanking pixel per line), or give timing.mode"),
+     "blanking pixel per line) and at most 8192, or give timing.mode"),
     (_set(("timing",), dict(h_total=800, v_total=525, pixel_clock_mhz=25.0,
                             hsync_px=[600, 700])),
      "timing.hsync_px = [600, 700]: must be [start, stop] columns with 640 <= start < stop <= "
@@ -163,6 +169,14 @@ def test_bad_scene_is_refused(default_doc, edit, message):
     edit(default_doc)
     with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
         parse_scene(default_doc)
+
+
+def test_normals_of_any_magnitude_are_normalized(default_doc):
+    for normal, expected in (([1e200, 0.0, 0.0], (1.0, 0.0, 0.0)),
+                             ([0.0, 1e-10, 0.0], (0.0, 1.0, 0.0)),
+                             ([3.0, 0.0, -4.0], (0.6, 0.0, -0.8))):
+        default_doc["surface"] = [dict(kind="plane", normal=normal, d_m=1.0)]
+        assert parse_scene(default_doc).surfaces[0].normal == pytest.approx(expected)
 
 
 def test_load_scene_names_the_file(tmp_path):
