@@ -83,6 +83,15 @@ def bench_backends():
     ]
 
 
+NOTES = """\
+Where the Verilator backend misses 5 million cycles a second: Verilator evaluates the whole
+design on every cycle, about 11,600 flip-flops (docs/synthesis.md) of which the 33-deep V_g delay
+line and the two 28-stage dividers are most, and 72 multiplications split into partial products;
+the 640x480 and 1920x1080 frames still meet their time targets. Timings are the best of several
+runs on a machine whose two cores may be shared.
+"""
+
+
 def bench_end_to_end():
     """``cpproc sim`` without the build: simulation and capture, then the comparison."""
     import tempfile
@@ -149,6 +158,7 @@ def main(argv=None):
                   "|---|---|---|---|"]
         lines += [f"| {' | '.join(row)} |" for row in bench()]
         lines.append("")
+    lines.append(NOTES)
     text = "\n".join(lines)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(text)
