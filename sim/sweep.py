@@ -55,7 +55,9 @@ def _run(job):
     """One flow, in a process of its own: Amaranth's conversion is not made for threads."""
     key, target, processor_kwargs, formats_kwargs, out, pixel_clock = job
     processor = Processor(Formats(**formats_kwargs), **processor_kwargs)
-    directory = out / "-".join(key).replace(" ", "_").replace("/", "_").replace("=", "")
+    # The targets' reports where `cpproc synth` puts them; the others beside them.
+    directory = out / (key[1] if key[0] == "target" else
+                       "-".join(key).replace(" ", "_").replace("/", "_").replace("=", ""))
     print(f"synthesizing {key[1]} ({target}) ...", file=sys.stderr, flush=True)
     report = synthesize(processor, target, TARGETS[target].default_freq_mhz, directory,
                         pixel_clock_mhz=pixel_clock)
