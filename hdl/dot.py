@@ -3,6 +3,7 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from .delay import Delay
+from . import multiply
 from .multiply import registered_partial_products
 
 
@@ -13,9 +14,9 @@ class DotProduct(wiring.Component):
     """A signed dot product of ``terms`` terms, plus an optional exact bias, truncated:
     ``y = (a·b + bias) >> shift``.
 
-    Latency 3, one result per clock: the partial products of each term registered (one
-    hardware multiplier each, ``hdl.multiply``), then each term's exact product, then the sum
-    of the terms shifted. The shift is arithmetic, so the sum is rounded towards minus infinity;
+    Latency 4, one result per clock: the operands registered beside the multipliers, the
+    partial products of each term registered (one hardware multiplier each,
+    ``hdl.multiply``), then each term's exact product, then the sum of the terms shifted. The shift is arithmetic, so the sum is rounded towards minus infinity;
     ``y`` keeps the low bits of the shifted sum, so the caller's ranges must make it fit.
 
     Parameters
@@ -35,7 +36,7 @@ class DotProduct(wiring.Component):
     y : Out(y_shape)
     """
 
-    latency = 3
+    latency = multiply.LATENCY + 2
 
     def __init__(self, terms, a_shape, b_shape, y_shape, shift, bias_shape=None):
         if not isinstance(terms, int) or terms < 1:
@@ -63,8 +64,8 @@ class DotProduct(wiring.Component):
                                                          width))
             addends.append(p)
         if hasattr(self, "bias"):
-            # The bias meets the products two stages in.
-            m.submodules.bias_delay = bias = Delay(self.bias.shape(), 2)
+            # The bias meets the exact products.
+            m.submodules.bias_delay = bias = Delay(self.bias.shape(), multiply.LATENCY + 1)
             m.d.comb += bias.i.eq(self.bias)
             addends.append(bias.o)
             width = max(width, self.bias.shape().width)

@@ -3,6 +3,7 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from .delay import Delay
+from . import multiply
 from .multiply import registered_partial_products
 from .shapes import shape_of
 
@@ -13,9 +14,9 @@ __all__ = ["Intersect"]
 class Intersect(wiring.Component):
     """Eq. 20: P = r_h + lambda·V_g, three multiply-adds, zero where there is no hit.
 
-    Latency 3: the partial products of lambda·V_g registered (``hdl.multiply``), then the
-    exact products, then truncated (>> p_shift), added to r_h and registered, as
-    ``golden.fixed.intersect``.
+    Latency 4: the operands and then the partial products of lambda·V_g registered
+    (``hdl.multiply``), then the exact products, then truncated (>> p_shift), added to r_h and
+    registered, as ``golden.fixed.intersect``.
 
     Members
     -------
@@ -27,7 +28,7 @@ class Intersect(wiring.Component):
     p : Out(ArrayLayout(Formats.point, 3))
     """
 
-    latency = 3
+    latency = multiply.LATENCY + 2
 
     def __init__(self, formats):
         self._formats = formats
@@ -42,7 +43,7 @@ class Intersect(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         fm = self._formats
-        m.submodules.hit_delay = hit = Delay(1, 2)
+        m.submodules.hit_delay = hit = Delay(1, multiply.LATENCY + 1)
         m.d.comb += hit.i.eq(self.hit)
         for i in range(3):
             # lambda is unsigned: one more bit makes it a signed operand.

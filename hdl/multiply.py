@@ -3,7 +3,7 @@
 from amaranth.hdl import Cat, Const, Signal
 
 
-__all__ = ["CHUNK_BITS", "registered_partial_products"]
+__all__ = ["CHUNK_BITS", "LATENCY", "registered_partial_products"]
 
 #: The low pieces of an operand are unsigned and this wide, so that with the sign bit of an
 #: 18-bit signed multiplier they fit one MULT18X18D or SB_MAC16.
@@ -24,17 +24,24 @@ def _pieces(value):
     return pieces
 
 
+#: Cycles from the operands to the registered partial products.
+LATENCY = 2
+
+
 def registered_partial_products(m, a, b, name, width):
-    """Register every partial product of ``a·b``, each small enough for one hardware
-    multiplier, and return an expression for their sum modulo 2**``width``: one cycle of
-    latency, and the wide additions left for the next stage instead of behind the multipliers.
+    """Register the operands beside the multipliers, then every partial product of ``a·b``,
+    each small enough for one hardware multiplier, and return an expression for their sum
+    modulo 2**``width``: ``LATENCY`` cycles, with no wide fan-out or long route in front of
+    the multipliers and the wide additions left for the next stage instead of behind them.
 
     The caller assigns the sum to a signal of ``width`` bits that holds the exact product, so
     the modular sum is exact; keeping every term ``width`` bits wide, instead of letting the
     shifts grow it, also keeps the simulators' arithmetic within 64 bits."""
+    a_near, b_near = Signal.like(a, name=f"{name}_a"), Signal.like(b, name=f"{name}_b")
+    m.d.sync += [a_near.eq(a), b_near.eq(b)]
     terms = []
-    for i, (pa, sa) in enumerate(_pieces(a)):
-        for j, (pb, sb) in enumerate(_pieces(b)):
+    for i, (pa, sa) in enumerate(_pieces(a_near)):
+        for j, (pb, sb) in enumerate(_pieces(b_near)):
             product = pa * pb
             partial = Signal(product.shape(), name=f"{name}_pp{i}{j}")
             m.d.sync += partial.eq(product)
