@@ -85,7 +85,7 @@ def bench_backends():
 
 NOTES = """\
 Where the Verilator backend misses 5 million cycles a second: Verilator evaluates the whole
-design on every cycle, about 11,600 flip-flops (docs/synthesis.md) of which the 33-deep V_g delay
+design on every cycle, about 12,300 flip-flops (docs/synthesis.md) of which the 34-deep V_g delay
 line and the two 28-stage dividers are most, and 72 multiplications split into partial products;
 the 640x480 and 1920x1080 frames still meet their time targets. Timings are the best of several
 runs on a machine whose two cores may be shared.
