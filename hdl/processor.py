@@ -110,14 +110,6 @@ class Processor(wiring.Component):
     def start_latency(self):
         return Raster.start_cycles
 
-    @property
-    def rotation(self):
-        return self._map.rotation
-
-    @property
-    def surface_kinds(self):
-        return self._map.surface_kinds
-
     def stages(self):
         """(unit name, first stage, latency) in pipeline order, stages counted from the
         raster's counters."""
