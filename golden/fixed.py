@@ -7,25 +7,42 @@ bits:
 
 1. V_v = (U_3, V_0 - r·pitch, W_0 + c·pitch), exact sums.
 2. V_g = (A·V_v) >> vg_shift, the exact sum of products truncated (towards minus infinity).
-3. G_k = (n_k·V_g) >> g_shift, likewise.
-4. lambda_k = floor(|F_k|·2**div_shift / |G_k|), a hit only if G_k != 0, F_k and G_k have the same
-   sign (lambda > 0), and 0 < lambda_k < 2**lam.width (no overflow, no zero); never a wrap.
-5. the nearest hit: the smallest lambda_k, the lowest k on a tie (eq. 3).
+3. Per surface unit, lambda_k as a quotient q_k with three flags: the ray *meets* the surface in
+   front of the eye, the quotient *overflows* (lambda >= 2**lam_int), and the hit is *certain*.
+   - A plane: G = (n·V_g) >> g_shift; it meets when F and G are non-zero and of the same sign;
+     q = floor(|F|·2**div_shift / |G|); always certain.
+   - A sphere: s = (w·V_g) >> s_shift with w = -u, the local vertical at the eye pointing down;
+     disc = s^2 - (k·((V_g·V_g) >> v2_shift)) >> kv2_shift; it meets when s > 0 and disc >= 0;
+     G = s + isqrt(disc), q = floor(F·2**sphere_div_shift / G); certain when
+     disc >= (s << e_shift) + d0 (``golden.bound``).
+4. The nearest: the smallest q among the units that meet, an overflow counting as larger than
+   every quotient, the lowest k on a tie (eq. 3).
+5. The pixel is a *hit* if the nearest neither overflows nor is uncertain and q >= lam_min
+   (``golden.bound``); it is *out of range* (``oor``) if some surface is met but the nearest is
+   not a hit; otherwise it is sky.
 6. P = r_h + (lambda·V_g) >> p_shift, in range by construction of the formats.
 
-On a miss the hardware drives lambda, P and the surface index to zero.
+On sky and out of range the hardware drives lambda and P to zero; the surface index is the
+nearest's on a hit and out of range, zero on sky.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from .bound import frame_bounds
 from .frame import Frame
 from .scene import SceneError
 
 
 __all__ = ["FrameRegisters", "frame_registers", "view_vectors", "rotate", "dot_normal",
-           "divide", "divide_int", "nearest", "intersect", "trace_fixed_raw", "decode", "trace_fixed"]
+           "divide", "divide_int", "isqrt", "plane_unit", "sphere_unit", "nearest", "intersect",
+           "trace_fixed_raw", "decode", "trace_fixed", "PIXEL_FIELDS"]
+
+
+#: The integer fields of every pixel, as the hardware outputs them.
+PIXEL_FIELDS = ("hit", "oor", "surface", "lam", "x", "y", "z")
 
 
 @dataclass(frozen=True)
@@ -40,16 +57,29 @@ class FrameRegisters:
         r_h = r0 + A·h, ``Formats.pos``.
     view : tuple of 4 int
         (U_3, V_0, W_0, pitch), ``Formats.view``.
+    kinds : tuple of str
+        ``"plane"`` or ``"sphere"`` per surface.
     normals : tuple of tuples of 3 int
-        n_k per surface, ``Formats.coef``.
+        Per plane n_k, ``Formats.coef``; per sphere w = -u, ``Formats.u``.
     offsets : tuple of int
-        F_k = d_k - n_k·r_h per surface, ``Formats.offset``.
+        Per plane F_k = d_k - n_k·r_h; per sphere F = a(2R + a)/rho; ``Formats.offset``.
+    ks : tuple of int
+        Per sphere k = a(2R + a)/rho^2, ``Formats.k``; 0 for a plane.
+    d0s : tuple of int
+        Per sphere the constant part of the discriminant's error bound, ``Formats.disc``; 0
+        for a plane.
+    lam_min : int
+        The smallest lambda whose point keeps the accuracy rule, ``Formats.lam``, at least 1.
     """
     a: tuple
     eye: tuple
     view: tuple
+    kinds: tuple
     normals: tuple
     offsets: tuple
+    ks: tuple
+    d0s: tuple
+    lam_min: int
 
 
 def frame_registers(scene, formats):
@@ -58,8 +88,7 @@ def frame_registers(scene, formats):
     Raises
     ------
     SceneError
-        If the scene has a surface the fixed-point datapath cannot draw, or a pixel pitch too
-        fine for the view-vector format.
+        If the pixel pitch is too fine for the view-vector format.
     """
     # The pitch's rounding, stepped across half the screen, must stay below 1/16 of a pixel.
     steps = max(scene.width_px, scene.height_px)
@@ -69,20 +98,30 @@ def frame_registers(scene, formats):
                          f"{formats.view} rounds it by up to {formats.view.lsb / 2:.3g} m, which "
                          f"across {steps} pixels must stay below 1/16 of a pixel; the pitch must "
                          f"be at least {finest:.3g} m")
-    for i, surface in enumerate(scene.surfaces):
-        if not surface.is_plane:
-            raise SceneError(f"surface[{i}].kind = 'sphere': the fixed-point model and the "
-                             f"hardware have no sphere unit; use 'horizontal' or 'plane' "
-                             f"surfaces, or the float reference (--model float)")
     eye = scene.eye_position()
+    bounds = frame_bounds(scene, formats)
+    kinds, normals, offsets, ks, d0s = [], [], [], [], []
+    for surface, bound in zip(scene.surfaces, bounds.surfaces):
+        if surface.is_plane:
+            kinds.append("plane")
+            normals.append(tuple(int(x) for x in formats.coef.quantize(surface.normal)))
+            offsets.append(formats.offset.quantize(surface.d_m - float(np.dot(surface.normal, eye))))
+            ks.append(0)
+            d0s.append(0)
+        else:
+            g = surface.sphere_geometry(eye)
+            kinds.append("sphere")
+            normals.append(tuple(int(x) for x in formats.u.quantize(-g.u)))
+            offsets.append(formats.offset.quantize(g.f))
+            ks.append(formats.k.quantize(g.k))
+            d0s.append(math.ceil(bound.d0 / formats.disc.lsb))
     return FrameRegisters(
         a=tuple(int(x) for x in formats.coef.quantize(scene.attitude()).ravel()),
         eye=tuple(int(x) for x in formats.pos.quantize(eye)),
         view=tuple(int(x) for x in formats.view.quantize(scene.view_constants())),
-        normals=tuple(tuple(int(x) for x in formats.coef.quantize(s.normal))
-                      for s in scene.surfaces),
-        offsets=tuple(formats.offset.quantize(s.d_m - float(np.dot(s.normal, eye)))
-                      for s in scene.surfaces))
+        kinds=tuple(kinds), normals=tuple(normals), offsets=tuple(offsets), ks=tuple(ks),
+        d0s=tuple(d0s),
+        lam_min=min(max(1, math.ceil(bounds.lam_min / formats.lam.lsb)), formats.lam.max_int))
 
 
 def view_vectors(regs, rows, cols):
@@ -110,33 +149,63 @@ def dot_normal(formats, normal, vg):
 
 
 def divide(formats, f, g):
-    """lambda = F/G (eq. 15) as the divider computes it: (quotient, hit), quotient 0 on a miss."""
+    """lambda = F/G (eq. 15) as a plane unit's divider computes it: (q, meets, overflow)."""
     return divide_int(f, g, formats.lam.width, formats.div_shift)
 
 
 def divide_int(f, g, q_bits, shift):
-    """floor(|f|·2**shift / |g|) where it is a hit: g != 0, f and g of the same sign, and
-    0 < quotient < 2**q_bits. Returns (quotient, hit), quotient 0 on a miss."""
+    """floor(|f|·2**shift / |g|) as the divider computes it. Returns (q, meets, overflow):
+    ``meets`` when f and g are non-zero and of the same sign (lambda > 0), ``overflow`` when
+    it meets and the quotient is 2**q_bits or more; q is 0 unless it meets without overflow."""
     f = np.asarray(f, dtype=np.int64)
     g = np.asarray(g, dtype=np.int64)
-    positive = ((f > 0) & (g > 0)) | ((f < 0) & (g < 0))
+    meets = ((f > 0) & (g > 0)) | ((f < 0) & (g < 0))
     q = (np.abs(f) << shift) // np.where(g == 0, 1, np.abs(g))
-    hit = positive & (q > 0) & (q < (1 << q_bits))
-    return np.where(hit, q, 0), hit
+    overflow = meets & (q >= (1 << q_bits))
+    return np.where(meets & ~overflow, q, 0), meets, overflow
 
 
-def nearest(lams, hits):
-    """Eq. 3 over K surfaces (first axis): (lambda, hit, index), lowest index on a tie."""
-    lams = np.asarray(lams)
-    hits = np.asarray(hits)
-    best_lam, best_hit = lams[0], hits[0]
-    best_index = np.zeros(best_lam.shape, dtype=np.int16)
-    for k in range(1, len(lams)):
-        take = hits[k] & (~best_hit | (lams[k] < best_lam))
-        best_lam = np.where(take, lams[k], best_lam)
+def isqrt(x):
+    """floor(sqrt(x)) of non-negative int64 below 2**62, element-wise, exact."""
+    x = np.asarray(x, dtype=np.int64)
+    r = np.floor(np.sqrt(x.astype(np.float64))).astype(np.int64)
+    # float64's rounding leaves r off by at most one either way.
+    r = np.where(r * r > x, r - 1, r)
+    return np.where((r + 1) * (r + 1) <= x, r + 1, r)
+
+
+def plane_unit(formats, normal, f, vg):
+    """A plane's (q, meets, overflow, certain): G = n·V_g, then the divider."""
+    q, meets, overflow = divide(formats, f, dot_normal(formats, normal, vg))
+    return q, meets, overflow, np.ones_like(meets)
+
+
+def sphere_unit(formats, w, k, f, d0, vg):
+    """A sphere's (q, meets, overflow, certain), lambda = F / (s + sqrt(s^2 - k|V_g|^2))."""
+    vg = np.asarray(vg, dtype=np.int64)
+    s = (vg @ np.asarray(w, dtype=np.int64)) >> formats.s_shift
+    v2 = np.einsum("...i,...i", vg, vg) >> formats.v2_shift
+    disc = s * s - ((k * v2) >> formats.kv2_shift)
+    toward = (s > 0) & (disc >= 0)
+    g = np.where(toward, s + isqrt(np.where(toward, disc, 0)), 0)
+    q, meets, overflow = divide_int(f, g, formats.lam.width, formats.sphere_div_shift)
+    certain = disc >= (s << formats.e_shift) + d0
+    return q, meets, overflow, certain
+
+
+def nearest(qs, meets, overflows):
+    """Eq. 3 over K units (first axis): (index, any met) of the nearest, an overflow counting
+    as larger than every quotient, the lowest index on a tie."""
+    keys = np.where(np.asarray(overflows), 1 << 62, np.asarray(qs))
+    meets = np.asarray(meets)
+    best_key, best_meets = keys[0], meets[0]
+    best_index = np.zeros(best_key.shape, dtype=np.int16)
+    for k in range(1, len(keys)):
+        take = meets[k] & (~best_meets | (keys[k] < best_key))
+        best_key = np.where(take, keys[k], best_key)
         best_index = np.where(take, k, best_index).astype(np.int16)
-        best_hit = best_hit | hits[k]
-    return best_lam, best_hit, best_index
+        best_meets = best_meets | meets[k]
+    return best_index, best_meets
 
 
 def intersect(formats, eye, lam, vg):
@@ -146,26 +215,38 @@ def intersect(formats, eye, lam, vg):
 
 
 def trace_fixed_raw(regs, formats, rows, cols):
-    """Every output field of the pixels rows x cols, as the hardware drives them (integers)."""
+    """Every pixel field of the pixels rows x cols, as the hardware drives them (integers)."""
     vg = rotate(formats, regs.a, view_vectors(regs, rows, cols))
-    lams, hits = zip(*(divide(formats, f, dot_normal(formats, n, vg))
-                       for n, f in zip(regs.normals, regs.offsets)))
-    lam, hit, index = nearest(lams, hits)
+    units = [plane_unit(formats, n, f, vg) if kind == "plane"
+             else sphere_unit(formats, n, k, f, d0, vg)
+             for kind, n, f, k, d0 in zip(regs.kinds, regs.normals, regs.offsets, regs.ks,
+                                          regs.d0s)]
+    qs, meets, overflows, certains = (np.stack(x) for x in zip(*units))
+    index, met = nearest(qs, meets, overflows)
+
+    def pick(values):
+        return np.take_along_axis(values, index[None].astype(np.int64), axis=0)[0]
+
+    lam = pick(qs)
+    hit = met & ~pick(overflows) & pick(certains) & (lam >= regs.lam_min)
+    oor = met & ~hit
+    lam = np.where(hit, lam, 0)
     point = np.where(hit[..., None], intersect(formats, regs.eye, lam, vg), 0)
-    return {"x": point[..., 0], "y": point[..., 1], "z": point[..., 2], "lam": lam,
-            "hit": hit, "surface": np.where(hit, index, 0).astype(np.int16)}
+    return {"hit": hit, "oor": oor, "surface": np.where(met, index, 0).astype(np.int16),
+            "lam": lam, "x": point[..., 0], "y": point[..., 1], "z": point[..., 2]}
 
 
 def decode(raw, formats):
     """The hardware's integer outputs as a :class:`Frame` in metres."""
     hit = np.asarray(raw["hit"], dtype=bool)
+    oor = np.asarray(raw["oor"], dtype=bool)
 
     def metres(values, fmt):
         return np.where(hit, fmt.to_float(values), np.nan)
 
     return Frame(metres(raw["x"], formats.point), metres(raw["y"], formats.point),
                  metres(raw["z"], formats.point), metres(raw["lam"], formats.lam), hit,
-                 np.where(hit, raw["surface"], -1).astype(np.int16))
+                 np.where(hit | oor, raw["surface"], -1).astype(np.int16), oor)
 
 
 def trace_fixed(scene, formats):

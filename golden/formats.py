@@ -6,6 +6,7 @@ sizes. The ranges that make the derived integer widths sufficient are enforced b
 shorter than ``VIEW_NORM_LIMIT_M``.
 """
 
+import math
 from dataclasses import dataclass
 
 from .qformat import SQ, UQ
@@ -41,7 +42,16 @@ class Formats:
         Fraction bits of every position: r_h, F = d - n·r_h, and the point P.
     lam_int, lam_frac : int
         Integer and fraction bits of the unsigned ray parameter lambda; lambda >= 2**lam_int is
-        out of range and reported as no hit.
+        out of range.
+    u_frac : int
+        Fraction bits of the sphere unit's local vertical u, ``SQ(2, u_frac)``.
+    s_frac : int
+        Fraction bits of the sphere unit's s = -(u·V_g), of the square root and of its divisor
+        G = s + sqrt(s^2 - k|V_g|^2); the discriminant has twice as many.
+    k_frac : int
+        Fraction bits of the sphere's k = a(2R + a)/rho^2 < 1, ``UQ(0, k_frac)``.
+    v2_frac : int
+        Fraction bits of |V_g|^2.
 
     Raises
     ------
@@ -53,19 +63,27 @@ class Formats:
     view_frac: int = 27
     vg_frac: int = 22
     g_frac: int = 22
-    pos_frac: int = 12
-    lam_int: int = 16
-    lam_frac: int = 12
+    pos_frac: int = 18
+    lam_int: int = 20
+    lam_frac: int = 17
+    u_frac: int = 30
+    s_frac: int = 26
+    k_frac: int = 32
+    v2_frac: int = 24
 
     def __post_init__(self):
-        for name in ("coef_frac", "view_frac", "vg_frac", "g_frac", "pos_frac", "lam_frac"):
+        for name in ("coef_frac", "view_frac", "vg_frac", "g_frac", "pos_frac", "lam_frac",
+                     "u_frac", "s_frac", "k_frac", "v2_frac"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be a non-negative integer, not {value!r}")
         if not isinstance(self.lam_int, int) or self.lam_int < 1:
             raise ValueError(f"lam_int must be a positive integer, not {self.lam_int!r}")
         for name, shift in (("vg_shift", self.vg_shift), ("g_shift", self.g_shift),
-                            ("div_shift", self.div_shift), ("p_shift", self.p_shift)):
+                            ("div_shift", self.div_shift), ("p_shift", self.p_shift),
+                            ("s_shift", self.s_shift), ("v2_shift", self.v2_shift),
+                            ("kv2_shift", self.kv2_shift),
+                            ("sphere_div_shift", self.sphere_div_shift)):
             if shift < 0:
                 raise ValueError(f"{name} is {shift}: a truncation cannot shift left; "
                                  f"check the fraction sizes of {self!r}")
@@ -114,6 +132,41 @@ class Formats:
         """P = r_h + lambda·V_g: |P| < 2**17 + 2**lam_int·8 m."""
         return SQ(max(self.lam_int + 3, 17) + 2, self.pos_frac)
 
+    @property
+    def u(self):
+        """The sphere's local vertical u, a unit vector."""
+        return SQ(2, self.u_frac)
+
+    @property
+    def s(self):
+        """s = -(u·V_g): |s| <= |u_q|·|V_g| < 8·(1 + 2**-u_frac·sqrt(3)) < 16."""
+        return SQ(5, self.s_frac)
+
+    @property
+    def k(self):
+        """k = a(2R + a)/rho^2 = 1 - R^2/rho^2, in [0, 1)."""
+        return UQ(0, self.k_frac)
+
+    @property
+    def v2(self):
+        """|V_g|^2 < 64."""
+        return UQ(6, self.v2_frac)
+
+    @property
+    def disc(self):
+        """s^2 - k|V_g|^2, and k|V_g|^2 itself: s^2 < 65."""
+        return SQ(8, 2 * self.s_frac)
+
+    @property
+    def root(self):
+        """floor(sqrt(disc)) for disc >= 0: < sqrt(65) < 16."""
+        return UQ(4, self.s_frac)
+
+    @property
+    def sphere_g(self):
+        """The sphere's divisor G = s + root < 32."""
+        return SQ(6, self.s_frac)
+
     # Truncating shifts (arithmetic shift right, i.e. rounding towards minus infinity).
     @property
     def vg_shift(self):
@@ -133,6 +186,39 @@ class Formats:
         return self.lam_frac + self.vg_frac - self.pos_frac
 
     @property
+    def s_shift(self):
+        return self.u_frac + self.vg_frac - self.s_frac
+
+    @property
+    def v2_shift(self):
+        return 2 * self.vg_frac - self.v2_frac
+
+    @property
+    def kv2_shift(self):
+        """k·|V_g|^2 in the discriminant's format."""
+        return self.k_frac + self.v2_frac - 2 * self.s_frac
+
+    @property
+    def sphere_div_shift(self):
+        """The sphere's lambda = floor(|F|·2**sphere_div_shift / G)."""
+        return self.lam_frac + self.s_frac - self.pos_frac
+
+    @property
+    def s_error_lsb(self):
+        """A bound on |s - s_exact| in LSBs of ``Formats.s``, where s_exact = -(u·V_g) with the
+        exact unit vector u: the truncation (under one LSB) plus u's rounding (at most
+        sqrt(3)/2 LSB of ``Formats.u``) times |V_g| < 8."""
+        return 1 + 8 * math.sqrt(3) * 2.0 ** (self.s_frac - self.u_frac - 1)
+
+    @property
+    def e_shift(self):
+        """The sphere unit certifies a hit only where disc >= (s << e_shift) + d0:
+        2**e_shift >= 2·s_error_lsb bounds the part of the discriminant's error that grows with
+        s, |s^2 - s_exact^2| <= 2·|s - s_exact|·s + |s - s_exact|^2, in the discriminant's
+        LSBs (``golden.bound``)."""
+        return math.ceil(math.log2(2 * self.s_error_lsb))
+
+    @property
     def dividend_bits(self):
         """Width of |F|, unsigned."""
         return self.offset.width
@@ -145,4 +231,8 @@ class Formats:
             "|F|·2**div_shift": self.dividend_bits + self.div_shift,
             "lambda·V_g": self.lam.width + self.vg.width,
             "r_h + lambda·V_g": self.point.width,
+            "u·V_g (sum of 3 products)": self.u.width + self.vg.width + 2,
+            "s^2": 2 * self.s.width,
+            "k·|V_g|^2": self.k.width + self.v2.width,
+            "|F|·2**sphere_div_shift": self.dividend_bits + self.sphere_div_shift,
         }

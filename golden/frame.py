@@ -13,7 +13,9 @@ class Frame:
     """Per-pixel results, each of shape (height, width).
 
     ``x``, ``y``, ``z`` are the point P in metres and ``lam`` the ray parameter, NaN on a miss;
-    ``hit`` is a bool; ``surface`` the index into the scene's surfaces, -1 on a miss.
+    ``hit`` is a bool; ``oor`` is "out of range", a ray that meets a surface where the
+    accuracy rule cannot be guaranteed (never set by the float reference); ``surface`` the index
+    into the scene's surfaces, of the nearest surface met on a hit or out of range, -1 on sky.
     """
     x: np.ndarray
     y: np.ndarray
@@ -21,8 +23,13 @@ class Frame:
     lam: np.ndarray
     hit: np.ndarray
     surface: np.ndarray
+    oor: np.ndarray = None
 
-    FIELDS = ("x", "y", "z", "lam", "hit", "surface")
+    FIELDS = ("x", "y", "z", "lam", "hit", "surface", "oor")
+
+    def __post_init__(self):
+        if self.oor is None:
+            self.oor = np.zeros_like(self.hit, dtype=bool)
 
     @property
     def shape(self):
@@ -32,7 +39,7 @@ class Frame:
         return np.stack([self.x, self.y, self.z], axis=-1)
 
     def save(self, path):
-        np.savez_compressed(path, **{name: getattr(self, name) for name in self.FIELDS})
+        np.savez(path, **{name: getattr(self, name) for name in self.FIELDS})
 
     @classmethod
     def load(cls, path):

@@ -15,7 +15,8 @@ import numpy as np
 from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M
 
 
-__all__ = ["SceneError", "Timing", "Surface", "Scene", "MODES", "DEFAULT_SCENE_TOML",
+__all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "Scene", "MODES",
+           "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M",
            "BUDGET_NS", "SCREEN_LIMIT_PX", "load_scene", "parse_scene", "default_scene", "attitude_matrix"]
 
 
@@ -92,6 +93,24 @@ class Timing:
         return self.h_total * self.v_total
 
 
+#: Sphere radii, in metres: from a 1 km hill to well beyond the earth's 6,371 km.
+RADIUS_LIMITS_M = (1000.0, 2.0 ** 26)
+
+
+@dataclass(frozen=True)
+class SphereGeometry:
+    """A sphere seen from the eye: e = r_h - c, rho = |e|, the local vertical u = e/rho, the
+    altitude a = rho - R, k = a(2R + a)/rho^2, F = a(2R + a)/rho, and the horizon distance
+    sqrt(2Ra + a^2). lambda = F / (-(u·V) + sqrt((u·V)^2 - k|V|^2)) is the nearer intersection,
+    where u·V < 0 and (u·V)^2 >= k|V|^2."""
+    u: np.ndarray
+    rho: float
+    altitude: float
+    k: float
+    f: float
+    horizon: float
+
+
 @dataclass(frozen=True)
 class Surface:
     """A displayed surface. Planes (``horizontal`` and ``plane``) are ``r·normal = d_m`` with a unit
@@ -104,6 +123,23 @@ class Surface:
     @property
     def is_plane(self):
         return self.kind != "sphere"
+
+    @property
+    def center(self):
+        """A sphere's centre, (0, -R, 0)."""
+        return np.array([0.0, -self.radius_m, 0.0])
+
+    def sphere_geometry(self, eye):
+        """The :class:`SphereGeometry` of this sphere from ``eye``, free of cancellation:
+        rho^2 - R^2 = x^2 + y^2 + z^2 + 2Ry."""
+        x, y, z = (float(c) for c in eye)
+        r = self.radius_m
+        e = np.array([x, y + r, z])
+        rho = float(np.linalg.norm(e))
+        excess = x * x + y * y + z * z + 2 * r * y          # rho^2 - R^2 = a(2R + a)
+        altitude = excess / (rho + r)
+        return SphereGeometry(e / rho, rho, altitude, excess / (rho * rho), excess / rho,
+                              math.sqrt(max(excess, 0.0)))
 
 
 @dataclass(frozen=True)
@@ -294,6 +330,7 @@ def parse_scene(document, source="<scene>"):
     scene = Scene(position, yaw, pitch, roll, offset, width, height, pixel_pitch, center,
                   timing, surfaces, source)
     _check_view_vectors(scene)
+    _check_eye_above_spheres(scene)
     return scene
 
 
@@ -349,8 +386,9 @@ def _parse_surface(fields):
         d = fields.number("d_m", limit, -POSITION_LIMIT_M, POSITION_LIMIT_M)
         fields.done(["kind", "normal", "d_m"])
         return Surface(kind, tuple(x / norm for x in normal), d)
-    radius = fields.number("radius_m", "must be a finite number of metres, at least 1",
-                           1.0, None)
+    low, high = RADIUS_LIMITS_M
+    radius = fields.number("radius_m", f"must be a finite number of metres in "
+                                       f"[{low:g}, {high:g}]", low, high)
     fields.done(["kind", "radius_m"])
     return Surface(kind, radius_m=radius)
 
@@ -364,6 +402,23 @@ def _check_view_vectors(scene):
         raise SceneError(f"screen.pixel_pitch_m = {p!r}: with this screen and eye the longest "
                          f"view vector is {longest:.4g} m; it must be shorter than "
                          f"{VIEW_NORM_LIMIT_M:g} m for the view-vector format")
+
+
+#: The eye must be at least this high above a sphere, in metres.
+MIN_ALTITUDE_M = 0.5
+
+
+def _check_eye_above_spheres(scene):
+    eye = scene.eye_position()
+    for i, surface in enumerate(scene.surfaces):
+        if surface.is_plane:
+            continue
+        altitude = surface.sphere_geometry(eye).altitude
+        if altitude < MIN_ALTITUDE_M:
+            raise SceneError(f"surface[{i}].radius_m = {surface.radius_m!r}: the eye, at "
+                             f"{[round(float(c), 3) for c in eye]!r} m, is {altitude:.4g} m "
+                             f"above this sphere (centre (0, -R, 0)); it must be at least "
+                             f"{MIN_ALTITUDE_M:g} m above it, not inside or on it")
 
 
 def load_scene(path):

@@ -9,15 +9,16 @@ __all__ = ["Divider"]
 class Divider(wiring.Component):
     """The pipelined divider of eq. 15: lambda = F / G, one quotient per clock.
 
-    A restoring divider, one quotient bit per stage, exactly ``golden.fixed.divide``: for a
-    dividend N = |F|·2**div_shift and divisor D = |G| it gives q = floor(N / D) with
-    ``lam.width`` bits, and ``hit`` only when G != 0, F and G have the same sign, and
-    0 < q < 2**lam.width. Stage 0 takes the magnitudes and checks for overflow: q fits exactly
+    A restoring divider, one quotient bit per stage, exactly ``golden.fixed.divide_int``: for a
+    dividend N = |F|·2**shift and divisor D = |G| it gives q = floor(N / D) with ``q_bits``
+    bits; ``meets`` when F and G are non-zero and of the same sign (lambda > 0), ``overflow``
+    when it meets and q >= 2**q_bits. Stage 0 takes the magnitudes and checks for overflow: q fits exactly
     when the top part of N, N >> lam.width, is below D, which also keeps every later partial
     remainder below D, so each stage needs only a (D + 1)-bit subtractor. Stages 1 .. lam.width
     each shift one more bit of N into the remainder and subtract D where it fits.
 
-    Latency ``1 + lam.width`` cycles; throughput one division per clock. ``q`` is 0 on a miss.
+    Latency ``1 + q_bits`` cycles; throughput one division per clock. ``q`` is 0 unless it
+    meets without overflow.
 
     Parameters
     ----------
@@ -33,7 +34,7 @@ class Divider(wiring.Component):
     f : In(signed(f_bits))
     g : In(signed(g_bits))
     q : Out(q_bits)
-    hit : Out(1)
+    meets, overflow : Out(1)
     """
 
     def __init__(self, f_bits, g_bits, q_bits, shift):
@@ -48,13 +49,17 @@ class Divider(wiring.Component):
             "f": In(signed(f_bits)),
             "g": In(signed(g_bits)),
             "q": Out(q_bits),
-            "hit": Out(1),
+            "meets": Out(1),
+            "overflow": Out(1),
         })
 
     @classmethod
-    def for_formats(cls, formats):
-        """The divider of eq. 15: F in ``Formats.offset``, G in ``Formats.g``, lambda in
-        ``Formats.lam``."""
+    def for_formats(cls, formats, kind="plane"):
+        """The divider of eq. 15: F in ``Formats.offset``, lambda in ``Formats.lam``, and G in
+        ``Formats.g`` for a plane or ``Formats.sphere_g`` for a sphere."""
+        if kind == "sphere":
+            return cls(formats.offset.width, formats.sphere_g.width, formats.lam.width,
+                       formats.sphere_div_shift)
         return cls(formats.offset.width, formats.g.width, formats.lam.width, formats.div_shift)
 
     @property
@@ -82,14 +87,15 @@ class Divider(wiring.Component):
         low = Signal(unsigned(bits), name="s0_low")
         div = Signal(unsigned(d_bits), name="s0_div")
         ok = Signal(name="s0_ok")
+        fits_all = Signal(name="s0_fits")
         m.d.sync += [
             rem.eq(top),
             low.eq(dividend[:bits]),
             div.eq(g_mag),
-            ok.eq((self.g != 0) & (self.f != 0) & (self.f[-1] == self.g[-1]) & (top < g_mag)),
+            ok.eq((self.g != 0) & (self.f != 0) & (self.f[-1] == self.g[-1])),
+            fits_all.eq(top < g_mag),
         ]
         quot = Signal(unsigned(bits), name="s0_q")
-        nonzero = Signal(name="s0_nz")
 
         # Stages 1 .. bits: one quotient bit each, most significant first.
         for i in range(1, bits + 1):
@@ -103,22 +109,21 @@ class Divider(wiring.Component):
             n_low = Signal(unsigned(bits), name=f"s{i}_low")
             n_div = Signal(unsigned(d_bits), name=f"s{i}_div")
             n_ok = Signal(name=f"s{i}_ok")
+            n_fits_all = Signal(name=f"s{i}_fits_all")
             n_quot = Signal(unsigned(bits), name=f"s{i}_q")
-            n_nonzero = Signal(name=f"s{i}_nz")
             m.d.sync += [
                 n_rem.eq(Mux(fits, trial - div, trial)),
                 n_low.eq(low.shift_left(1)),
                 n_div.eq(div),
                 n_ok.eq(ok),
+                n_fits_all.eq(fits_all),
                 n_quot.eq(Cat(fits, quot)),
-                n_nonzero.eq(nonzero | fits),
             ]
-            rem, low, div, ok, quot, nonzero = n_rem, n_low, n_div, n_ok, n_quot, n_nonzero
+            rem, low, div, ok, fits_all, quot = n_rem, n_low, n_div, n_ok, n_fits_all, n_quot
 
-        hit = Signal()
         m.d.comb += [
-            hit.eq(ok & nonzero),
-            self.hit.eq(hit),
-            self.q.eq(Mux(hit, quot, 0)),
+            self.meets.eq(ok),
+            self.overflow.eq(ok & ~fits_all),
+            self.q.eq(Mux(ok & fits_all, quot, 0)),
         ]
         return m

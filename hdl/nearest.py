@@ -1,4 +1,4 @@
-from amaranth.hdl import Module, Mux, Signal, unsigned
+from amaranth.hdl import Cat, Module, Mux, Signal, unsigned
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -7,10 +7,12 @@ __all__ = ["NearestHit"]
 
 
 class NearestHit(wiring.Component):
-    """Eq. 3: the smallest lambda among the surfaces that are hit, and its index.
+    """Eq. 3: the nearest of the surfaces the ray meets, and its index.
 
-    A chain of K - 1 comparators in one stage; a strictly smaller lambda replaces the best so
-    far, so the lowest index wins a tie, as ``golden.fixed.nearest``. Latency 1.
+    A chain of K - 1 comparators in one stage over the keys (overflow, q): an overflowing
+    quotient, lambda beyond its range, counts as larger than every quotient. A strictly smaller
+    key replaces the best so far, so the lowest index wins a tie, as ``golden.fixed.nearest``.
+    Latency 1.
 
     Parameters
     ----------
@@ -22,9 +24,13 @@ class NearestHit(wiring.Component):
     Members
     -------
     q : In(ArrayLayout(q_bits, K))
-    hits : In(K)
+    meets, overflow, certain : In(K)
+        Per unit, as ``hdl.divider.Divider`` and ``hdl.sphere.SphereUnit`` give them.
     best_q : Out(q_bits)
-    best_hit : Out(1)
+    best_meets : Out(1)
+        Some surface is met.
+    best_ok : Out(1)
+        The nearest neither overflows nor is uncertain.
     index : Out(index_bits)
     """
 
@@ -37,9 +43,12 @@ class NearestHit(wiring.Component):
         self._surfaces = surfaces
         super().__init__({
             "q": In(data.ArrayLayout(q_bits, surfaces)),
-            "hits": In(surfaces),
+            "meets": In(surfaces),
+            "overflow": In(surfaces),
+            "certain": In(surfaces),
             "best_q": Out(q_bits),
-            "best_hit": Out(1),
+            "best_meets": Out(1),
+            "best_ok": Out(1),
             "index": Out(self.index_bits(surfaces)),
         })
 
@@ -49,23 +58,27 @@ class NearestHit(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        q, hit = self.q[0], self.hits[0]
+        keys = [Cat(self.q[k], self.overflow[k]) for k in range(self._surfaces)]
+        key, met, ok = keys[0], self.meets[0], ~self.overflow[0] & self.certain[0]
         index = 0
         for k in range(1, self._surfaces):
             take = Signal(name=f"take{k}")
-            n_q = Signal.like(self.best_q, name=f"q{k}")
-            n_hit = Signal(name=f"hit{k}")
+            n_key = Signal(len(key), name=f"key{k}")
+            n_met = Signal(name=f"met{k}")
+            n_ok = Signal(name=f"ok{k}")
             n_index = Signal(unsigned(self.index.shape().width), name=f"index{k}")
             m.d.comb += [
-                take.eq(self.hits[k] & (~hit | (self.q[k] < q))),
-                n_q.eq(Mux(take, self.q[k], q)),
-                n_hit.eq(hit | self.hits[k]),
+                take.eq(self.meets[k] & (~met | (keys[k] < key))),
+                n_key.eq(Mux(take, keys[k], key)),
+                n_met.eq(met | self.meets[k]),
+                n_ok.eq(Mux(take, ~self.overflow[k] & self.certain[k], ok)),
                 n_index.eq(Mux(take, k, index)),
             ]
-            q, hit, index = n_q, n_hit, n_index
+            key, met, ok, index = n_key, n_met, n_ok, n_index
         m.d.sync += [
-            self.best_q.eq(q),
-            self.best_hit.eq(hit),
+            self.best_q.eq(key[:len(self.best_q)]),
+            self.best_meets.eq(met),
+            self.best_ok.eq(ok),
             self.index.eq(index),
         ]
         return m

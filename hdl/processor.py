@@ -1,6 +1,6 @@
 """The special processor: one ray per pixel, one pixel per clock."""
 
-from amaranth.hdl import Module
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -13,6 +13,7 @@ from .nearest import NearestHit
 from .raster import Raster, RasterTag
 from .regs import RegisterFile, RegisterMap
 from .shapes import shape_of
+from .sphere import SphereUnit
 from .surface import SurfaceUnit
 from .view import ROTATIONS, ViewUnit
 
@@ -25,6 +26,7 @@ def output_layout(formats, surfaces):
     return data.StructLayout({
         "tag": RasterTag,
         "hit": 1,
+        "oor": 1,
         "surface": NearestHit.index_bits(surfaces),
         "lam": shape_of(formats.lam),
         "p": data.ArrayLayout(shape_of(formats.point), 3),
@@ -34,6 +36,11 @@ def output_layout(formats, surfaces):
 class Processor(wiring.Component):
     """The top level: raster generator, view-vector unit, rotation, K surface units with their
     dividers, nearest hit, and the eq. 20 unit, fed by the frame registers.
+
+    Each pixel is a hit (``hit``), out of range (``oor``: a surface is met but the accuracy
+    rule cannot be guaranteed, or lambda is beyond its range) or sky (neither); see
+    ``golden.fixed``. Units of different latencies (a sphere unit is longer than a plane unit)
+    are aligned by delaying the shorter ones' results.
 
     Every pixel leaves ``latency`` cycles after the raster reaches it, with its sync signals
     delayed alike; the pipeline never stalls. The register bank swaps at each frame boundary, so
@@ -49,8 +56,10 @@ class Processor(wiring.Component):
         Width of the raster counters (default 12: totals of up to 4095 columns and lines).
     rotation : str
         The form of V_g = A·V_v, one of ``hdl.view.ROTATIONS`` (default ``"canonical"``).
+    spheres : int
+        How many of the K surface units, the first ones, are sphere units (default 0).
     horizontal : int
-        How many of the K surface units, the first ones, are specialized to horizontal planes
+        How many of the units after the spheres are specialized to horizontal planes
         (G = V_y, eq. 13); the others draw any plane (default 0).
 
     Members
@@ -66,7 +75,7 @@ class Processor(wiring.Component):
     """
 
     def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
-                 horizontal=0):
+                 horizontal=0, spheres=0):
         formats = Formats() if formats is None else formats
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surface units must be a positive integer, "
@@ -75,14 +84,19 @@ class Processor(wiring.Component):
             raise ValueError(f"counter_bits must be an integer in [2, 16], not {counter_bits!r}")
         if rotation not in ROTATIONS:
             raise ValueError(f"rotation must be one of {', '.join(ROTATIONS)}, not {rotation!r}")
-        if not isinstance(horizontal, int) or not 0 <= horizontal <= surfaces:
-            raise ValueError(f"horizontal units must be an integer in [0, {surfaces}], "
+        if not isinstance(spheres, int) or not 0 <= spheres <= surfaces:
+            raise ValueError(f"sphere units must be an integer in [0, {surfaces}], "
+                             f"not {spheres!r}")
+        if not isinstance(horizontal, int) or not 0 <= horizontal <= surfaces - spheres:
+            raise ValueError(f"horizontal units must be an integer in [0, {surfaces - spheres}], "
                              f"not {horizontal!r}")
         self._formats = formats
-        kinds = ("horizontal",) * horizontal + ("plane",) * (surfaces - horizontal)
+        kinds = ("sphere",) * spheres + ("horizontal",) * horizontal + \
+            ("plane",) * (surfaces - spheres - horizontal)
         self._map = RegisterMap(formats, kinds, counter_bits, rotation)
         self._view = ViewUnit(self._map)
-        self._surface_units = [SurfaceUnit(formats, kind) for kind in kinds]
+        self._surface_units = [SphereUnit(formats) if kind == "sphere"
+                               else SurfaceUnit(formats, kind) for kind in kinds]
         self._nearest = NearestHit(surfaces, formats.lam.width)
         self._intersect = Intersect(formats)
         super().__init__({
@@ -114,11 +128,17 @@ class Processor(wiring.Component):
         """(unit name, first stage, latency) in pipeline order, stages counted from the
         raster's counters."""
         stages, start = [], 0
-        for name, unit in (("view unit", self._view), ("surface units", self._surface_units[0]),
-                           ("nearest hit", self._nearest), ("eq. 20", self._intersect)):
-            stages.append((name, start, unit.latency))
-            start += unit.latency
+        for name, latency in (("view unit", self._view.latency),
+                              ("surface units", self._units_latency),
+                              ("nearest hit", self._nearest.latency),
+                              ("eq. 20", self._intersect.latency)):
+            stages.append((name, start, latency))
+            start += latency
         return stages
+
+    @property
+    def _units_latency(self):
+        return max(unit.latency for unit in self._surface_units)
 
     def _stage(self, name):
         return next(start for unit, start, _ in self.stages() if unit == name)
@@ -153,17 +173,33 @@ class Processor(wiring.Component):
         ]
 
         m.submodules.nearest = nearest = self._nearest
+        unit_out = data.StructLayout({"q": shape_of(self._formats.lam), "meets": 1,
+                                      "overflow": 1, "certain": 1})
         for k, unit in enumerate(self._surface_units):
             m.submodules[f"surface{k}"] = unit
-            m.d.comb += [
-                unit.vg.eq(view.vg),
-                unit.f.eq(active[f"f{k}"]),
-                nearest.q[k].eq(unit.q),
-                nearest.hits[k].eq(unit.hit),
-            ]
-            if hasattr(unit, "normal"):
+            m.d.comb += [unit.vg.eq(view.vg), unit.f.eq(active[f"f{k}"])]
+            if "normal" in unit.signature.members:
                 for i in range(3):
                     m.d.comb += unit.normal[i].eq(active[f"n{k}_{i}"])
+            if "w" in unit.signature.members:
+                for i in range(3):
+                    m.d.comb += unit.w[i].eq(active[f"w{k}_{i}"])
+                m.d.comb += [unit.k.eq(active[f"k{k}"]), unit.d0.eq(active[f"d0_{k}"])]
+            m.submodules[f"align{k}"] = align = Delay(unit_out,
+                                                      self._units_latency - unit.latency)
+            m.d.comb += [
+                align.i.q.eq(unit.q), align.i.meets.eq(unit.meets),
+                align.i.overflow.eq(unit.overflow), align.i.certain.eq(unit.certain),
+                nearest.q[k].eq(align.o.q),
+                nearest.meets[k].eq(align.o.meets),
+                nearest.overflow[k].eq(align.o.overflow),
+                nearest.certain[k].eq(align.o.certain),
+            ]
+
+        # A hit is met, in range and certain, and no nearer than lambda_min (golden.bound).
+        hit = Signal()
+        m.d.comb += hit.eq(nearest.best_meets & nearest.best_ok &
+                           (nearest.best_q >= active["lam_min"]))
 
         # V_g waits for its lambda; the pixel's index and hit wait for its point.
         m.submodules.vg_delay = vg_delay = Delay(
@@ -173,22 +209,24 @@ class Processor(wiring.Component):
             vg_delay.i.eq(view.vg),
             intersect.vg.eq(vg_delay.o),
             intersect.lam.eq(nearest.best_q),
-            intersect.hit.eq(nearest.best_hit),
+            intersect.hit.eq(hit),
         ]
         for i in range(3):
             m.d.comb += intersect.eye[i].eq(active[f"eye{i}"])
 
-        result = data.StructLayout({"hit": 1, "surface": nearest.index.shape(),
+        result = data.StructLayout({"hit": 1, "oor": 1, "surface": nearest.index.shape(),
                                     "lam": nearest.best_q.shape()})
         m.submodules.result_delay = result_delay = Delay(result, intersect.latency)
         m.submodules.tag_delay = tag_delay = Delay(RasterTag, self.latency)
         m.d.comb += [
-            result_delay.i.hit.eq(nearest.best_hit),
-            result_delay.i.surface.eq(nearest.index),
-            result_delay.i.lam.eq(nearest.best_q),
+            result_delay.i.hit.eq(hit),
+            result_delay.i.oor.eq(nearest.best_meets & ~hit),
+            result_delay.i.surface.eq(Mux(nearest.best_meets, nearest.index, 0)),
+            result_delay.i.lam.eq(Mux(hit, nearest.best_q, 0)),
             tag_delay.i.eq(raster.tag),
             self.out.tag.eq(tag_delay.o),
             self.out.hit.eq(result_delay.o.hit),
+            self.out.oor.eq(result_delay.o.oor),
             self.out.surface.eq(result_delay.o.surface),
             self.out.lam.eq(result_delay.o.lam),
             self.out.p.eq(intersect.p),

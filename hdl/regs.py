@@ -27,8 +27,9 @@ class RegisterMap:
     ----------
     formats : golden.formats.Formats
     surface_kinds : tuple of str
-        One entry per surface unit: ``"plane"`` (G = n·V_g, any plane) or ``"horizontal"``
-        (G = V_y, eq. 13: only planes with n = (0, 1, 0), no multiplier).
+        One entry per surface unit: ``"plane"`` (G = n·V_g, any plane), ``"horizontal"``
+        (G = V_y, eq. 13: only planes with n = (0, 1, 0), no multiplier) or ``"sphere"``
+        (``hdl.sphere.SphereUnit``).
     counter_bits : int
         Width of the raster's column and line counters and of the timing registers.
     rotation : str
@@ -72,7 +73,11 @@ class RegisterMap:
         for k, kind in enumerate(self.surface_kinds):
             if kind == "plane":
                 fields += [(f"n{k}_{i}", coef) for i in range(3)]
+            elif kind == "sphere":
+                fields += [(f"w{k}_{i}", shape_of(fm.u)) for i in range(3)]
+                fields += [(f"k{k}", shape_of(fm.k)), (f"d0_{k}", shape_of(fm.disc))]
             fields += [(f"f{k}", offset)]
+        fields += [("lam_min", shape_of(fm.lam))]
         fields += [(name, unsigned(self.counter_bits)) for name in self.TIMING]
         return fields
 
@@ -104,10 +109,10 @@ class RegisterMap:
             If the scene has more surfaces than the hardware has units, a tilted plane for a
             horizontal unit, or a timing larger than the counters hold.
         """
-        if len(regs.normals) > self.surfaces:
-            raise SceneError(f"surface: the scene has {len(regs.normals)} surfaces, but this "
+        if len(regs.kinds) > self.surfaces:
+            raise SceneError(f"surface: the scene has {len(regs.kinds)} surfaces, but this "
                              f"processor has {self.surfaces} surface units; build it with "
-                             f"--surfaces {len(regs.normals)} or remove surfaces")
+                             f"--surfaces {len(regs.kinds)} or remove surfaces")
         limit = (1 << self.counter_bits) - 1
         if timing.h_total > limit or timing.v_total > limit:
             raise SceneError(f"timing: h_total = {timing.h_total}, v_total = {timing.v_total}; "
@@ -125,13 +130,23 @@ class RegisterMap:
         values.update({f"eye{i}": v for i, v in enumerate(regs.eye)})
         one = 1 << self.formats.coef_frac
         for k, kind in enumerate(self.surface_kinds):
-            normal = regs.normals[k] if k < len(regs.normals) else (0, 0, 0)
-            if kind == "horizontal" and k < len(regs.normals) and tuple(normal) != (0, one, 0):
+            drawn = k < len(regs.kinds)
+            if drawn and (regs.kinds[k] == "sphere") != (kind == "sphere"):
+                raise SceneError(f"surface[{k}]: surface unit {k} of this processor draws "
+                                 f"{'spheres' if kind == 'sphere' else 'planes'}, but the "
+                                 f"scene's surface[{k}] is a {regs.kinds[k]}; list the spheres "
+                                 f"first and build it with as many sphere units")
+            normal = regs.normals[k] if drawn else (0, 0, 0)
+            if kind == "horizontal" and drawn and tuple(normal) != (0, one, 0):
                 raise SceneError(f"surface[{k}]: surface unit {k} of this processor draws only "
                                  f"horizontal planes, normal (0, 1, 0); list the horizontal "
                                  f"surfaces first or build it with fewer horizontal units")
-            values.update({f"n{k}_{i}": v for i, v in enumerate(normal)})
-            values[f"f{k}"] = regs.offsets[k] if k < len(regs.offsets) else 0
+            name = "w" if kind == "sphere" else "n"
+            values.update({f"{name}{k}_{i}": v for i, v in enumerate(normal)})
+            values[f"f{k}"] = regs.offsets[k] if drawn else 0
+            values[f"k{k}"] = regs.ks[k] if drawn else 0
+            values[f"d0_{k}"] = regs.d0s[k] if drawn else 0
+        values["lam_min"] = regs.lam_min
         values.update(width=timing.width, height=timing.height, h_total=timing.h_total,
                       v_total=timing.v_total, hsync_start=timing.hsync[0],
                       hsync_stop=timing.hsync[1], vsync_start=timing.vsync[0],

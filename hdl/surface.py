@@ -33,7 +33,8 @@ class SurfaceUnit(wiring.Component):
     f : In(Formats.offset)
     vg : In(ArrayLayout(Formats.vg, 3))
     q : Out(Formats.lam)
-    hit : Out(1)
+    meets, overflow, certain : Out(1)
+        As ``hdl.divider.Divider``; a plane's hit is always certain.
     """
 
     def __init__(self, formats, kind="plane"):
@@ -51,7 +52,9 @@ class SurfaceUnit(wiring.Component):
             "f": In(shape_of(formats.offset)),
             "vg": In(data.ArrayLayout(shape_of(formats.vg), 3)),
             "q": Out(shape_of(formats.lam)),
-            "hit": Out(1),
+            "meets": Out(1),
+            "overflow": Out(1),
+            "certain": Out(1),
         })
 
     @property
@@ -74,6 +77,8 @@ class SurfaceUnit(wiring.Component):
         m.d.comb += [
             div.f.eq(self.f),
             self.q.eq(div.q),
-            self.hit.eq(div.hit),
+            self.meets.eq(div.meets),
+            self.overflow.eq(div.overflow),
+            self.certain.eq(1),
         ]
         return m

@@ -4,14 +4,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from golden.fixed import trace_fixed_raw
+from golden.fixed import PIXEL_FIELDS, trace_fixed_raw
 
 
 __all__ = ["SYNC_FIELDS", "PIXEL_FIELDS", "expected_stream", "Comparison", "compare",
            "frames_from_stream"]
 
 SYNC_FIELDS = ("de", "hsync", "vsync", "frame_start")
-PIXEL_FIELDS = ("hit", "surface", "lam", "x", "y", "z")
 
 
 def raster_position(program, latency, cycles):

@@ -1,5 +1,5 @@
 """Pictures of a traced frame: the ground as a checkerboard addressed by (X, Z), shaded by
-distance, the sky a colour of its own; and the map of where two frames disagree."""
+distance, the sky a colour of its own, pixels out of range in the haze colour; and the map of where two frames disagree."""
 
 import numpy as np
 from PIL import Image
@@ -30,6 +30,7 @@ def render(frame, eye):
     distance = np.linalg.norm(frame.point()[hit] - np.asarray(eye), axis=-1)
     fog = (1.0 - np.exp(-distance / HAZE_M))[:, None]
     image[hit] = colour * (1 - fog) + HAZE * fog
+    image[frame.oor] = HAZE
     return image.astype(np.uint8)
 
 

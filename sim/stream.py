@@ -33,12 +33,12 @@ def _bits(words, offset, width):
 
 def unpack(words, layout):
     """Fields of the processor's output layout from an (N, words) uint64 array: a dict of int64
-    arrays ``de, hsync, vsync, frame_start, hit, surface, lam, x, y, z``."""
+    arrays ``de, hsync, vsync, frame_start, hit, oor, surface, lam, x, y, z``."""
     fields = {}
     tag = layout["tag"]
     for name in ("de", "hsync", "vsync", "frame_start"):
         fields[name] = _bits(words, tag.offset + tag.shape[name].offset, 1)
-    for name in ("hit", "surface", "lam"):
+    for name in ("hit", "oor", "surface", "lam"):
         fields[name] = _bits(words, layout[name].offset, layout[name].width)
     p = layout["p"]
     width = p.shape.elem_shape.width

@@ -1,0 +1,126 @@
+from amaranth.hdl import Module, Mux, Signal, signed, unsigned
+from amaranth.lib import data, wiring
+from amaranth.lib.wiring import In, Out
+
+from .delay import Delay
+from .divider import Divider
+from .dot import DotProduct
+from . import multiply
+from .multiply import registered_partial_products
+from .shapes import shape_of
+from .sqrt import SquareRoot
+
+
+__all__ = ["SphereUnit"]
+
+
+class SphereUnit(wiring.Component):
+    """The sphere of Example 1 in the unified form lambda = F/G (eq. 15), to the horizon.
+
+    With w = -u, the local vertical at the eye pointing down, and k = a(2R + a)/rho^2 loaded by
+    the host once per frame, per pixel:
+
+    - s = (w·V_g) >> s_shift, the plane unit's dot product, and |V_g|^2 = (V_g·V_g) >> v2_shift
+      beside it;
+    - disc = s^2 - (k·|V_g|^2) >> kv2_shift, both products exact (one DSP per partial product);
+    - G = s + floor(sqrt(disc)) from the pipelined square root, zero unless s > 0 and
+      disc >= 0 (the ray points below the horizon);
+    - lambda = floor(F·2**sphere_div_shift / G), F = a(2R + a)/rho a frame register, from the
+      plane unit's divider.
+
+    ``certain`` is disc >= (s << e_shift) + d0 (``golden.bound``): where it holds, the ray meets
+    the exact sphere and lambda keeps the accuracy rule's bound. Exactly ``golden.fixed.sphere_unit``.
+    Latency: the dot product's, the products' (``hdl.multiply`` plus one), one for disc, the
+    square root's, one for G, and the divider's.
+
+    Parameters
+    ----------
+    formats : golden.formats.Formats
+
+    Members
+    -------
+    w : In(ArrayLayout(Formats.u, 3))
+    k : In(Formats.k)
+    f : In(Formats.offset)
+    d0 : In(Formats.disc)
+    vg : In(ArrayLayout(Formats.vg, 3))
+    q : Out(Formats.lam)
+    meets, overflow, certain : Out(1)
+    """
+
+    def __init__(self, formats):
+        self._formats = fm = formats
+        self._dot = DotProduct(3, shape_of(fm.u), shape_of(fm.vg), shape_of(fm.s), fm.s_shift)
+        self._norm = DotProduct(3, shape_of(fm.vg), shape_of(fm.vg), signed(fm.v2.width + 1),
+                                fm.v2_shift)
+        self._sqrt = SquareRoot(x_bits=fm.disc.width - 1)
+        self._div = Divider.for_formats(fm, "sphere")
+        super().__init__({
+            "w": In(data.ArrayLayout(shape_of(fm.u), 3)),
+            "k": In(shape_of(fm.k)),
+            "f": In(shape_of(fm.offset)),
+            "d0": In(shape_of(fm.disc)),
+            "vg": In(data.ArrayLayout(shape_of(fm.vg), 3)),
+            "q": Out(shape_of(fm.lam)),
+            "meets": Out(1),
+            "overflow": Out(1),
+            "certain": Out(1),
+        })
+
+    _PRODUCTS = multiply.LATENCY + 1
+
+    @property
+    def latency(self):
+        return DotProduct.latency + self._PRODUCTS + 1 + self._sqrt.latency + 1 + \
+            self._div.latency
+
+    def elaborate(self, platform):
+        m = Module()
+        fm = self._formats
+        m.submodules.dot = dot = self._dot
+        m.submodules.norm = norm = self._norm
+        m.d.comb += [dot.a.eq(self.w), dot.b.eq(self.vg), norm.a.eq(self.vg), norm.b.eq(self.vg)]
+
+        # The two exact products, each as its registered partial products and then their sum.
+        s2 = Signal(signed(2 * fm.s.width), name="s2")
+        kv2 = Signal(unsigned(fm.k.width + fm.v2.width), name="kv2")
+        m.d.sync += [
+            s2.eq(registered_partial_products(m, dot.y, dot.y, "s2", len(s2))),
+            kv2.eq(registered_partial_products(m, self.k, norm.y[:fm.v2.width], "kv2",
+                                               len(kv2))),
+        ]
+        m.submodules.s_delay = s_delay = Delay(dot.y.shape(), self._PRODUCTS)
+        m.d.comb += s_delay.i.eq(dot.y)
+
+        disc = Signal(shape_of(fm.disc), name="disc")
+        s = Signal(dot.y.shape(), name="s")
+        m.d.sync += [disc.eq(s2 - kv2.shift_right(fm.kv2_shift)), s.eq(s_delay.o)]
+
+        # The square root of disc where the ray points below the horizon, 0 elsewhere; s and
+        # the flags wait for it.
+        toward = Signal(name="toward")
+        m.d.comb += toward.eq((s > 0) & (disc >= 0))
+        m.submodules.sqrt = sqrt = self._sqrt
+        m.d.comb += sqrt.x.eq(Mux(toward, disc, 0))
+        certain = Signal(name="certain_now")
+        m.d.comb += certain.eq(disc >= s.shift_left(fm.e_shift) + self.d0)
+        flags = data.StructLayout({"s": s.shape(), "toward": 1, "certain": 1})
+        m.submodules.flag_delay = flag_delay = Delay(flags, sqrt.latency)
+        m.d.comb += [flag_delay.i.s.eq(s), flag_delay.i.toward.eq(toward),
+                     flag_delay.i.certain.eq(certain)]
+
+        g = Signal(shape_of(fm.sphere_g), name="g")
+        m.d.sync += g.eq(Mux(flag_delay.o.toward, flag_delay.o.s + sqrt.r, 0))
+        m.submodules.certain_delay = certain_delay = Delay(1, 1 + self._div.latency)
+        m.d.comb += certain_delay.i.eq(flag_delay.o.certain)
+
+        m.submodules.div = div = self._div
+        m.d.comb += [
+            div.f.eq(self.f),
+            div.g.eq(g),
+            self.q.eq(div.q),
+            self.meets.eq(div.meets),
+            self.overflow.eq(div.overflow),
+            self.certain.eq(certain_delay.o),
+        ]
+        return m
