@@ -1,9 +1,11 @@
-"""Accuracy of the fixed-point model against the float reference, in pixel footprints.
+"""Accuracy of the fixed-point model, in the measure a viewer sees, and the scenes it is tried on.
 
-A pixel's footprint is lambda·pitch, the distance one pixel step spans at the hit point. The
-measure compares P of the two models on every pixel both hit, and lists the pixels where they
-disagree on hit or miss within ``RANGE_M`` of the eye, apart from those within one pixel of the
-float reference's horizon.
+The rule (``golden.bound``): every point the fixed model reports as a hit, projected onto the
+surface it names and reprojected through the exact eye, lands within 1/8 pixel of its pixel's
+centre (``golden.screen``), and lies within 1/8 of lambda·pitch of that surface. Where that
+cannot be guaranteed the pixel is "out of range". The older measure, |P_fixed - P_float| in
+footprints lambda·pitch, is kept as a second figure: at grazing incidence it overstates what can
+be seen by 1/sin(grazing angle).
 """
 
 import math
@@ -12,18 +14,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bound import RULE_FOOTPRINT, RULE_PX
 from .fixed import trace_fixed
 from .reference import trace_float
 from .scene import DEFAULT_SCENE_TOML, parse_scene
+from .screen import footprint_errors, screen_errors
 
 
-__all__ = ["RANGE_M", "FOOTPRINT_BOUND", "Accuracy", "measure", "random_scenes"]
+__all__ = ["REACH_HORIZON", "Accuracy", "measure", "random_scenes", "sweep_scenes"]
 
 
-#: Within this distance from the eye every float hit must be a fixed hit.
-RANGE_M = 20000.0
-#: |P_fixed - P_float| must stay below this many footprints on every pixel both models hit.
-FOOTPRINT_BOUND = 1 / 8
+#: On a sphere, every pixel whose ray meets it nearer than this fraction of the horizon
+#: distance must be answered; over a plane, every one nearer than half of lambda's range (the
+#: other half is the margin for the direction error of V_g at grazing incidence).
+REACH_HORIZON = 0.95
 
 
 @dataclass(frozen=True)
@@ -32,16 +36,19 @@ class Accuracy:
     pixels: int
     hits_float: int
     hits_fixed: int
-    max_error: float          # footprints
-    p999_error: float         # footprints
+    out_of_range: int         # fixed pixels out of range
+    lost: int                 # float hits within reach that the fixed model puts out of range
+    missed: int               # float hits the fixed model calls sky, away from the horizon
+    horizon_px: int           # the most that a column's count of sky pixels differs
+    max_px: float             # screen measure: pixels
+    max_surface: float        # distance from the surface, footprints
+    max_footprint: float      # |P_fixed - P_float|, footprints, where both hit
     farthest_hit_m: float     # the farthest fixed-model hit from the eye
-    missed_in_range: int      # float hits within RANGE_M that the fixed model misses
-    extra_hits: int           # fixed hits where the float reference sees nothing
 
     @property
     def ok(self):
-        return self.max_error < FOOTPRINT_BOUND and self.missed_in_range == 0 \
-            and self.extra_hits == 0
+        return self.max_px <= RULE_PX and self.max_surface <= RULE_FOOTPRINT \
+            and self.missed == 0 and self.lost == 0 and self.horizon_px <= 1
 
 
 def _near_horizon(hit):
@@ -55,25 +62,50 @@ def _near_horizon(hit):
     return near
 
 
+def _max(values):
+    return float(np.max(values)) if values.size else 0.0
+
+
 def measure(scene, formats, name=None):
     ref = trace_float(scene)
     fix = trace_fixed(scene, formats)
-    both = ref.hit & fix.hit
-    footprint = ref.lam * scene.pixel_pitch_m
-    error = np.linalg.norm(ref.point() - fix.point(), axis=-1)[both] / footprint[both]
-    distance = np.linalg.norm(fix.point() - scene.eye_position(), axis=-1)
-    ref_distance = np.linalg.norm(ref.point() - scene.eye_position(), axis=-1)
-    in_range = ref.hit & (ref_distance < RANGE_M) & ~_near_horizon(ref.hit)
+    errors = screen_errors(scene, fix)
+    eye = scene.eye_position()
+    reach = ref.hit & (ref.lam < formats.lam.max_value / 2)
+    ref_distance = np.linalg.norm(ref.point() - eye, axis=-1)
+    for k, surface in enumerate(scene.surfaces):
+        if not surface.is_plane:
+            horizon = surface.sphere_geometry(eye).horizon
+            reach &= ~((ref.surface == k) & (ref_distance >= REACH_HORIZON * horizon))
+    distance = np.linalg.norm(fix.point() - eye, axis=-1)
+    sky_fixed = (~fix.hit & ~fix.oor).sum(axis=0)
+    sky_float = (~ref.hit).sum(axis=0)
     return Accuracy(
         name=name or scene.source,
         pixels=ref.hit.size,
         hits_float=int(ref.hit.sum()),
         hits_fixed=int(fix.hit.sum()),
-        max_error=float(error.max()) if error.size else 0.0,
-        p999_error=float(np.percentile(error, 99.9)) if error.size else 0.0,
-        farthest_hit_m=float(distance[fix.hit].max()) if fix.hit.any() else 0.0,
-        missed_in_range=int((in_range & ~fix.hit).sum()),
-        extra_hits=int((fix.hit & ~ref.hit).sum()))
+        out_of_range=int(fix.oor.sum()),
+        lost=int((reach & fix.oor).sum()),
+        missed=int((ref.hit & ~fix.hit & ~fix.oor & ~_near_horizon(ref.hit)).sum()),
+        horizon_px=int(np.abs(sky_fixed - sky_float).max()),
+        max_px=_max(errors.px[fix.hit]),
+        max_surface=_max(errors.surface[fix.hit]),
+        max_footprint=_max(footprint_errors(scene, fix, ref)[fix.hit & ref.hit]),
+        farthest_hit_m=_max(distance[fix.hit]))
+
+
+def _document(position, yaw, pitch, roll, surfaces, width, height, eye=(0.5, 1.2, -0.3),
+              screen=(1.0, 0.0, 0.0), pitch_m=0.000625 * 640 / 320):
+    doc = tomllib.loads(DEFAULT_SCENE_TOML)
+    doc["aircraft"] = dict(position_m=list(position), yaw_deg=yaw, pitch_deg=pitch,
+                           roll_deg=roll)
+    doc["eye"] = dict(offset_m=list(eye))
+    doc["screen"] = dict(width_px=width, height_px=height, pixel_pitch_m=pitch_m,
+                         center_m=[e + s for e, s in zip(eye, screen)])
+    doc["timing"] = dict(h_total=width + 16, v_total=height + 4, pixel_clock_mhz=25.0)
+    doc["surface"] = surfaces
+    return doc
 
 
 def random_scenes(count, seed=2026, width=320, height=240):
@@ -125,3 +157,37 @@ def random_scenes(count, seed=2026, width=320, height=240):
                      for s in surfaces)
         position[1] = ground + altitude - eye_g[1]
         yield parse_scene(doc, f"random[{i}]")
+
+
+#: The earth's radius, in metres.
+EARTH_RADIUS_M = 6371000.0
+
+
+def sweep_scenes(width=160, height=121, seed=8):
+    """The dense sweep of docs/accuracy.md, which the choice of formats never saw: altitudes of
+    1-100 m over a plane and 5-12,000 m over the earth's sphere, each in three attitudes (the
+    middle row of the odd-height screen aimed 1e-9, 1e-6 and 1e-3 rad below the horizon, so
+    that rows above and below it graze the surface at every angle), plus seeded random attitudes
+    at every range. The screen is the default one at half size; the eye is 1.3 m above the
+    aircraft's centre, so the altitudes are the eye's."""
+    rng = np.random.default_rng(seed)
+    eye = (0.0, 0.0, 0.0)
+    pitch_m = 0.000625 * 640 / width
+    cases = [("plane", a) for a in (1.0, 3.0, 10.0, 30.0, 100.0)] + \
+            [("sphere", a) for a in (5.0, 30.0, 300.0, 3000.0, 12000.0)]
+    for kind, altitude in cases:
+        if kind == "plane":
+            surfaces = [dict(kind="horizontal", height_m=0.0)]
+            dip = 0.0
+        else:
+            surfaces = [dict(kind="sphere", radius_m=EARTH_RADIUS_M)]
+            dip = math.acos(EARTH_RADIUS_M / (EARTH_RADIUS_M + altitude))
+        attitudes = [(0.0, -math.degrees(dip + below), 0.0) for below in (1e-9, 1e-6, 1e-3)]
+        attitudes += [(rng.uniform(-180, 180), rng.uniform(-90, 10), rng.uniform(-180, 180))
+                      for _ in range(3)]
+        for j, (yaw, pitch, roll) in enumerate(attitudes):
+            doc = _document((0.0, altitude, 0.0), yaw, pitch, roll, surfaces, width, height,
+                            eye=eye, pitch_m=pitch_m)
+            label = (f"{kind} {altitude:g} m, {('1e-9', '1e-6', '1e-3')[j]} rad below the "
+                     f"horizon" if j < 3 else f"{kind} {altitude:g} m, random attitude {j - 2}")
+            yield parse_scene(doc, label)

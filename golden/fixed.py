@@ -121,7 +121,15 @@ def frame_registers(scene, formats):
         view=tuple(int(x) for x in formats.view.quantize(scene.view_constants())),
         kinds=tuple(kinds), normals=tuple(normals), offsets=tuple(offsets), ks=tuple(ks),
         d0s=tuple(d0s),
-        lam_min=min(max(1, math.ceil(bounds.lam_min / formats.lam.lsb)), formats.lam.max_int))
+        lam_min=_lam_min_register(bounds.lam_min, formats))
+
+
+def _lam_min_register(lam_min, formats):
+    """lambda_min rounded up to the register, at least one LSB (a zero quotient is never a
+    hit); beyond lambda's range every hit is out of range, which the largest value gives."""
+    if lam_min >= formats.lam.max_value:
+        return formats.lam.max_int
+    return max(1, math.ceil(lam_min / formats.lam.lsb))
 
 
 def view_vectors(regs, rows, cols):

@@ -15,10 +15,12 @@ sphere. At the nearer one P*, with outward unit normal m = (P* - c)/R,
 
 With the eye above the tangent point (X_h = Z_h = 0, Y_h > 0) the iterates rise monotonically from
 lambda_0 to lambda*, at the rate g' ~ 2f^2 / (1 + f^2) for a point at a fraction f of the horizon
-distance: fast near the eye, ever slower towards the horizon, where g' -> 1. Off the tangent point
-the normal m tilts: looking towards the tangent point V·m can fall below -2|V_y|, so g' < -1, and
-the iterates oscillate about lambda* instead of converging (bounded for -2 < g' < -1, growing
-without bound for g' < -2); looking away, they converge faster.
+distance: fast near the eye, ever slower towards the horizon, where g' -> 1. In general g' is
+about the signed distance of P* beyond the tangent point along the ray's heading over
+R·tan(depression). Looking away from the tangent point the points are farther beyond it and the
+iteration slower. Looking towards it, points short of it have g' < 0, and once they are short of
+it by more than R·tan(depression), g' < -1: the iterates oscillate about lambda* instead of
+converging, in a bounded cycle for -2 < g' < -1, growing without bound for g' < -2.
 
 The closed form F/G of eq. 15 (:func:`closed_form_lambda`) is the exact answer without iteration.
 """
@@ -57,9 +59,10 @@ def iterate_lambda(radius, eye, view, iterations):
       sqrt(|r_h - c|^2 - R^2), which no visible point of the sphere is: the ray misses the sphere
       and lambda keeps growing, or the iterates oscillate out of range.
 
-    Iterates that are still finite and within the horizon distance are returned as they are: a
-    ray just past the horizon, whose iterates climb slowly, and a bounded oscillation about the
-    sphere (off the tangent point, where -2 < g' < -1) give a finite, wrong lambda.
+    These checks judge the last iterate only, and anything that passes them is returned as it
+    is: a ray just past the horizon, whose iterates climb slowly, and a bounded oscillation about
+    the sphere (off the tangent point, where -2 < g' < -1) give a finite, wrong lambda, and an
+    oscillating ray may be NaN after K steps and finite after K + 1.
     """
     if iterations < 0:
         raise ValueError(f"iterations must be a non-negative integer, not {iterations!r}")

@@ -5,7 +5,8 @@ import re
 import sys
 from pathlib import Path
 
-from golden.accuracy import FOOTPRINT_BOUND, RANGE_M, measure, random_scenes
+from golden.accuracy import REACH_HORIZON, measure, random_scenes, sweep_scenes
+from golden.bound import RULE_FOOTPRINT, RULE_PX
 from golden.fixed import trace_fixed
 from golden.formats import Formats
 from golden.reference import trace_float
@@ -52,13 +53,15 @@ def _distance(metres):
 
 
 def format_accuracy(rows):
-    lines = [f"| scene | max error | 99.9th pct | farthest hit | float hits missed "
-             f"< {RANGE_M / 1000:g} km | extra hits | within 1/8 |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| scene | hits | out of range | lost | sky for ground | horizon (px) | "
+             "screen (px) | surface (lambda·pitch) | vs float (lambda·pitch) | farthest hit | "
+             "rule kept |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for a in rows:
-        lines.append(f"| {a.name} | {a.max_error:.4f} | {a.p999_error:.4f} | "
-                     f"{_distance(a.farthest_hit_m)} | {a.missed_in_range} | "
-                     f"{a.extra_hits} | {'yes' if a.ok else 'NO'} |")
+        lines.append(f"| {a.name} | {a.hits_fixed} | {a.out_of_range} | {a.lost} | {a.missed} | "
+                     f"{a.horizon_px} | {a.max_px:.4f} | {a.max_surface:.4f} | "
+                     f"{a.max_footprint:.3f} | {_distance(a.farthest_hit_m)} | "
+                     f"{'yes' if a.ok else 'NO'} |")
     return "\n".join(lines)
 
 
@@ -69,36 +72,49 @@ def cmd_accuracy(args):
     rows = [measure(load_scene(args.scene), formats)]
     if args.random:
         randoms = [measure(s, formats) for s in random_scenes(args.random, args.seed)]
-        worst = max(randoms, key=lambda a: a.max_error)
+        worst = max(randoms, key=lambda a: a.max_px)
         rows.append(worst.__class__(**{**worst.__dict__, "name": (
             f"{args.random} random scenes (seed {args.seed}), worst: {worst.name}")}))
-        failing = [a for a in randoms if not a.ok]
-        rows.extend(failing)
-    print(f"Error of the fixed-point model against the float reference, in pixel footprints "
-          f"(lambda·pitch); bound {FOOTPRINT_BOUND:g}.")
+        rows.extend(a for a in randoms if not a.ok)
+    if args.sweep:
+        rows.extend(measure(s, formats) for s in sweep_scenes())
+    print(f"The fixed-point model's hits: the worst screen error after projection onto the "
+          f"surface (rule {RULE_PX:g} px), the worst distance from the surface (rule "
+          f"{RULE_FOOTPRINT:g} lambda·pitch), and |P_fixed - P_float| for comparison. 'lost': "
+          f"rays meeting the ground within reach (a plane: half of lambda's range; a sphere: "
+          f"{REACH_HORIZON:g} of the horizon distance) answered out of range. 'horizon': the "
+          f"most any column's sky differs from the exact one.")
     print(format_accuracy(rows))
     return 0 if all(a.ok for a in rows) else 1
 
 
-def hardware_from_arguments(args):
-    """The processor that the command-line options configure."""
+def hardware_from_arguments(args, scene):
+    """The processor that the command-line options configure; the number of surface units and
+    of sphere units, when not given, are the scene's (at least two units)."""
     from hdl.processor import Processor
+    surfaces = args.surfaces if args.surfaces is not None else max(2, len(scene.surfaces))
+    spheres = args.spheres if args.spheres is not None else \
+        sum(not s.is_plane for s in scene.surfaces)
     try:
-        return Processor(Formats(), surfaces=args.surfaces, rotation=args.rotation,
-                         horizontal=args.horizontal)
+        return Processor(Formats(), surfaces=surfaces, rotation=args.rotation,
+                         horizontal=args.horizontal, spheres=spheres)
     except ValueError as e:
         raise CommandError(e) from None
 
 
 def add_hardware_arguments(parser):
     from hdl.view import ROTATIONS
-    parser.add_argument("--surfaces", type=int, default=2, metavar="K",
-                        help="number of surface units in the hardware (default 2)")
+    parser.add_argument("--surfaces", type=int, default=None, metavar="K",
+                        help="number of surface units in the hardware (default: the scene's "
+                             "surfaces, at least 2)")
+    parser.add_argument("--spheres", type=int, default=None, metavar="N",
+                        help="the first N surface units are sphere units (default: the "
+                             "scene's spheres)")
     parser.add_argument("--rotation", choices=ROTATIONS, default="canonical",
                         help="form of V_g = A·V_v (default canonical)")
     parser.add_argument("--horizontal", type=int, default=0, metavar="N",
-                        help="the first N surface units draw only horizontal planes, G = V_y "
-                             "(default 0)")
+                        help="the N surface units after the sphere units draw only "
+                             "horizontal planes, G = V_y (default 0)")
 
 
 def cmd_sim(args):
@@ -121,7 +137,7 @@ def cmd_sim(args):
             raise CommandError(f"--vcd-window {args.vcd_window!r}: must be FIRST:LAST cycles "
                                f"with 0 <= FIRST < LAST")
         window = (first, last)
-    processor = hardware_from_arguments(args)
+    processor = hardware_from_arguments(args, scene)
     result = simulate(processor, [scene] * args.frames, backend=args.backend,
                       vcd=args.vcd, vcd_window=window)
     written = write_outputs(result, scene, args.out)
@@ -140,7 +156,7 @@ def cmd_verilog(args):
         raise CommandError(f"--top {args.top!r}: must be a Verilog identifier (letters, digits "
                            f"and _, not starting with a digit)")
     scene = load_scene(args.scene)
-    processor = hardware_from_arguments(args)
+    processor = hardware_from_arguments(args, scene)
     # Refuse a scene this configuration cannot draw, as the simulator would.
     from .host import program_for
     program_for(processor, [scene])
@@ -157,8 +173,9 @@ def cmd_fly(args):
         raise CommandError(f"--frames {args.frames}: a fly-through needs at least 2 frames")
     if not args.out.lower().endswith(".gif"):
         raise CommandError(f"--out {args.out!r}: must name a .gif file")
-    scenes = flight_path(load_scene(args.scene), args.frames)
-    result = simulate(hardware_from_arguments(args), scenes, backend=args.backend)
+    scene = load_scene(args.scene)
+    scenes = flight_path(scene, args.frames)
+    result = simulate(hardware_from_arguments(args, scene), scenes, backend=args.backend)
     print(summary(result.report))
     write_animation(result.frames, scenes, _output_path(args.out))
     print(f"wrote {args.out}: {len(result.frames)} frames")
@@ -184,13 +201,18 @@ def build_parser():
 
     accuracy = commands.add_parser("accuracy", help="fixed-point error against the float "
                                                     "reference",
-                                   description="Print the error of the fixed-point model "
-                                               "against the float reference, in pixel "
-                                               "footprints.")
+                                   description="Check the fixed-point model's points against "
+                                               "the accuracy rule: within 1/8 px on the screen "
+                                               "and 1/8 lambda·pitch of the surface; exit "
+                                               "status 1 if any scene breaks it.")
     _scene_argument(accuracy)
     accuracy.add_argument("--random", type=int, default=0, metavar="N",
                           help="also measure N seeded random scenes and show the worst")
     accuracy.add_argument("--seed", type=int, default=2026, help="seed of the random scenes")
+    accuracy.add_argument("--sweep", action="store_true",
+                          help="also measure the dense sweep of docs/accuracy.md (altitudes "
+                               "1 m-12 km over a plane and the earth, rays 1e-9 rad off the "
+                               "horizon)")
     accuracy.set_defaults(run=cmd_accuracy)
 
     sim = commands.add_parser("sim", help="simulate the hardware and compare with the golden "

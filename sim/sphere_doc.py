@@ -238,13 +238,14 @@ with altitude (about sqrt(2a/R)), so the screen measure reaches far at 5 m and l
 OFF_TANGENT_NOTES = """\
 ## Off the tangent point
 
-The iteration is tied to the point where the sphere touches the plane XZ. At the crossing the
-rate is g' = 1 + (V·m)/|V_y|, m the sphere's outward normal there: about the horizontal
-distance of P from the tangent point, along the heading, over R·sin(depression), with its sign.
-Looking away from the tangent point the points are farther from it and convergence is slower;
-looking towards it, nearer, and faster, until the points lie beyond the tangent point by more
-than R·sin(depression). Then g' < -1 and the iterates oscillate about the sphere instead of
-converging (bounded for -2 < g' < -1, where they stay finite and wrong; escaping for g' < -2).
+The iteration is tied to the point where the sphere touches the plane XZ. At the crossing its
+rate is g' = (V·P)/(R|V_y|) = 1 + (V·m)/|V_y|, m the sphere's outward normal there: about the
+signed distance of P beyond the tangent point, along the heading, over R·tan(depression). Over
+the tangent point every point lies beyond it, and 0 < g' < 1. Looking away from the tangent point
+the points lie farther beyond it and the iteration is slower. Looking towards it, the points
+short of it have g' < 0 and converge fast while they are near it; once they are short of it by
+more than R·tan(depression), g' < -1 and the iterates oscillate about the sphere instead of
+converging, in a bounded cycle for -2 < g' < -1 (finite and wrong), escaping for g' < -2.
 Far enough out the eye is below the plane XZ (Y_h < 0), lambda_0 is behind the eye, and the
 pixels near the horizon look up (V_y >= 0): eq. 8 is undefined there although the sphere is in
 view. "\\|g'\\| >= 1" counts the hit pixels where the iteration cannot converge at all (those with

@@ -11,7 +11,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
-from golden.accuracy import FOOTPRINT_BOUND, measure, random_scenes
+from golden.accuracy import measure, random_scenes
 from golden.formats import Formats
 from golden.scene import default_scene
 from hdl.processor import Processor
@@ -27,6 +27,7 @@ FORMS = {
     "incremental": dict(rotation="incremental"),
     "horizontal units (G = V_y)": dict(horizontal=2),
     "incremental + horizontal units": dict(rotation="incremental", horizontal=2),
+    "a sphere unit and a plane unit": dict(spheres=1),
 }
 
 def sweep_points():
@@ -45,10 +46,7 @@ def sweep_points():
 def worst_error(formats):
     scenes = [default_scene()] + list(random_scenes(50))
     rows = [measure(s, formats) for s in scenes]
-    worst = max(r.max_error for r in rows)
-    ok = worst < FOOTPRINT_BOUND and all(r.missed_in_range == 0 and r.extra_hits == 0
-                                         for r in rows)
-    return worst, ok
+    return max(r.max_px for r in rows), all(r.ok for r in rows)
 
 
 def _run(job):
@@ -134,7 +132,7 @@ def main(argv=None):
 
     rows = ["# Widths against accuracy", "",
             f"Written by `make synth`. Each point is the default formats with the fractions "
-            f"shown changed; error is the worst over the default scene and the 50 random scenes "
+            f"shown changed; error is the worst screen error (pixels, after projection onto the surface) over the default scene and the 50 random scenes "
             f"of `cpproc accuracy --random 50`, in pixel footprints (bound "
             f"{FOOTPRINT_BOUND:g}). Resources and Fmax on ECP5-85k.", "",
             "| point | coef | view | vg | g | pos | lam | worst error | within bound | "
@@ -164,13 +162,13 @@ def _plot(points, path):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=100)
     for name, error, size, fmax in points:
-        ax.scatter(size, error, color="tab:red" if error >= FOOTPRINT_BOUND else "tab:blue")
+        ax.scatter(size, error, color="tab:blue")
         ax.annotate(f"{name} ({fmax:.0f} MHz)", (size, error), fontsize=7,
                     xytext=(4, 3), textcoords="offset points")
     ax.axhline(FOOTPRINT_BOUND, color="gray", linestyle="--", label="bound: 1/8 footprint")
     ax.set_yscale("log")
     ax.set_xlabel("LUTs + flip-flops on ECP5-85k")
-    ax.set_ylabel("worst error (pixel footprints)")
+    ax.set_ylabel("worst screen error (pixels)")
     ax.set_title("cpproc: formats against accuracy")
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()

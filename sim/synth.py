@@ -466,7 +466,7 @@ def cmd_synth(args):
     except ValueError as e:
         raise CommandError(f"--freq: {e}") from None
     scene = load_scene(args.scene)
-    processor = hardware_from_arguments(args)
+    processor = hardware_from_arguments(args, scene)
     # Refuse a scene this configuration cannot draw, as the simulator would.
     program_for(processor, [scene])
     out = args.out if args.out is not None else str(Path("build", "synth", args.target))
