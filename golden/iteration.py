@@ -112,7 +112,7 @@ def closed_form_lambda(radius, eye, view):
     k = power / (rho * rho)
     disc = u_v * u_v - k * vv
     hit = (u_v < 0) & (disc >= 0)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
         g = -u_v + np.sqrt(np.where(hit, disc, 0.0))
         lam = (power / rho) / g
     return np.where(hit, lam, np.nan)

@@ -20,7 +20,7 @@ import numpy as np
 from golden.frame import Frame
 from golden.iteration import closed_form_sphere, contraction, horizon_distance, iterate_sphere
 from golden.reference import trace_float
-from golden.scene import DEFAULT_SCENE_TOML, parse_scene
+from golden.scene import DEFAULT_SCENE_TOML, attitude_matrix, parse_scene
 from golden.screen import footprint_errors, screen_errors
 
 
@@ -81,11 +81,10 @@ def sphere_scene(case, radius_m=EARTH_RADIUS_M, width=640, height=480, horizon_r
     probe = parse_scene(doc)
     u3, _, _, pitch = probe.view_constants()
     above_centre = math.atan((0.5 - horizon_row) * probe.height_px * pitch / u3)
-    doc["aircraft"].update(yaw_deg=0.0, position_m=[0.0, 0.0, 0.0],
-                           pitch_deg=math.degrees(tilt - dip - above_centre))
-    placed = parse_scene(doc)
-    doc["aircraft"]["position_m"] = [float(x) for x in
-                                     eye - placed.attitude() @ np.asarray(placed.eye_offset_m)]
+    pitch_deg = math.degrees(tilt - dip - above_centre)
+    offset = attitude_matrix(0.0, pitch_deg, probe.roll_deg) @ np.asarray(probe.eye_offset_m)
+    doc["aircraft"].update(yaw_deg=0.0, pitch_deg=pitch_deg,
+                           position_m=[float(x) for x in eye - offset])
     return parse_scene(doc, f"<{case}>")
 
 
@@ -232,7 +231,10 @@ old measure, which asks |Delta lambda|/lambda <= pitch/(8|V|), reaches the same 
 every altitude. The screen measure charges only the part of the error across the ray as seen on
 the screen and off the surface, a factor of the grazing angle smaller; the grazing angle grows
 with altitude (about sqrt(2a/R)), so the screen measure reaches far at 5 m and less far at
-12 km. The closed form keeps both rules on every pixel up to the horizon.
+12 km. The iteration also draws ground in the sky: a ray just above the horizon keeps a point
+until its iterates pass the horizon distance, so a band of sky pixels along the horizon gets
+one, narrowing as K grows and wider at altitude. The closed form keeps both rules on every pixel
+up to the horizon and gives the sky no point.
 """
 
 OFF_TANGENT_NOTES = """\

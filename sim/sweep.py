@@ -12,6 +12,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from golden.accuracy import measure, random_scenes
+from golden.bound import RULE_PX
 from golden.formats import Formats
 from golden.scene import default_scene
 from hdl.processor import Processor
@@ -132,10 +133,12 @@ def main(argv=None):
 
     rows = ["# Widths against accuracy", "",
             f"Written by `make synth`. Each point is the default formats with the fractions "
-            f"shown changed; error is the worst screen error (pixels, after projection onto the surface) over the default scene and the 50 random scenes "
-            f"of `cpproc accuracy --random 50`, in pixel footprints (bound "
-            f"{FOOTPRINT_BOUND:g}). Resources and Fmax on ECP5-85k.", "",
-            "| point | coef | view | vg | g | pos | lam | worst error | within bound | "
+            f"shown changed; error is the worst screen error, in pixels after projection onto "
+            f"the surface, over the default scene and the 50 random scenes of "
+            f"`cpproc accuracy --random 50` (rule {RULE_PX:g}), and 'rule kept' says whether "
+            f"every scene kept the whole rule and its reach. Resources and Fmax on ECP5-85k.",
+            "",
+            "| point | coef | view | vg | g | pos | lam | worst error | rule kept | "
             "multipliers | LUTs | flip-flops | Fmax (MHz) |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     plot = []
