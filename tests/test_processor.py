@@ -40,7 +40,8 @@ def _frame_property(scene, formats):
     hit = raw["hit"]
     return {"horizon": hit.any() and not hit.all(), "all_hit": hit.all(),
             "no_hit": not hit.any(),
-            "both_surfaces": set(raw["surface"][hit].tolist()) == {0, 1}}
+            "both_surfaces": set(raw["surface"][hit].tolist()) == {0, 1},
+            "out_of_range": raw["oor"].any() and hit.any()}
 
 
 def _eye_far_from_centre():
@@ -151,11 +152,49 @@ def test_too_many_surfaces_refused():
         program_for(Processor(Formats(), surfaces=2), [scene])
 
 
-def test_sphere_refused():
-    scene = small_scene(surfaces=[dict(kind="sphere", radius_m=6371000.0)])
-    with pytest.raises(SceneError, match=r"^surface\[0\]\.kind = 'sphere': the fixed-point "
-                                         r"model and the hardware have no sphere unit"):
-        program_for(Processor(), [scene])
+EARTH = dict(kind="sphere", radius_m=6371000.0)
+HILL = dict(kind="sphere", radius_m=1500.0)
+VALLEY = dict(kind="plane", normal=[0.0, 1.0, 0.02], d_m=-60.0)
+
+# Scenes for a processor whose first unit is a sphere unit.
+SPHERE_SCENES = {
+    "earth_5m_horizon": (dict(surfaces=[EARTH], position_m=[0.0, 4.0, 0.0], pitch_deg=-1.0,
+                              roll_deg=4.0), "horizon"),
+    "earth_12km_banked": (dict(surfaces=[EARTH], position_m=[0.0, 12000.0, 0.0],
+                               pitch_deg=-4.0, roll_deg=-30.0), "horizon"),
+    "hill_over_a_valley": (dict(surfaces=[HILL, VALLEY], position_m=[300.0, 700.0, 200.0],
+                                pitch_deg=-60.0, yaw_deg=90.0), "both_surfaces"),
+    # A wall 3-4 cm from the eye: its nearest pixels are nearer than lambda_min.
+    "close_to_a_plane": (dict(surfaces=[EARTH, dict(kind="plane", normal=[0.0, 1.0, 1.0],
+                                                    d_m=2.96)],
+                              position_m=[0.0, 4.0, 0.0], pitch_deg=-60.0, roll_deg=60.0),
+                         "out_of_range"),
+}
+
+
+@pytest.fixture(scope="module")
+def sphere_processor():
+    return Processor(Formats(), surfaces=2, spheres=1)
+
+
+@pytest.mark.parametrize("backend", sorted(BACKENDS))
+@pytest.mark.parametrize("name", sorted(SPHERE_SCENES))
+def test_sphere_scene(sphere_processor, backend, name):
+    kwargs, stress = SPHERE_SCENES[name]
+    scene = small_scene(**kwargs)
+    assert _frame_property(scene, sphere_processor.formats)[stress], \
+        f"{name} does not stress {stress}"
+    result = simulate(sphere_processor, [scene], backend=backend)
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert len(result.frames) == 1
+
+
+def test_sphere_on_a_plane_unit_refused():
+    with pytest.raises(SceneError, match=re.escape(
+            "surface[0]: surface unit 0 of this processor draws planes, but the scene's "
+            "surface[0] is a sphere; list the spheres first and build it with as many sphere "
+            "units")):
+        program_for(Processor(), [small_scene(surfaces=[EARTH])])
 
 
 def test_short_vertical_blanking_refused(processor):

@@ -1,0 +1,50 @@
+"""The example scenes of scenes/: each loads, and the hardware draws it bit for bit, shrunk on
+Amaranth's simulator and at full size on Verilator, with the configuration `cpproc sim` picks."""
+
+import copy
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from golden.scene import parse_scene
+from sim.cli import build_parser, hardware_from_arguments
+from sim.run import simulate
+
+
+SCENES = sorted((Path(__file__).parent.parent / "scenes").glob("*.toml"))
+
+
+def _shrunk(path, width=48, height=36):
+    """The scene at a small size with the same field of view and a timing of its own."""
+    doc = copy.deepcopy(tomllib.loads(path.read_text()))
+    screen = doc["screen"]
+    screen["pixel_pitch_m"] *= screen["width_px"] / width
+    screen.update(width_px=width, height_px=height)
+    doc["timing"] = dict(h_total=width + 16, v_total=height + 4, pixel_clock_mhz=25.0)
+    return parse_scene(doc, f"{path.name} shrunk")
+
+
+def _processor(scene):
+    return hardware_from_arguments(build_parser().parse_args(["sim"]), scene)
+
+
+def test_the_examples_are_there():
+    assert {p.stem for p in SCENES} >= {"approach", "cruise", "valley"}
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+def test_shrunk_on_amaranth(path):
+    scene = _shrunk(path)
+    result = simulate(_processor(scene), [scene], backend="amaranth")
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert result.frames[0].hit.any()
+
+
+@pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
+def test_full_size_on_verilator(path):
+    from golden.scene import load_scene
+    scene = load_scene(path)
+    result = simulate(_processor(scene), [scene], backend="verilator")
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert result.report["pixels_checked"] == scene.width_px * scene.height_px
