@@ -33,7 +33,7 @@ import numpy as np
 
 from .bound import frame_bounds
 from .frame import Frame
-from .scene import SceneError
+from .scene import check_pitch
 
 
 __all__ = ["FrameRegisters", "frame_registers", "view_vectors", "rotate", "dot_normal",
@@ -90,14 +90,7 @@ def frame_registers(scene, formats):
     SceneError
         If the pixel pitch is too fine for the view-vector format.
     """
-    # The pitch's rounding, stepped across half the screen, must stay below 1/16 of a pixel.
-    steps = max(scene.width_px, scene.height_px)
-    finest = steps * formats.view.lsb * 4
-    if scene.pixel_pitch_m < finest:
-        raise SceneError(f"screen.pixel_pitch_m = {scene.pixel_pitch_m!r}: the view-vector format "
-                         f"{formats.view} rounds it by up to {formats.view.lsb / 2:.3g} m, which "
-                         f"across {steps} pixels must stay below 1/16 of a pixel; the pitch must "
-                         f"be at least {finest:.3g} m")
+    check_pitch(scene, formats)
     eye = scene.eye_position()
     bounds = frame_bounds(scene, formats)
     kinds, normals, offsets, ks, d0s = [], [], [], [], []

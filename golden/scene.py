@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M
+from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M, Formats
 
 
 __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "Scene", "MODES",
@@ -330,8 +330,21 @@ def parse_scene(document, source="<scene>"):
     scene = Scene(position, yaw, pitch, roll, offset, width, height, pixel_pitch, center,
                   timing, surfaces, source)
     _check_view_vectors(scene)
+    check_pitch(scene, Formats())
     _check_eye_above_spheres(scene)
     return scene
+
+
+def check_pitch(scene, formats):
+    """Refuse a pixel pitch too fine for the view-vector format: its rounding, stepped across
+    the screen, must stay below 1/16 of a pixel."""
+    steps = max(scene.width_px, scene.height_px)
+    finest = steps * formats.view.lsb * 4
+    if scene.pixel_pitch_m < finest:
+        raise SceneError(f"screen.pixel_pitch_m = {scene.pixel_pitch_m!r}: the view-vector format "
+                         f"{formats.view} rounds it by up to {formats.view.lsb / 2:.3g} m, which "
+                         f"across {steps} pixels must stay below 1/16 of a pixel; the pitch must "
+                         f"be at least {finest:.3g} m")
 
 
 def _parse_timing(fields, width, height):

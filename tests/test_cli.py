@@ -19,13 +19,14 @@ def test_golden_writes_arrays(tmp_path):
     loaded = Frame.load(out)
     assert np.array_equal(loaded.point(), expected.point(), equal_nan=True)
     with np.load(out) as data:
-        assert set(data.files) == {"x", "y", "z", "lam", "hit", "surface"}
+        assert set(data.files) == {"x", "y", "z", "lam", "hit", "surface", "oor"}
         for name in ("x", "y", "z", "lam"):
             assert data[name].shape == (480, 640) and data[name].dtype == np.float64
             assert np.array_equal(data[name], getattr(expected, name), equal_nan=True)
         assert data["hit"].dtype == bool and data["surface"].dtype == np.int16
         assert np.all(np.isnan(data["x"][~data["hit"]]))
-        assert np.all(data["surface"][~data["hit"]] == -1)
+        sky = ~data["hit"] & ~data["oor"]
+        assert np.all(data["surface"][sky] == -1) and np.all(data["surface"][data["oor"]] == 0)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -39,15 +40,17 @@ def test_bad_field_is_one_line_and_exit_2(tmp_path, capsys):
     assert not (tmp_path / "f.npz").exists()
 
 
-def test_sphere_refused_by_fixed_model(tmp_path, capsys):
+def test_sphere_drawn_by_both_models(tmp_path, capsys):
     scene = tmp_path / "s.toml"
     scene.write_text(DEFAULT_SCENE_TOML.replace('kind = "horizontal"\nheight_m = 0.0',
                                                 'kind = "sphere"\nradius_m = 6371000.0'))
-    assert main(["golden", str(scene), "--out", str(tmp_path / "f.npz")]) == 2
-    assert "surface[0].kind = 'sphere': the fixed-point model and the hardware have no " \
-           "sphere unit" in capsys.readouterr().err
-    assert main(["golden", str(scene), "--model", "float", "--out",
-                 str(tmp_path / "f.npz")]) == 0
+    for model in ("fixed", "float"):
+        assert main(["golden", str(scene), "--model", model, "--out",
+                     str(tmp_path / f"{model}.npz")]) == 0
+    fixed, float_ = (Frame.load(tmp_path / f"{m}.npz") for m in ("fixed", "float"))
+    # Over the earth's curve the horizon is lower than over the plane: fewer hits.
+    assert 0 < fixed.hit.sum() < 307200
+    assert abs(int(fixed.hit.sum()) - int(float_.hit.sum())) < 640
 
 
 def test_unknown_option_exits_2(capsys):

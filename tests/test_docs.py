@@ -36,6 +36,15 @@ def test_stage_table_matches_processor():
     assert f"**total latency** | | **{processor.latency}**" in text
 
 
+def test_sphere_table_matches_the_unit():
+    from golden.formats import Formats
+    from hdl.sphere import SphereUnit
+    text = DOC.read_text().split("## The sphere unit", 1)[1].split("\n## ", 1)[0]
+    ends = [int(m) for m in re.findall(r"^\| \d+ → (\d+) \|", text, re.M)]
+    assert ends[-1] == SphereUnit(Formats()).latency
+    assert f"latency is {SphereUnit(Formats()).latency} cycles" in text
+
+
 def test_forms_table_latencies_match():
     text = DOC.read_text().split("## Specialized forms", 1)[1]
     for form, kwargs in (("canonical", {}), ('`rotation="first_column"`',
@@ -51,7 +60,10 @@ def test_formats_table_matches_formats():
     text = DOC.read_text().split("## Formats", 1)[1].split("\n## ", 1)[0]
     expected = {"A's entries, normals n": fm.coef, "V_v, U_3, V_0, W_0, pitch": fm.view,
                 "V_g = A·V_v": fm.vg, "G = n·V_g": fm.g, "r_h = r0 + A·h": fm.pos,
-                "F = d - n·r_h": fm.offset, "lambda": fm.lam, "P = r_h + lambda·V_g": fm.point}
+                "F = d - n·r_h": fm.offset, "lambda": fm.lam, "P = r_h + lambda·V_g": fm.point,
+                "sphere: w = -u": fm.u, "sphere: s = w·V_g": fm.s, "sphere: k": fm.k,
+                "sphere: \\|V_g\\|^2": fm.v2, "sphere: disc = s^2 - k\\|V_g\\|^2": fm.disc,
+                "sphere: G = s + floor(sqrt(disc))": fm.sphere_g}
     rows = {}
     for line in text.splitlines():
         cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]

@@ -1,12 +1,13 @@
 """Hand-worked vectors for every rounding, overflow and selection rule of the fixed model."""
 
+import math
 import re
 
 import numpy as np
 import pytest
 
 from golden.fixed import divide, dot_normal, intersect, nearest, rotate, view_vectors
-from golden.fixed import FrameRegisters, frame_registers
+from golden.fixed import FrameRegisters, frame_registers, trace_fixed_raw
 from golden.formats import Formats
 from golden.scene import SceneError
 from tests.conftest import small_scene
@@ -16,8 +17,8 @@ F = Formats()
 
 
 def test_view_vector_steps():
-    regs = FrameRegisters(a=(0,) * 9, eye=(0, 0, 0), view=(100, 50, -30, 7),
-                          normals=(), offsets=())
+    regs = FrameRegisters(a=(0,) * 9, eye=(0, 0, 0), view=(100, 50, -30, 7), kinds=(),
+                          normals=(), offsets=(), ks=(), d0s=(), lam_min=1)
     vv = view_vectors(regs, [0, 2], [0, 1, 3])
     assert vv[0, 0].tolist() == [100, 50, -30]
     assert vv[1, 2].tolist() == [100, 50 - 2 * 7, -30 + 3 * 7]
@@ -55,49 +56,145 @@ def test_dot_normal():
 
 
 def _lam(f_metres_raw, g_raw):
-    q, hit = divide(F, np.array([f_metres_raw]), np.array([g_raw]))
-    return int(q[0]), bool(hit[0])
+    q, meets, overflow = divide(F, np.array([f_metres_raw]), np.array([g_raw]))
+    return int(q[0]), bool(meets[0]), bool(overflow[0])
 
 
 def test_divide_exact_quotient():
     # F = -300 m, G = -0.25: lambda = 1200 exactly.
     f = -300 << F.pos_frac
     g = -(1 << F.g_frac) // 4
-    assert _lam(f, g) == (1200 << F.lam_frac, True)
+    assert _lam(f, g) == (1200 << F.lam_frac, True, False)
     # Truncation: 1/3 with lam_frac fraction bits is floor(2**lam_frac / 3).
-    assert _lam(1 << F.pos_frac, 3 << F.g_frac) == ((1 << F.lam_frac) // 3, True)
-    # Both positive also means lambda > 0: F = 7 LSB, G = 1.0, lambda = 7 LSB.
-    assert _lam(7, 1 << F.g_frac) == (7, True)
+    assert _lam(1 << F.pos_frac, 3 << F.g_frac) == ((1 << F.lam_frac) // 3, True, False)
+    # Both positive also means lambda > 0: F = 7 LSB of a position, G = 1.0: lambda = 7·2**-18
+    # m, which is 3.5 LSB of lambda's 17 fraction bits, truncated to 3.
+    assert (F.pos_frac, F.lam_frac) == (18, 17)
+    assert _lam(7, 1 << F.g_frac) == (3, True, False)
 
 
 @pytest.mark.parametrize("f, g", [(5, 0), (-5, 0), (0, 0), (0, 7), (0, -7), (5, -7), (-5, 7)])
-def test_divide_no_hit(f, g):
-    assert _lam(f, g) == (0, False)
+def test_divide_does_not_meet(f, g):
+    assert _lam(f, g) == (0, False, False)
 
 
 def test_divide_overflow_boundary():
     limit = 1 << F.lam.width
-    # G = 2**div_shift LSB makes the quotient F itself: the largest that fits is a hit...
+    # G = 2**div_shift LSB makes the quotient F itself: the largest that fits meets...
     g = 1 << F.div_shift
-    assert _lam(limit - 1, g) == (limit - 1, True)
-    assert _lam(-(limit - 1), -g) == (limit - 1, True)
-    # ...and one more is out of range: no hit, never a wrap.
-    assert _lam(limit, g) == (0, False)
-    assert _lam(-limit, -g) == (0, False)
+    assert _lam(limit - 1, g) == (limit - 1, True, False)
+    assert _lam(-(limit - 1), -g) == (limit - 1, True, False)
+    # ...and one more overflows: it still meets, q is 0, never a wrap.
+    assert _lam(limit, g) == (0, True, True)
+    assert _lam(-limit, -g) == (0, True, True)
+    # Opposite signs never overflow: they do not meet.
+    assert _lam(limit, -g) == (0, False, False)
 
 
-def test_divide_zero_quotient_is_no_hit():
-    # lambda > 0 but below one LSB: quantized lambda = 0, which is not > 0.
-    assert _lam(1, (1 << F.g_frac) * 15) == (0, False)
+def test_divide_zero_quotient_meets():
+    # lambda > 0 but below one LSB: F = 2**-18 m, G = 15, lambda = 2**-18/15 m, 1/30 of an LSB
+    # of lambda; the quotient floors to 0. It meets (lambda_min >= 1 rejects it later).
+    assert (F.pos_frac, F.lam_frac) == (18, 17)
+    assert _lam(1, (1 << F.g_frac) * 15) == (0, True, False)
 
 
-def test_nearest_takes_smallest_hit_lowest_index_on_tie():
-    lams = np.array([[5, 9, 0, 4, 0], [7, 3, 6, 4, 0]])
-    hits = np.array([[True, True, False, True, False], [True, True, True, True, False]])
-    lam, hit, index = nearest(lams, hits)
-    assert lam.tolist() == [5, 3, 6, 4, 0]
-    assert hit.tolist() == [True, True, True, True, False]
-    assert index.tolist() == [0, 1, 1, 0, 0]
+def test_nearest_takes_smallest_quotient_lowest_index_on_tie():
+    big = (1 << F.lam.width) - 1
+    # Columns, three units each (q, meets, overflow; q = 0 unless it meets without overflow,
+    # as the divider gives it):
+    #   0: 5, 9, 4, all meet                       -> 2
+    #   1: 7, 3, 3, all meet                       -> 1, the lowest of the tie
+    #   2: only unit 1 meets                       -> 1
+    #   3: none meets                              -> 0, not met
+    #   4: unit 0 overflows, unit 1 is 8           -> 1: an overflow is larger than any q
+    #   5: units 0 and 1 overflow, 2 does not meet -> 0, the lowest of the tie
+    #   6: unit 0 meets with q = 0, unit 1 is 1   -> 0: a zero quotient is the nearest
+    #   7: only unit 1 meets, and overflows        -> 1, met
+    #   8: unit 0 is the largest q, unit 2 overflows -> 0
+    qs = np.array([[5, 7, 0, 0, 0, 0, 0, 0, big],
+                   [9, 3, 6, 0, 8, 0, 1, 0, 0],
+                   [4, 3, 0, 0, 0, 0, 0, 0, 0]])
+    meets = np.array([[1, 1, 0, 0, 1, 1, 1, 0, 1],
+                      [1, 1, 1, 0, 1, 1, 1, 1, 0],
+                      [1, 1, 0, 0, 0, 0, 0, 0, 1]], dtype=bool)
+    overflows = np.array([[0, 0, 0, 0, 1, 1, 0, 0, 0],
+                          [0, 0, 0, 0, 0, 1, 0, 1, 0],
+                          [0, 0, 0, 0, 0, 0, 0, 0, 1]], dtype=bool)
+    index, met = nearest(qs, meets, overflows)
+    assert index.tolist() == [2, 1, 1, 0, 1, 0, 0, 1, 0]
+    assert met.tolist() == [True, True, True, False, True, True, True, True, True]
+
+
+ONE = 1 << F.coef_frac
+UP = (0, ONE, 0)
+EAST = (ONE, 0, 0)
+NORTH = (0, 0, ONE)
+TINY = (1, 0, 0)                    # n = (2**-coef_frac, 0, 0): G = 1 LSB, lambda overflows
+DOWN = (0, -(1 << F.u_frac), 0)     # a sphere's w = -u, straight down
+
+
+def _metres(x, frac=F.pos_frac):
+    return int(x * (1 << frac))
+
+
+def _plane(normal, f_m):
+    return ("plane", normal, _metres(f_m), 0, 0)
+
+
+def _sphere(k, f_m, d0):
+    return ("sphere", DOWN, _metres(f_m), k, d0)
+
+
+# The one pixel traced below: identity A, V_v = (1, -0.5, 0) m, so V_g = (1, -0.5, 0) m exactly
+# (V_v·2**coef_frac >> vg_shift is V_v >> (view_frac - vg_frac)). The eye is at (1, 2, 0) m.
+#   UP, F = -10 m:  G = -0.5, lambda = 20 m, P = (21, -8, 0) m
+#   EAST, F = 5 m:  G = 1,    lambda = 5 m,  P = (6, -0.5, 0) m
+#   NORTH:          G = 0, never meets
+#   UP, F = +10 m:  behind the eye (F > 0 > G), does not meet
+#   TINY, F = 5 m:  G = 2**-22, lambda = 5·2**22 >= 2**lam_int: overflows
+#   the sphere, k = 1/16, F = 1000 m: s = 0.5, |V_g|^2 = 1.25, disc = 1/4 - 1.25/16 = 11/64,
+#     G = s + isqrt(disc) (the integer square root is the only inexact step), lambda ~ 1093 m;
+#     certain with d0 = 0 (disc >= 4·s + 0 in LSBs), uncertain with d0 = 2**58.
+EYE_M = (1.0, 2.0, 0.0)
+K16 = 1 << (F.k_frac - 4)
+SPHERE_Q = (_metres(1000) << F.sphere_div_shift) // \
+    ((1 << (F.s_frac - 1)) + math.isqrt(11 << (2 * F.s_frac - 6)))
+HIT_UP = dict(hit=True, oor=False, surface=0, lam=20 << F.lam_frac,
+              x=_metres(21), y=_metres(-8), z=0)
+HIT_EAST = dict(hit=True, oor=False, surface=1, lam=5 << F.lam_frac,
+                x=_metres(6), y=_metres(-0.5), z=0)
+OUT = dict(hit=False, oor=True, lam=0, x=0, y=0, z=0)
+SKY = dict(hit=False, oor=False, surface=0, lam=0, x=0, y=0, z=0)
+
+TRACE_CASES = {
+    "nearest_of_two": ([_plane(UP, -10), _plane(EAST, 5)], 1, HIT_EAST),
+    "at_lambda_min": ([_plane(UP, -10), _plane(EAST, 5)], 5 << F.lam_frac, HIT_EAST),
+    "below_lambda_min": ([_plane(UP, -10), _plane(EAST, 5)], (5 << F.lam_frac) + 1,
+                         dict(OUT, surface=1)),
+    "overflow_is_farthest": ([_plane(UP, -10), _plane(TINY, 5)], 1, HIT_UP),
+    "only_an_overflow": ([_plane(NORTH, 1), _plane(TINY, 5)], 1, dict(OUT, surface=1)),
+    "sky": ([_plane(NORTH, 1), _plane(UP, 10)], 1, SKY),
+    "certain_sphere": ([_sphere(K16, 1000, 0)], 1,
+                       dict(hit=True, oor=False, surface=0, lam=SPHERE_Q,
+                            x=_metres(1) + (SPHERE_Q << F.vg_frac >> F.p_shift),
+                            y=_metres(2) - (SPHERE_Q << (F.vg_frac - 1) >> F.p_shift), z=0)),
+    "uncertain_sphere_nearest": ([_sphere(K16, 1000, 1 << 58), _plane(EAST, 5000)], 1,
+                                 dict(OUT, surface=0)),
+    "uncertain_sphere_farther": ([_sphere(K16, 1000, 1 << 58), _plane(EAST, 5)], 1, HIT_EAST),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TRACE_CASES))
+def test_trace_selects_hit_out_of_range_or_sky(name):
+    units, lam_min, want = TRACE_CASES[name]
+    kinds, normals, offsets, ks, d0s = zip(*units)
+    regs = FrameRegisters(
+        a=(ONE, 0, 0, 0, ONE, 0, 0, 0, ONE), eye=tuple(_metres(e) for e in EYE_M),
+        view=(1 << F.view_frac, -(1 << (F.view_frac - 1)), 0, 1 << (F.view_frac - 4)),
+        kinds=kinds, normals=normals, offsets=offsets, ks=ks, d0s=d0s, lam_min=lam_min)
+    raw = trace_fixed_raw(regs, F, [0], [0])
+    assert {name: int(value[0, 0]) for name, value in raw.items()} == \
+        {name: int(value) for name, value in want.items()}
 
 
 def test_intersect_truncates():

@@ -155,7 +155,14 @@ BAD = [
      "surface[0].d_m is missing: must be a finite number of metres within ±65536"),
     (_set(("surface",), [dict(kind="horizontal", height_m=0.0), dict(kind="sphere",
                                                                       radius_m=0.5)]),
-     "surface[1].radius_m = 0.5: must be a finite number of metres, at least 1"),
+     "surface[1].radius_m = 0.5: must be a finite number of metres in [1000, 6.71089e+07]"),
+    (_set(("surface",), [dict(kind="sphere", radius_m=2.0 ** 27)]),
+     "surface[0].radius_m = 134217728.0: must be a finite number of metres in "
+     "[1000, 6.71089e+07]"),
+    (_set(("screen", "pixel_pitch_m"), 1e-9),
+     "screen.pixel_pitch_m = 1e-09: the view-vector format SQ(4.27) rounds it by up to "
+     "3.73e-09 m, which across 640 pixels must stay below 1/16 of a pixel; the pitch must be at "
+     "least 1.91e-05 m"),
     (_set(("surface",), [dict(kind="horizontal", height_m=0.0, d_m=1.0)]),
      "surface[0].d_m = 1.0: unknown field; surface[0] has height_m, kind"),
     (_set(("wind",), dict(speed=3)),
@@ -186,3 +193,20 @@ def test_load_scene_names_the_file(tmp_path):
         load_scene(path)
     with pytest.raises(SceneError, match=r"cannot read the scene file: No such file"):
         load_scene(tmp_path / "missing.toml")
+
+
+@pytest.mark.parametrize("height, altitude", [(-5.0, "-5"), (0.0, "0"), (0.4, "0.4")])
+def test_eye_inside_on_or_too_near_a_sphere_is_refused(default_doc, height, altitude):
+    # Straight down, with no eye offset, the eye is at the aircraft: `height` above the
+    # earth's top, the tangent point at the origin.
+    default_doc["aircraft"].update(position_m=[0.0, height, 0.0], pitch_deg=0.0, roll_deg=0.0)
+    default_doc["eye"]["offset_m"] = [0.0, 0.0, 0.0]
+    default_doc["screen"]["center_m"] = [1.0, 0.0, 0.0]
+    default_doc["surface"] = [dict(kind="sphere", radius_m=6371000.0)]
+    with pytest.raises(SceneError, match=re.escape(
+            f"surface[0].radius_m = 6371000.0: the eye, at [0.0, {height!r}, 0.0] m, is "
+            f"{altitude} m above this sphere (centre (0, -R, 0)); it must be at least 0.5 m "
+            f"above it, not inside or on it")):
+        parse_scene(default_doc)
+    default_doc["aircraft"]["position_m"] = [0.0, 0.5, 0.0]
+    parse_scene(default_doc)

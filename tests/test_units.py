@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from golden.fixed import divide, dot_normal, frame_registers, intersect, nearest, rotate, \
-    view_vectors
+from golden.fixed import frame_registers, intersect, nearest, plane_unit, rotate, view_vectors
 from golden.formats import Formats
 from hdl.intersect import Intersect
 from hdl.nearest import NearestHit
@@ -14,61 +13,91 @@ from tests.rtl import run_pipeline
 
 
 F = Formats()
-RNG = np.random.default_rng(5)
 
 
-def _pixels(scene, count):
+def _pixels(scene, count, rng):
     regs = frame_registers(scene, F)
-    rows = RNG.integers(0, scene.height_px, count)
-    cols = RNG.integers(0, scene.width_px, count)
+    rows = rng.integers(0, scene.height_px, count)
+    cols = rng.integers(0, scene.width_px, count)
     vg = rotate(F, regs.a, view_vectors(regs, rows, cols)).reshape(-1, 3)[:count]
     return regs, vg
 
 
-def test_surface_unit_matches_golden():
-    scene = small_scene(surfaces=[dict(kind="plane", normal=[0.3, 1.0, -0.2], d_m=20.0),
-                                  dict(kind="horizontal", height_m=-10.0)],
+@pytest.mark.parametrize("kind", ["plane", "horizontal"])
+def test_surface_unit_matches_golden(kind):
+    rng = np.random.default_rng(5)
+    scene = small_scene(surfaces=[dict(kind="horizontal", height_m=-10.0),
+                                  dict(kind="plane", normal=[0.3, 1.0, -0.2], d_m=20.0)],
                         pitch_deg=-4.0)
-    regs, vg = _pixels(scene, 60)
-    # n and F are frame registers, constant through a frame: one run per surface, and one
-    # each for a zero normal (G = 0) and F = 0.
-    hits = total = 0
-    for n, f in list(zip(regs.normals, regs.offsets)) + [((0, 0, 0), regs.offsets[0]),
-                                                         (regs.normals[0], 0)]:
-        dut = SurfaceUnit(F)
+    regs, vg = _pixels(scene, 60, rng)
+    # n and F are frame registers, constant through a frame: one run per surface, and for a
+    # zero normal (G = 0), F = 0, and the largest |F| either way, which overflows wherever
+    # |G| < 2**(offset int bits - 1 - lam_int).
+    up = regs.normals[0]
+    normals = [up] if kind == "horizontal" else list(regs.normals) + [(0, 0, 0)]
+    offsets = [regs.offsets[0], 0, F.offset.min_int, F.offset.max_int] + \
+        ([regs.offsets[1]] if kind == "plane" else [])
+    runs = [(n, f) for n in normals for f in offsets]
+    seen = {"meets": set(), "overflow": set()}
+    for n, f in runs:
+        dut = SurfaceUnit(F, kind)
         inputs = [[(dut.vg[i], int(v[i])) for i in range(3)] for v in vg]
-        constants = [(dut.normal[i], n[i]) for i in range(3)] + [(dut.f, f)]
-        got = run_pipeline(dut, inputs, {"q": dut.q, "hit": dut.hit}, dut.latency, constants)
-        q, hit = divide(F, f, dot_normal(F, n, vg))
-        assert [(o["q"], o["hit"]) for o in got] == list(zip(q.tolist(), hit.astype(int)))
-        hits += int(hit.sum())
-        total += len(vg)
-    assert 0 < hits < total
+        constants = [(dut.f, f)] + ([(dut.normal[i], n[i]) for i in range(3)]
+                                    if kind == "plane" else [])
+        got = run_pipeline(dut, inputs, {"q": dut.q, "meets": dut.meets,
+                                         "overflow": dut.overflow, "certain": dut.certain},
+                           dut.latency, constants)
+        want = plane_unit(F, n, f, vg)
+        assert [tuple(o.values()) for o in got] == \
+            list(zip(*(w.astype(int).tolist() for w in want)))
+        seen["meets"] |= set(want[1].tolist())
+        seen["overflow"] |= set(want[2].tolist())
+    assert seen == {"meets": {False, True}, "overflow": {False, True}}
 
 
 @pytest.mark.parametrize("surfaces", [1, 2, 3])
 def test_nearest_matches_golden(surfaces):
+    rng = np.random.default_rng(50 + surfaces)
     dut = NearestHit(surfaces, F.lam.width)
     count = 200
-    lams = RNG.integers(0, 1 << F.lam.width, (surfaces, count))
-    lams[:, :20] = 77                            # ties
-    hits = RNG.random((surfaces, count)) < 0.6
-    inputs = [[(dut.q[k], int(lams[k, t])) for k in range(surfaces)] +
-              [(dut.hits, sum(int(hits[k, t]) << k for k in range(surfaces)))]
+    qs = rng.integers(0, 1 << F.lam.width, (surfaces, count))
+    qs[:, :40] = rng.choice([0, 77, 78], (surfaces, 40))          # ties, and zero quotients
+    meets = rng.random((surfaces, count)) < 0.7
+    overflow = meets & (rng.random((surfaces, count)) < 0.25)
+    certain = rng.random((surfaces, count)) < 0.8
+    qs = np.where(meets & ~overflow, qs, 0)            # as the divider gives them
+
+    def bits(flags, t):
+        return sum(int(flags[k, t]) << k for k in range(surfaces))
+
+    inputs = [[(dut.q[k], int(qs[k, t])) for k in range(surfaces)] +
+              [(dut.meets, bits(meets, t)), (dut.overflow, bits(overflow, t)),
+               (dut.certain, bits(certain, t))]
               for t in range(count)]
-    got = run_pipeline(dut, inputs, {"q": dut.best_q, "hit": dut.best_hit, "i": dut.index},
-                       dut.latency)
-    want_q, want_hit, want_i = nearest(np.where(hits, lams, 0), hits)
+    got = run_pipeline(dut, inputs, {"q": dut.best_q, "meets": dut.best_meets,
+                                     "ok": dut.best_ok, "i": dut.index}, dut.latency)
+    index, met = nearest(qs, meets, overflow)
+    picked = index[None].astype(np.int64)
+    ok = np.take_along_axis(~overflow & certain, picked, axis=0)[0]
+    q = np.take_along_axis(qs, picked, axis=0)[0]
     for t, out in enumerate(got):
-        assert out["hit"] == want_hit[t]
-        if want_hit[t]:
-            assert (out["q"], out["i"]) == (want_q[t], want_i[t])
+        assert (out["meets"], out["i"]) == (met[t], index[t])
+        if met[t]:
+            assert (out["q"], out["ok"]) == (q[t], ok[t])
+    # Every kind of nearest: a quotient, a tie, an overflow, an uncertain one, none.
+    assert met.any() and not met.all()
+    assert (met & ok).any() and (met & ~ok).any()
+    if surfaces > 1:
+        tie = (qs[0] == qs[1]) & meets[0] & meets[1] & ~overflow[0] & ~overflow[1]
+        assert tie.any() and (met & np.take_along_axis(overflow, picked, axis=0)[0]).any()
+        assert (index > 0).any()
 
 
 def test_intersect_matches_golden():
-    regs, vg = _pixels(small_scene(), 100)
+    rng = np.random.default_rng(7)
+    regs, vg = _pixels(small_scene(), 100, rng)
     dut = Intersect(F)
-    lams = list(RNG.integers(1, 1 << F.lam.width, 100))
+    lams = list(rng.integers(1, 1 << F.lam.width, 100))
     lams[:2] = [(1 << F.lam.width) - 1, 1]       # the extremes of lambda
     vg = np.concatenate([vg[:98], [[F.vg.max_int // 8] * 3, [F.vg.min_int // 8] * 3]])
     hits = [t % 7 != 0 for t in range(100)]
