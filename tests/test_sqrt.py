@@ -2,6 +2,7 @@
 perfect squares, their neighbours and seeded random values at the sphere unit's width."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -50,7 +51,7 @@ def spread(rng, bits, count):
     return uniform + scaled
 
 
-@pytest.mark.parametrize("x_bits", range(2, 11))
+@pytest.mark.parametrize("x_bits", range(2, 13))
 def test_exhaustive_reduced_width(x_bits):
     xs = range(1 << x_bits)
     assert rtl_isqrt(x_bits, xs) == [math.isqrt(x) for x in xs]
@@ -83,6 +84,6 @@ def test_root_width(x_bits):
 
 @pytest.mark.parametrize("x_bits", [1, 0, 4.0])
 def test_refuses_bad_width(x_bits):
-    with pytest.raises(ValueError, match=rf"^square-root width must be an integer of at least "
-                                         rf"2, not {x_bits!r}$"):
+    with pytest.raises(ValueError, match=r"^square-root width must be an integer of at least 2, "
+                                         rf"not {re.escape(repr(x_bits))}$"):
         SquareRoot(x_bits=x_bits)
