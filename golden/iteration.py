@@ -27,22 +27,18 @@ The closed form F/G of eq. 15 (:func:`closed_form_lambda`) is the exact answer w
 
 import numpy as np
 
+from .scene import sphere_geometry
+
 
 __all__ = ["iterate_lambda", "iterate_sphere", "closed_form_lambda", "closed_form_sphere",
            "contraction", "horizon_distance"]
 
 
-def _eye_power(radius, eye):
-    """|r_h - c|^2 - R^2 = X^2 + Y^2 + Z^2 + 2RY, free of the cancellation of R^2."""
-    eye = np.asarray(eye, dtype=float)
-    return float(eye @ eye + 2.0 * radius * eye[1])
-
-
 def horizon_distance(radius, eye):
     """The distance from the eye to its horizon on the sphere, sqrt(|r_h - c|^2 - R^2) =
     sqrt(2Ra + a^2) with a the eye's height above the sphere; NaN if the eye is not outside."""
-    power = _eye_power(radius, eye)
-    return float(np.sqrt(power)) if power > 0 else float("nan")
+    geometry = sphere_geometry(radius, eye)
+    return geometry.horizon if geometry.altitude > 0 else float("nan")
 
 
 def iterate_lambda(radius, eye, view, iterations):
@@ -100,21 +96,16 @@ def closed_form_lambda(radius, eye, view):
     a few metres above a sphere of 6,371 km lose nothing to cancellation. Defined for an eye
     outside the sphere (a > 0); NaN everywhere otherwise.
     """
-    eye = np.asarray(eye, dtype=float)
     view = np.asarray(view, dtype=float)
-    power = _eye_power(radius, eye)                     # a(2R + a) = rho^2 - R^2
-    e = eye - np.array([0.0, -radius, 0.0])
-    rho = float(np.linalg.norm(e))
-    if not power > 0:
+    geometry = sphere_geometry(radius, eye)
+    if not geometry.altitude > 0:
         return np.full(view.shape[:-1], np.nan)
-    u_v = view @ (e / rho)
-    vv = np.einsum("...i,...i", view, view)
-    k = power / (rho * rho)
-    disc = u_v * u_v - k * vv
+    u_v = view @ geometry.u
+    disc = u_v * u_v - geometry.k * np.einsum("...i,...i", view, view)
     hit = (u_v < 0) & (disc >= 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         g = -u_v + np.sqrt(np.where(hit, disc, 0.0))
-        lam = (power / rho) / g
+        lam = geometry.f / g
     return np.where(hit, lam, np.nan)
 
 

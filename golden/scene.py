@@ -15,7 +15,8 @@ import numpy as np
 from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M, Formats
 
 
-__all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "Scene", "MODES",
+__all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry",
+           "sphere_power", "Scene", "MODES",
            "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M",
            "BUDGET_NS", "SCREEN_LIMIT_PX", "load_scene", "parse_scene", "default_scene", "attitude_matrix"]
 
@@ -130,16 +131,27 @@ class Surface:
         return np.array([0.0, -self.radius_m, 0.0])
 
     def sphere_geometry(self, eye):
-        """The :class:`SphereGeometry` of this sphere from ``eye``, free of cancellation:
-        rho^2 - R^2 = x^2 + y^2 + z^2 + 2Ry."""
-        x, y, z = (float(c) for c in eye)
-        r = self.radius_m
-        e = np.array([x, y + r, z])
-        rho = float(np.linalg.norm(e))
-        excess = x * x + y * y + z * z + 2 * r * y          # rho^2 - R^2 = a(2R + a)
-        altitude = excess / (rho + r)
-        return SphereGeometry(e / rho, rho, altitude, excess / (rho * rho), excess / rho,
-                              math.sqrt(max(excess, 0.0)))
+        """The :class:`SphereGeometry` of this sphere from ``eye``."""
+        return sphere_geometry(self.radius_m, eye)
+
+
+def sphere_power(radius, point):
+    """|P - c|^2 - R^2 for the sphere of radius R with centre c = (0, -R, 0), formed as
+    x^2 + y^2 + z^2 + 2Ry so that a point metres from a sphere of 6,371 km loses nothing to
+    the cancellation of R^2; ``point`` has shape (..., 3)."""
+    point = np.asarray(point, dtype=np.float64)
+    return np.einsum("...i,...i", point, point) + 2.0 * radius * point[..., 1]
+
+
+def sphere_geometry(radius, eye):
+    """The :class:`SphereGeometry` of the sphere of ``radius`` (centre (0, -R, 0)) from
+    ``eye``; a(2R + a) = rho^2 - R^2 is :func:`sphere_power`."""
+    x, y, z = (float(c) for c in eye)
+    e = np.array([x, y + radius, z])
+    rho = float(np.linalg.norm(e))
+    excess = float(sphere_power(radius, (x, y, z)))
+    return SphereGeometry(e / rho, rho, excess / (rho + radius), excess / (rho * rho),
+                          excess / rho, math.sqrt(max(excess, 0.0)))
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .scene import sphere_power
+
 
 __all__ = ["ScreenErrors", "project_onto_surfaces", "screen_errors", "footprint_errors"]
 
@@ -35,14 +37,11 @@ class ScreenErrors:
     surface: np.ndarray
 
 
-def _sphere_parts(radius, point):
-    """|P - c| and the signed distance |P - c| - R of P from the sphere of radius R with centre
-    c = (0, -R, 0), the latter as (|P - c|^2 - R^2) / (|P - c| + R) with
-    |P - c|^2 - R^2 = x^2 + y^2 + z^2 + 2Ry: no cancellation of R against |P - c|."""
-    centre = np.array([0.0, -radius, 0.0])
-    norm = np.linalg.norm(point - centre, axis=-1)
-    power = np.einsum("...i,...i", point, point) + 2.0 * radius * point[..., 1]
-    return norm, power / (norm + radius)
+def _sphere_parts(surface, point):
+    """|P - c| and the signed distance |P - c| - R of P from the sphere ``surface``, the latter
+    as (|P - c|^2 - R^2) / (|P - c| + R): no cancellation of R against |P - c|."""
+    norm = np.linalg.norm(point - surface.center, axis=-1)
+    return norm, sphere_power(surface.radius_m, point) / (norm + surface.radius_m)
 
 
 def project_onto_surfaces(scene, frame):
@@ -64,10 +63,9 @@ def project_onto_surfaces(scene, frame):
             projected[on] = p - offset[:, None] * normal
             distance[on] = np.abs(offset)
         else:
-            radius = surface.radius_m
-            centre = np.array([0.0, -radius, 0.0])
-            norm, offset = _sphere_parts(radius, p)
-            projected[on] = centre + radius * (p - centre) / norm[:, None]
+            norm, offset = _sphere_parts(surface, p)
+            projected[on] = surface.center + \
+                surface.radius_m * (p - surface.center) / norm[:, None]
             distance[on] = np.abs(offset)
     return projected, distance
 

@@ -25,7 +25,8 @@ class NearestHit(wiring.Component):
     -------
     q : In(ArrayLayout(q_bits, K))
     meets, overflow, certain : In(K)
-        Per unit, as ``hdl.divider.Divider`` and ``hdl.sphere.SphereUnit`` give them.
+        Per unit, as ``hdl.divider.Divider`` and ``hdl.sphere.SphereUnit`` give them: q is 0
+        on overflow, so that all overflows tie, as in the golden model.
     best_q : Out(q_bits)
     best_meets : Out(1)
         Some surface is met.
