@@ -21,13 +21,14 @@ from .scene import DEFAULT_SCENE_TOML, parse_scene
 from .screen import footprint_errors, screen_errors
 
 
-__all__ = ["REACH_HORIZON", "Accuracy", "measure", "random_scenes", "sweep_scenes"]
+__all__ = ["REACH_HORIZON", "REACH_LAMBDA", "Accuracy", "measure", "random_scenes", "sweep_scenes"]
 
 
-#: On a sphere, every pixel whose ray meets it nearer than this fraction of the horizon
-#: distance must be answered; over a plane, every one nearer than half of lambda's range (the
-#: other half is the margin for the direction error of V_g at grazing incidence).
+#: On a sphere, every pixel whose ray meets it nearer than REACH_HORIZON of the horizon
+#: distance must be answered; over a plane, every one nearer than REACH_LAMBDA of lambda's range
+#: (the other half is the margin for the direction error of V_g at grazing incidence).
 REACH_HORIZON = 0.95
+REACH_LAMBDA = 0.5
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,10 @@ class Accuracy:
     max_surface: float        # distance from the surface, footprints
     max_footprint: float      # |P_fixed - P_float|, footprints, where both hit
     farthest_hit_m: float     # the farthest fixed-model hit from the eye
+    reach: float              # the nearest exact hit left unanswered, as a fraction of its
+                              # limit (inf: every exact hit is answered)
+    limit: str                # "the horizon" or "lambda's range"
+    limit_m: float            # that limit in metres, on the centre ray
 
     @property
     def ok(self):
@@ -71,12 +76,21 @@ def measure(scene, formats, name=None):
     fix = trace_fixed(scene, formats)
     errors = screen_errors(scene, fix)
     eye = scene.eye_position()
-    reach = ref.hit & (ref.lam < formats.lam.max_value / 2)
+    # Each exact hit's distance as a fraction of the limit within which it must be answered:
+    # the horizon distance on a sphere, lambda's range over a plane.
+    fraction = ref.lam / formats.lam.max_value
+    required = np.where(ref.hit, REACH_LAMBDA, 0.0)
+    limit = "lambda's range"
+    centre = scene.view_vectors()[scene.height_px // 2, scene.width_px // 2]
+    limit_m = formats.lam.max_value * float(np.linalg.norm(centre))
     ref_distance = np.linalg.norm(ref.point() - eye, axis=-1)
     for k, surface in enumerate(scene.surfaces):
         if not surface.is_plane:
-            horizon = surface.sphere_geometry(eye).horizon
-            reach &= ~((ref.surface == k) & (ref_distance >= REACH_HORIZON * horizon))
+            limit, limit_m = "the horizon", surface.sphere_geometry(eye).horizon
+            on_sphere = ref.surface == k
+            fraction = np.where(on_sphere, ref_distance / limit_m, fraction)
+            required = np.where(on_sphere, REACH_HORIZON, required)
+    unanswered = ref.hit & ~fix.hit
     distance = np.linalg.norm(fix.point() - eye, axis=-1)
     sky_fixed = (~fix.hit & ~fix.oor).sum(axis=0)
     sky_float = (~ref.hit).sum(axis=0)
@@ -86,13 +100,15 @@ def measure(scene, formats, name=None):
         hits_float=int(ref.hit.sum()),
         hits_fixed=int(fix.hit.sum()),
         out_of_range=int(fix.oor.sum()),
-        lost=int((reach & fix.oor).sum()),
+        lost=int((ref.hit & (fraction < required) & fix.oor).sum()),
         missed=int((ref.hit & ~fix.hit & ~fix.oor & ~_near_horizon(ref.hit)).sum()),
         horizon_px=int(np.abs(sky_fixed - sky_float).max()),
         max_px=_max(errors.px[fix.hit]),
         max_surface=_max(errors.surface[fix.hit]),
         max_footprint=_max(footprint_errors(scene, fix, ref)[fix.hit & ref.hit]),
-        farthest_hit_m=_max(distance[fix.hit]))
+        farthest_hit_m=_max(distance[fix.hit]),
+        reach=float(fraction[unanswered].min()) if unanswered.any() else math.inf,
+        limit=limit, limit_m=limit_m)
 
 
 def _document(position, yaw, pitch, roll, surfaces, width, height, eye=(0.5, 1.2, -0.3),

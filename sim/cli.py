@@ -5,7 +5,7 @@ import re
 import sys
 from pathlib import Path
 
-from golden.accuracy import REACH_HORIZON, measure, random_scenes, sweep_scenes
+from golden.accuracy import REACH_HORIZON, REACH_LAMBDA, measure, random_scenes, sweep_scenes
 from golden.bound import RULE_FOOTPRINT, RULE_PX
 from golden.fixed import trace_fixed
 from golden.formats import Formats
@@ -52,16 +52,21 @@ def _distance(metres):
     return f"{metres / 1000:.1f} km" if metres >= 1000 else f"{metres:.0f} m"
 
 
+def _reach(a):
+    reach = "all" if a.reach >= 1 else f"{a.reach:.3f}"
+    return f"{reach} of {a.limit} ({_distance(a.limit_m)})"
+
+
 def format_accuracy(rows):
     lines = ["| scene | hits | out of range | lost | sky for ground | horizon (px) | "
              "screen (px) | surface (lambda·pitch) | vs float (lambda·pitch) | farthest hit | "
-             "rule kept |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "reach | rule kept |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for a in rows:
         lines.append(f"| {a.name} | {a.hits_fixed} | {a.out_of_range} | {a.lost} | {a.missed} | "
                      f"{a.horizon_px} | {a.max_px:.4f} | {a.max_surface:.4f} | "
                      f"{a.max_footprint:.3f} | {_distance(a.farthest_hit_m)} | "
-                     f"{'yes' if a.ok else 'NO'} |")
+                     f"{_reach(a)} | {'yes' if a.ok else 'NO'} |")
     return "\n".join(lines)
 
 
@@ -81,9 +86,11 @@ def cmd_accuracy(args):
     print(f"The fixed-point model's hits: the worst screen error after projection onto the "
           f"surface (rule {RULE_PX:g} px), the worst distance from the surface (rule "
           f"{RULE_FOOTPRINT:g} lambda·pitch), and |P_fixed - P_float| for comparison. 'lost': "
-          f"rays meeting the ground within reach (a plane: half of lambda's range; a sphere: "
-          f"{REACH_HORIZON:g} of the horizon distance) answered out of range. 'horizon': the "
-          f"most any column's sky differs from the exact one.")
+          f"rays meeting the ground within reach (a plane: {REACH_LAMBDA:g} of lambda's range; a "
+          f"sphere: {REACH_HORIZON:g} of the horizon distance) answered out of range. "
+          f"'horizon': the most any column's sky differs from the exact one. 'reach': the "
+          f"nearest ray meeting the ground that gets no point, as a fraction of that limit "
+          f"(given on the centre ray); 'all': every ray meeting the ground within it gets one.")
     print(format_accuracy(rows))
     return 0 if all(a.ok for a in rows) else 1
 

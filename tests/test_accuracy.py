@@ -1,3 +1,4 @@
+import math
 from pathlib import Path
 
 import numpy as np
@@ -29,10 +30,29 @@ def test_sweep_keeps_the_rule_and_its_reach(scene):
     assert a.ok, a
 
 
+def test_reach_over_a_plane_ends_at_lambdas_range():
+    # The sweep's 1 m plane case aims the middle row 1e-6 rad below the horizon; its centre ray,
+    # |V| = 1 m, meets the ground sin(1e-6)^-1 m away, lambda = 1e6, just short of lambda's
+    # range 2^20: the nearest ray left without a point is that row's.
+    scene = next(s for s in sweep_scenes() if s.source == "plane 1 m, 1e-6 rad below the horizon")
+    a = measure(scene, Formats())
+    assert a.limit == "lambda's range" and a.limit_m == pytest.approx(2.0 ** 20, rel=1e-4)
+    assert a.reach == pytest.approx(1 / (math.sin(1e-6) * 2 ** 20), rel=2e-3)
+
+
+def test_reach_on_the_sphere_is_a_fraction_of_the_horizon():
+    scene = next(s for s in sweep_scenes() if s.source.startswith("sphere 300 m, 1e-3"))
+    a = measure(scene, Formats())
+    assert a.limit == "the horizon"
+    assert a.limit_m == pytest.approx(math.sqrt(2 * 6371000.0 * 300 + 300 ** 2))
+    assert a.reach == math.inf and a.farthest_hit_m < a.limit_m
+
+
 def test_coarse_formats_lose_reach():
     # The measure can fail: with a coarse A the bounds put every pixel out of range.
     a = measure(default_scene(), Formats(coef_frac=10))
     assert a.lost > 0 and not a.ok
+    assert a.reach < 0.5
 
 
 def test_docs_quote_the_sweep(capsys):

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.sphere_doc import Case, iteration_table, main
+from sim.sphere_doc import Case, hardware_table, iteration_table, main
 
 
 DOC = Path(__file__).parent.parent / "docs" / "sphere.md"
@@ -68,3 +68,16 @@ def test_docs_are_current(tmp_path, capsys):
     assert main(["--out", str(out)]) == 0
     assert DOC.read_text() == out.read_text(), \
         "docs/sphere.md is stale; run python -m sim.sphere_doc --out docs/sphere.md"
+
+
+def test_hardware_table_keeps_the_rule_to_the_horizon():
+    table = hardware_table(cases=(Case(5.0), Case(12000.0), Case(100.0, 60000.0, True)),
+                           width=64, height=48)
+    lines = table.splitlines()
+    assert lines[0].startswith("| eye | horizon | exact hits | hits | out of range |")
+    for line in lines[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        reach, kept = cells[6], cells[-1]
+        assert kept == "yes" and (reach == "all" or float(reach) >= 0.95), line
+        # Nothing is answered beyond the horizon, and the farthest hit is near it.
+        assert 0.5 < float(cells[5]) < 1.0, line
