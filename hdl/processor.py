@@ -91,6 +91,8 @@ class Processor(wiring.Component):
             raise ValueError(f"horizontal units must be an integer in [0, {surfaces - spheres}], "
                              f"not {horizontal!r}")
         self._formats = formats
+        self._parameters = dict(formats=formats, surfaces=surfaces, counter_bits=counter_bits,
+                                rotation=rotation, horizontal=horizontal, spheres=spheres)
         kinds = ("sphere",) * spheres + ("horizontal",) * horizontal + \
             ("plane",) * (surfaces - spheres - horizontal)
         self._map = RegisterMap(formats, kinds, counter_bits, rotation)
@@ -111,6 +113,12 @@ class Processor(wiring.Component):
     @property
     def formats(self):
         return self._formats
+
+    @property
+    def parameters(self):
+        """The constructor's arguments, defaults filled in: two processors with equal
+        parameters elaborate to the same hardware."""
+        return dict(self._parameters)
 
     @property
     def register_map(self):

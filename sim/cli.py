@@ -2,6 +2,7 @@
 
 import argparse
 import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -149,8 +150,8 @@ def cmd_sim(args):
                       vcd=args.vcd, vcd_window=window)
     written = write_outputs(result, scene, args.out)
     if args.backend == "verilator":
-        from .verilator_backend import verilog_text
-        (Path(args.out) / "cpproc.v").write_text(verilog_text(processor))
+        from .verilator_backend import verilator_build
+        shutil.copyfile(verilator_build(processor).verilog, Path(args.out) / "cpproc.v")
         written.append("cpproc.v (the Verilog simulated)")
     print(summary(result.report))
     print(f"wrote {args.out}/: {', '.join(written)}")

@@ -168,7 +168,7 @@ def _plot(points, path):
         ax.scatter(size, error, color="tab:blue")
         ax.annotate(f"{name} ({fmax:.0f} MHz)", (size, error), fontsize=7,
                     xytext=(4, 3), textcoords="offset points")
-    ax.axhline(FOOTPRINT_BOUND, color="gray", linestyle="--", label="bound: 1/8 footprint")
+    ax.axhline(RULE_PX, color="gray", linestyle="--", label=f"rule: {RULE_PX:g} px")
     ax.set_yscale("log")
     ax.set_xlabel("LUTs + flip-flops on ECP5-85k")
     ax.set_ylabel("worst screen error (pixels)")

@@ -6,7 +6,9 @@ import subprocess
 
 import numpy as np
 import pytest
+from amaranth.back import verilog
 
+from golden.formats import Formats
 from golden.scene import default_scene, parse_scene
 from hdl.processor import Processor
 from sim.amaranth_backend import run_amaranth
@@ -15,7 +17,7 @@ from sim.compare import compare
 from sim.host import program_for
 from sim.run import simulate
 from sim.stream import unpack, words_per_cycle
-from sim.verilator_backend import run_verilator, verilator_build, verilator_command
+from sim.verilator_backend import build_key, run_verilator, verilator_build, verilator_command
 from tests.conftest import small_scene
 
 
@@ -94,11 +96,20 @@ def test_build_is_cached(processor):
     stamp = build.executable.stat().st_mtime_ns
     again = verilator_build(processor)
     assert not again.built and again.executable == build.executable
-    # The same configuration, converted anew; and a new scene, which only the program carries.
+    # The same configuration built anew; and a new scene, which only the program carries.
     twin = verilator_build(Processor())
     assert not twin.built and twin.executable == build.executable
+    assert build.verilog.read_text() == verilog.convert(Processor(), name="cpproc")
     run_verilator(processor, program_for(processor, [small_scene(pitch_deg=-45.0)]))
     assert build.executable.stat().st_mtime_ns == stamp
+
+
+def test_build_key_names_the_configuration():
+    keys = {build_key(p) for p in (Processor(), Processor(surfaces=3),
+                                          Processor(Formats(lam_frac=16)),
+                                          Processor(rotation="incremental"))}
+    assert len(keys) == 4 and build_key(Processor()) == build_key(Processor())
+    assert build_key(Processor(), "--trace") not in keys
 
 
 def _flip(words, cycle, bit):
