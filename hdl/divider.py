@@ -1,4 +1,4 @@
-from amaranth.hdl import Cat, Module, Mux, Signal, signed, unsigned
+from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -15,7 +15,9 @@ class Divider(wiring.Component):
     when it meets and q >= 2**q_bits. Stage 0 takes the magnitudes and checks for overflow: q fits exactly
     when the top part of N, N >> lam.width, is below D, which also keeps every later partial
     remainder below D, so each stage needs only a (D + 1)-bit subtractor. Stages 1 .. lam.width
-    each shift one more bit of N into the remainder and subtract D where it fits.
+    each shift one more bit of N into the remainder and subtract D where it fits. Each stage
+    carries only the bits that can still matter: the dividend bits not yet brought down, and
+    the quotient bits found so far.
 
     Latency ``1 + q_bits`` cycles; throughput one division per clock. ``q`` is 0 unless it
     meets without overflow.
@@ -95,7 +97,7 @@ class Divider(wiring.Component):
             ok.eq((self.g != 0) & (self.f != 0) & (self.f[-1] == self.g[-1])),
             fits_all.eq(top < g_mag),
         ]
-        quot = Signal(unsigned(bits), name="s0_q")
+        quot = Const(0, 0)
 
         # Stages 1 .. bits: one quotient bit each, most significant first.
         for i in range(1, bits + 1):
@@ -106,20 +108,23 @@ class Divider(wiring.Component):
                 fits.eq(trial >= div),
             ]
             n_rem = Signal(unsigned(d_bits), name=f"s{i}_rem")
-            n_low = Signal(unsigned(bits), name=f"s{i}_low")
             n_div = Signal(unsigned(d_bits), name=f"s{i}_div")
             n_ok = Signal(name=f"s{i}_ok")
             n_fits_all = Signal(name=f"s{i}_fits_all")
-            n_quot = Signal(unsigned(bits), name=f"s{i}_q")
+            n_quot = Signal(unsigned(i), name=f"s{i}_q")
             m.d.sync += [
                 n_rem.eq(Mux(fits, trial - div, trial)),
-                n_low.eq(low.shift_left(1)),
                 n_div.eq(div),
                 n_ok.eq(ok),
                 n_fits_all.eq(fits_all),
                 n_quot.eq(Cat(fits, quot)),
             ]
-            rem, low, div, ok, fits_all, quot = n_rem, n_low, n_div, n_ok, n_fits_all, n_quot
+            if i < bits:
+                # Only the dividend bits not yet brought down travel on.
+                n_low = Signal(unsigned(bits - i), name=f"s{i}_low")
+                m.d.sync += n_low.eq(low[:-1])
+                low = n_low
+            rem, div, ok, fits_all, quot = n_rem, n_div, n_ok, n_fits_all, n_quot
 
         m.d.comb += [
             self.meets.eq(ok),

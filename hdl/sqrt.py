@@ -54,7 +54,7 @@ class SquareRoot(wiring.Component):
         rem = Const(0, 1)
         root = Const(0, 1)
         for i in range(n):
-            pair = low[2 * n - 2:2 * n]
+            pair = low[-2:]
             trial = Signal(unsigned(i + 3), name=f"s{i}_trial")
             fits = Signal(name=f"s{i}_fits")
             m.d.comb += [
@@ -68,8 +68,9 @@ class SquareRoot(wiring.Component):
                 n_root.eq(Cat(fits, root)),
             ]
             if i + 1 < n:
-                n_low = Signal(unsigned(2 * n), name=f"s{i}_low")
-                m.d.sync += n_low.eq(low.shift_left(2))
+                # Only the pairs not yet brought down travel on.
+                n_low = Signal(unsigned(2 * (n - i - 1)), name=f"s{i}_low")
+                m.d.sync += n_low.eq(low[:-2])
                 low = n_low
             rem, root = n_rem, n_root
         m.d.comb += self.r.eq(root)
