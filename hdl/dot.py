@@ -61,7 +61,7 @@ class DotProduct(wiring.Component):
         for i in range(self._terms):
             p = Signal(signed(width), name=f"p{i}")
             m.d.sync += p.eq(registered_partial_products(m, self.a[i], self.b[i], f"t{i}",
-                                                         width))
+                                                         width, platform))
             addends.append(p)
         if hasattr(self, "bias"):
             # The bias meets the exact products.

@@ -49,6 +49,6 @@ class Intersect(wiring.Component):
             # lambda is unsigned: one more bit makes it a signed operand.
             product = Signal(signed(fm.lam.width + 1 + fm.vg.width), name=f"prod{i}")
             m.d.sync += product.eq(registered_partial_products(m, self.lam, self.vg[i], f"p{i}",
-                                                               len(product)))
+                                                               len(product), platform))
             m.d.sync += self.p[i].eq(Mux(hit.o, self.eye[i] + product.shift_right(fm.p_shift), 0))
         return m

@@ -85,9 +85,9 @@ class SphereUnit(wiring.Component):
         s2 = Signal(signed(2 * fm.s.width), name="s2")
         kv2 = Signal(unsigned(fm.k.width + fm.v2.width), name="kv2")
         m.d.sync += [
-            s2.eq(registered_partial_products(m, dot.y, dot.y, "s2", len(s2))),
+            s2.eq(registered_partial_products(m, dot.y, dot.y, "s2", len(s2), platform)),
             kv2.eq(registered_partial_products(m, self.k, norm.y[:fm.v2.width], "kv2",
-                                               len(kv2))),
+                                               len(kv2), platform)),
         ]
         m.submodules.s_delay = s_delay = Delay(dot.y.shape(), self._PRODUCTS)
         m.d.comb += s_delay.i.eq(dot.y)

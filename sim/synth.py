@@ -31,6 +31,7 @@ from amaranth.hdl import Module, Shape
 from amaranth.lib import wiring
 
 from golden.scene import BUDGET_NS
+from hdl.platform import Family
 
 
 __all__ = ["Target", "TARGETS", "SynthError", "PortRegisters", "synthesize",
@@ -331,7 +332,10 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
 
     start = time.monotonic()
     harness = PortRegisters(processor)
-    (out_dir / f"{TOP}.v").write_text(verilog.convert(harness, name=TOP))
+    # Elaborated for the family: on ECP5 the multipliers are MULT18X18D blocks with their own
+    # registers (hdl.multiply).
+    (out_dir / f"{TOP}.v").write_text(verilog.convert(harness, name=TOP,
+                                                      platform=Family(spec.family)))
     seconds["verilog"] = time.monotonic() - start
 
     # -noiopad is synth_ecp5's default, spelled out: out of context there are no pads.

@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hdl.platform import Family
+
 from .stream import words_per_cycle
 
 
@@ -39,6 +41,8 @@ BUILD_ROOT = ROOT / "build" / "verilator"
 #: The packages the hardware is elaborated from.
 HARDWARE_SOURCES = ("hdl", "golden")
 HARNESS = Path(__file__).resolve().parent / "harness" / "harness.cpp"
+#: Behavioural models of the vendor primitives that the hardware instantiates for a family.
+MODELS = {"ecp5": (Path(__file__).resolve().parent / "models" / "MULT18X18D.v",)}
 
 TOP = "cpproc"
 #: The wrapper around ``TOP`` that Verilator compiles (see ``_wrapper``).
@@ -50,7 +54,7 @@ SIM_TOP = "cpproc_sim"
 #: nothing (the Verilog assigns no X, and every register has an initializer) and are given so
 #: that no other default can. One C++ file (``--output-split 0``) because the PyPI wheel's
 #: makefile passes precompiled headers wrongly to a split build. ``-O3`` for the C++ as well.
-FLAGS = ("--cc", "--exe", "--build", "-O3", "-Wno-fatal", "-j", "2", "--x-assign", "fast",
+FLAGS = ("--cc", "--exe", "--build", "-O3",  "-Wno-fatal", "-j", "2", "--x-assign", "fast",
          "--x-initial", "unique", "-fno-dfg", "--output-split", "0", "--timescale", "1ps/1ps",
          "--top-module", SIM_TOP, "--prefix", f"V{TOP}", "-MAKEFLAGS", "OPT_FAST=-O3",
          "-CFLAGS", "-O3")
@@ -103,11 +107,13 @@ def _sources_digest():
     return digest.hexdigest()
 
 
-def build_key(processor, trace=None):
-    """The cache key of ``processor``'s build (with the waveform option ``trace``, if any)."""
+def build_key(processor, trace=None, family=None):
+    """The cache key of ``processor``'s build (with the waveform option ``trace``, if any),
+    elaborated for ``family`` (None: portable)."""
     parameters = processor.parameters
     parameters["formats"] = asdict(parameters["formats"])
-    sources = [json.dumps(parameters, sort_keys=True), _sources_digest(), HARNESS.read_text(),
+    sources = [json.dumps(parameters, sort_keys=True), str(family), _sources_digest(),
+               HARNESS.read_text(), *(m.read_text() for m in MODELS.get(family, ())),
                _verilator_version(), " ".join(_flags(trace))]
     return hashlib.sha256("\0".join(sources).encode()).hexdigest()[:20]
 
@@ -159,7 +165,7 @@ def _check_fst_headers():
                            f"a .vcd")
 
 
-def verilator_build(processor, trace=None):
+def verilator_build(processor, trace=None, family=None):
     """The compiled harness for ``processor``, built unless it is in the cache.
 
     ``trace`` is None, or the Verilator option (``--trace``, ``--trace-fst``) of a waveform
@@ -174,7 +180,7 @@ def verilator_build(processor, trace=None):
         an FST build lacks the LZ4 headers.
     """
     flags = _flags(trace)
-    key = build_key(processor, trace)
+    key = build_key(processor, trace, family)
     final = BUILD_ROOT / key
     executable = final / f"V{TOP}"
     if executable.exists():
@@ -187,14 +193,18 @@ def verilator_build(processor, trace=None):
         if executable.exists():
             return VerilatorBuild(executable, built=False)
         from amaranth.back import verilog
-        text = verilog.convert(processor, name=TOP)
+        text = verilog.convert(processor, name=TOP,
+                               platform=None if family is None else Family(family))
         work = Path(tempfile.mkdtemp(prefix=f"{key}.", dir=BUILD_ROOT))
         try:
             (work / f"{TOP}.v").write_text(text)
             (work / f"{SIM_TOP}.v").write_text(_wrapper(text))
             shutil.copyfile(HARNESS, work / HARNESS.name)
+            models = MODELS.get(family, ())
+            for model in models:
+                shutil.copyfile(model, work / model.name)
             command = [verilator_command(), *flags, "-Mdir", "obj_dir", "-o", f"../V{TOP}",
-                       f"{SIM_TOP}.v", f"{TOP}.v", HARNESS.name]
+                       f"{SIM_TOP}.v", f"{TOP}.v", *(m.name for m in models), HARNESS.name]
             with open(work / "build.log", "w") as log:
                 result = subprocess.run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
             if result.returncode != 0:
@@ -216,13 +226,15 @@ def _program_words(program):
     return np.array(header + [x for write in writes for x in write], dtype="<u8")
 
 
-def run_verilator(processor, program, vcd=None, vcd_window=None):
+def run_verilator(processor, program, vcd=None, vcd_window=None, family=None):
     """Replay ``program`` on ``processor`` in Verilator; returns the packed output words,
     (cycles, words) uint64, and the wall time in seconds of the harness run (the build, in
     :func:`verilator_build`, is not counted).
 
     With ``vcd`` (a path ending in .vcd or .fst), writes a waveform of the cycles in
-    ``vcd_window`` = (first, last), the whole run when it is None.
+    ``vcd_window`` = (first, last), the whole run when it is None. With ``family`` ("ecp5"),
+    simulates the hardware as elaborated for that FPGA family, its vendor primitives replaced
+    by the behavioural models of ``MODELS``.
 
     Raises
     ------
@@ -247,7 +259,7 @@ def run_verilator(processor, program, vcd=None, vcd_window=None):
         trace_args = [str(vcd), str(first), str(last), str(half_ps)]
     else:
         trace = None
-    executable = verilator_build(processor, trace).executable
+    executable = verilator_build(processor, trace, family).executable
     words = words_per_cycle(processor.out.shape())
     with tempfile.TemporaryDirectory(prefix="cpproc-verilator-") as tmp:
         program_file, output_file = Path(tmp) / "program.bin", Path(tmp) / "out.bin"

@@ -3,13 +3,14 @@ golden model, its build cache, its waveforms, and lint of the processor's Verilo
 
 import re
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
 from amaranth.back import verilog
 
 from golden.formats import Formats
-from golden.scene import default_scene, parse_scene
+from golden.scene import default_scene, load_scene, parse_scene
 from hdl.processor import Processor
 from sim.amaranth_backend import run_amaranth
 from sim.cli import main
@@ -21,6 +22,7 @@ from sim.verilator_backend import build_key, run_verilator, verilator_build, ver
 from tests.conftest import small_scene
 
 
+SCENES = Path(__file__).parent.parent / "scenes"
 GROUND = dict(kind="horizontal", height_m=0.0)
 RIDGE = dict(kind="plane", normal=[0.0, 1.0, 0.6], d_m=120.0)
 
@@ -102,6 +104,24 @@ def test_build_is_cached(processor):
     assert build.verilog.read_text() == verilog.convert(Processor(), name="cpproc")
     run_verilator(processor, program_for(processor, [small_scene(pitch_deg=-45.0)]))
     assert build.executable.stat().st_mtime_ns == stamp
+
+
+@pytest.mark.parametrize("scene_file", ["approach.toml", "cruise.toml"])
+def test_ecp5_multipliers_match_golden(scene_file):
+    # The netlist elaborated for ECP5, each partial product a MULT18X18D with its registers
+    # (sim/models/MULT18X18D.v), draws the same full frame, bit for bit and cycle for cycle.
+    scene = load_scene(SCENES / scene_file)
+    processor = Processor(surfaces=max(2, len(scene.surfaces)),
+                          spheres=sum(not s.is_plane for s in scene.surfaces))
+    program = program_for(processor, [scene])
+    words, _ = run_verilator(processor, program, family="ecp5")
+    comparison = compare(unpack(words, processor.out.shape()), program, processor.formats,
+                         processor.latency)
+    assert comparison.mismatches == 0, comparison.first
+    assert comparison.pixels_checked == scene.width_px * scene.height_px
+    text = verilator_build(processor, family="ecp5").verilog.read_text()
+    assert text.count("MULT18X18D") > 0 and "MULT18X18D" not in \
+        verilator_build(processor).verilog.read_text()
 
 
 def test_build_key_names_the_configuration():
