@@ -1,3 +1,6 @@
+# amaranth: UnusedElaboratable=no
+# (The units are built in __init__ for their latencies; a processor that is only described,
+# for its latency, registers or build key, is never elaborated.)
 """The special processor: one ray per pixel, one pixel per clock."""
 
 from amaranth.hdl import Module, Mux, Signal

@@ -1,3 +1,6 @@
+# amaranth: UnusedElaboratable=no
+# (The units are built in __init__ for their latencies; a processor that is only described,
+# for its latency, registers or build key, is never elaborated.)
 from amaranth.hdl import Module
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out

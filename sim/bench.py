@@ -7,6 +7,7 @@ runs, so that a busy moment of the machine does not count against the design.
 import argparse
 import os
 import platform
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -85,11 +86,48 @@ def bench_backends():
 
 NOTES = """\
 Where the Verilator backend misses 5 million cycles a second: Verilator evaluates the whole
-design on every cycle, about 12,300 flip-flops (docs/synthesis.md) of which the 34-deep V_g delay
-line and the two 28-stage dividers are most, and 72 multiplications split into partial products;
-the 640x480 and 1920x1080 frames still meet their time targets. Timings are the best of several
-runs on a machine whose two cores may be shared.
+design on every cycle, its dividers, square roots, delay lines and the partial products of every
+multiplication. Tried on 2026-12-13 on the 640x480 frame (a record, not rerun by this
+command), and not kept: `--threads 2`, 2.6 times slower (0.82-0.85 M cycles/s against
+2.1-2.3 M); `-march=native` for the C++, no change (2.20-2.27 M); the delay lines as circular
+buffers in a memory instead of shift registers, no change beyond the noise (2.12-2.26 M either
+way). Kept: the divider's and the square root's stages carry only the bits that can still
+matter, 1.94 -> 2.1-2.2 M. Timings are the best of several runs on a machine whose two cores
+may be shared.
 """
+
+
+def _cpproc_sim(out):
+    """Seconds for ``cpproc sim`` of the default scene as a separate process, start to exit."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "sim.cli", "sim", "--out", str(out)], check=True,
+                   capture_output=True, cwd=Path(__file__).resolve().parent.parent)
+    return time.perf_counter() - start
+
+
+def bench_command():
+    """``cpproc sim`` on the default scene, the way a user runs it: cold (the Verilator build
+    included, its cache entry moved aside for the run) and warm (the build cached)."""
+    import shutil
+    import tempfile
+    from hdl.processor import Processor
+    from .verilator_backend import BUILD_ROOT, build_key
+    entry = BUILD_ROOT / build_key(Processor())
+    with tempfile.TemporaryDirectory() as tmp:
+        aside = Path(tmp) / "aside"
+        if entry.exists():
+            shutil.move(entry, aside)
+        try:
+            cold = _cpproc_sim(Path(tmp) / "cold")
+        finally:
+            if aside.exists():
+                shutil.rmtree(entry, ignore_errors=True)
+                shutil.move(aside, entry)
+        warm = min(_cpproc_sim(Path(tmp) / "warm") for _ in range(5))
+    return [("cpproc sim, default scene, cold (Verilog, Verilator build, run, check)",
+             f"{cold:.1f} s", "", ""),
+            ("cpproc sim, default scene, warm (build cached)", f"{warm:.2f} s", "< 1.0 s",
+             verdict(warm, 1.0))]
 
 
 def bench_end_to_end():
@@ -130,7 +168,8 @@ def bench_end_to_end():
 
 
 BENCHMARKS = [("Golden models", bench_golden), ("Simulator backends", bench_backends),
-              ("cpproc sim, end to end", bench_end_to_end)]
+              ("cpproc sim, end to end", bench_end_to_end),
+              ("cpproc sim as a user runs it", bench_command)]
 
 
 def machine():
