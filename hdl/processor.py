@@ -17,7 +17,7 @@ from .raster import Raster, RasterTag
 from .regs import RegisterFile, RegisterMap
 from .shapes import shape_of
 from .sphere import SphereUnit
-from .surface import SurfaceUnit
+from .surface import ANSWER, SurfaceUnit, answer_members
 from .view import ROTATIONS, ViewUnit
 
 
@@ -184,8 +184,8 @@ class Processor(wiring.Component):
         ]
 
         m.submodules.nearest = nearest = self._nearest
-        unit_out = data.StructLayout({"q": shape_of(self._formats.lam), "meets": 1,
-                                      "overflow": 1, "certain": 1})
+        unit_out = data.StructLayout({name: member.shape for name, member in
+                                      answer_members(self._formats).items()})
         for k, unit in enumerate(self._surface_units):
             m.submodules[f"surface{k}"] = unit
             m.d.comb += [unit.vg.eq(view.vg), unit.f.eq(active[f"f{k}"])]
@@ -198,14 +198,9 @@ class Processor(wiring.Component):
                 m.d.comb += [unit.k.eq(active[f"k{k}"]), unit.d0.eq(active[f"d0_{k}"])]
             m.submodules[f"align{k}"] = align = Delay(unit_out,
                                                       self._units_latency - unit.latency)
-            m.d.comb += [
-                align.i.q.eq(unit.q), align.i.meets.eq(unit.meets),
-                align.i.overflow.eq(unit.overflow), align.i.certain.eq(unit.certain),
-                nearest.q[k].eq(align.o.q),
-                nearest.meets[k].eq(align.o.meets),
-                nearest.overflow[k].eq(align.o.overflow),
-                nearest.certain[k].eq(align.o.certain),
-            ]
+            for name in ANSWER:
+                m.d.comb += [getattr(align.i, name).eq(getattr(unit, name)),
+                             getattr(nearest, name)[k].eq(getattr(align.o, name))]
 
         # A hit is met, in range and certain, and no nearer than lambda_min (golden.bound).
         hit = Signal()

@@ -3,7 +3,7 @@
 # for its latency, registers or build key, is never elaborated.)
 from amaranth.hdl import Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, wiring
-from amaranth.lib.wiring import In, Out
+from amaranth.lib.wiring import In
 
 from .delay import Delay
 from .divider import Divider
@@ -12,6 +12,7 @@ from . import multiply
 from .multiply import registered_partial_products
 from .shapes import shape_of
 from .sqrt import SquareRoot
+from .surface import answer_members
 
 
 __all__ = ["SphereUnit"]
@@ -64,10 +65,7 @@ class SphereUnit(wiring.Component):
             "f": In(shape_of(fm.offset)),
             "d0": In(shape_of(fm.disc)),
             "vg": In(data.ArrayLayout(shape_of(fm.vg), 3)),
-            "q": Out(shape_of(fm.lam)),
-            "meets": Out(1),
-            "overflow": Out(1),
-            "certain": Out(1),
+            **answer_members(fm),
         })
 
     _PRODUCTS = multiply.LATENCY + 1

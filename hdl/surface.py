@@ -11,7 +11,18 @@ from .dot import DotProduct
 from .shapes import shape_of
 
 
-__all__ = ["SurfaceUnit"]
+__all__ = ["ANSWER", "answer_members", "SurfaceUnit"]
+
+
+#: The fields of a surface unit's answer, as ``hdl.divider.Divider`` gives them, and whether the
+#: hit is certain (a plane's always is; a sphere's not near its horizon).
+ANSWER = ("q", "meets", "overflow", "certain")
+
+
+def answer_members(formats):
+    """The output ports of every surface unit, plane or sphere: its answer."""
+    return {"q": Out(shape_of(formats.lam)), "meets": Out(1), "overflow": Out(1),
+            "certain": Out(1)}
 
 
 class SurfaceUnit(wiring.Component):
@@ -54,10 +65,7 @@ class SurfaceUnit(wiring.Component):
             **ports,
             "f": In(shape_of(formats.offset)),
             "vg": In(data.ArrayLayout(shape_of(formats.vg), 3)),
-            "q": Out(shape_of(formats.lam)),
-            "meets": Out(1),
-            "overflow": Out(1),
-            "certain": Out(1),
+            **answer_members(formats),
         })
 
     @property
