@@ -2,6 +2,8 @@ from amaranth.hdl import Cat, Module, Mux, Signal, unsigned
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
+from .surface import ANSWER
+
 
 __all__ = ["NearestHit"]
 
@@ -9,10 +11,12 @@ __all__ = ["NearestHit"]
 class NearestHit(wiring.Component):
     """Eq. 3: the nearest of the surfaces the ray meets, and its index.
 
-    A chain of K - 1 comparators in one stage over the keys (overflow, q): an overflowing
-    quotient, lambda beyond its range, counts as larger than every quotient. A strictly smaller
-    key replaces the best so far, so the lowest index wins a tie, as ``golden.fixed.nearest``.
-    Latency 1.
+    The units' answers are registered first, beside the comparators: the units lie apart on
+    an FPGA, and the route from them would otherwise share a cycle with the comparison (on
+    ECP5-85k it was the critical path, 6.1-6.7 ns of routing). Then a chain of K - 1
+    comparators in one stage over the keys (overflow, q): an overflowing quotient, lambda
+    beyond its range, counts as larger than every quotient. A strictly smaller key replaces the
+    best so far, so the lowest index wins a tie, as ``golden.fixed.nearest``. Latency 2.
 
     Parameters
     ----------
@@ -35,7 +39,7 @@ class NearestHit(wiring.Component):
     index : Out(index_bits)
     """
 
-    latency = 1
+    latency = 2
 
     def __init__(self, surfaces, q_bits):
         if not isinstance(surfaces, int) or surfaces < 1:
@@ -59,8 +63,13 @@ class NearestHit(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        keys = [Cat(self.q[k], self.overflow[k]) for k in range(self._surfaces)]
-        key, met, ok = keys[0], self.meets[0], ~self.overflow[0] & self.certain[0]
+        near = {}
+        for name in ANSWER:
+            near[name] = Signal.like(getattr(self, name), name=f"near_{name}", reset_less=True)
+            m.d.sync += near[name].eq(getattr(self, name))
+        q, meets, overflow, certain = near["q"], near["meets"], near["overflow"], near["certain"]
+        keys = [Cat(q[k], overflow[k]) for k in range(self._surfaces)]
+        key, met, ok = keys[0], meets[0], ~overflow[0] & certain[0]
         index = 0
         for k in range(1, self._surfaces):
             take = Signal(name=f"take{k}")
@@ -69,10 +78,10 @@ class NearestHit(wiring.Component):
             n_ok = Signal(name=f"ok{k}")
             n_index = Signal(unsigned(self.index.shape().width), name=f"index{k}")
             m.d.comb += [
-                take.eq(self.meets[k] & (~met | (keys[k] < key))),
+                take.eq(meets[k] & (~met | (keys[k] < key))),
                 n_key.eq(Mux(take, keys[k], key)),
-                n_met.eq(met | self.meets[k]),
-                n_ok.eq(Mux(take, ~self.overflow[k] & self.certain[k], ok)),
+                n_met.eq(met | meets[k]),
+                n_ok.eq(Mux(take, ~overflow[k] & certain[k], ok)),
                 n_index.eq(Mux(take, k, index)),
             ]
             key, met, ok, index = n_key, n_met, n_ok, n_index
