@@ -15,14 +15,16 @@ class Divider(wiring.Component):
     A restoring divider, one quotient bit per stage, exactly ``golden.fixed.divide_int``: for a
     dividend N = |F|·2**shift and divisor D = |G| it gives q = floor(N / D) with ``q_bits``
     bits; ``meets`` when F and G are non-zero and of the same sign (lambda > 0), ``overflow``
-    when it meets and q >= 2**q_bits. Stage 0 takes the magnitudes and checks for overflow: q fits exactly
-    when the top part of N, N >> lam.width, is below D, which also keeps every later partial
+    when it meets and q >= 2**q_bits. A first stage takes the magnitudes and the signs (its
+    negations and the next stage's comparison were, in one cycle, the critical path on
+    ECP5-85k). Stage 0 checks for overflow: q fits exactly when the top part of N,
+    N >> lam.width, is below D, which also keeps every later partial
     remainder below D, so each stage needs only a (D + 1)-bit subtractor. Stages 1 .. lam.width
     each shift one more bit of N into the remainder and subtract D where it fits. Each stage
     carries only the bits that can still matter: the dividend bits not yet brought down, and
     the quotient bits found so far.
 
-    Latency ``1 + q_bits`` cycles; throughput one division per clock. ``q`` is 0 unless it
+    Latency ``2 + q_bits`` cycles; throughput one division per clock. ``q`` is 0 unless it
     meets without overflow.
 
     Parameters
@@ -69,7 +71,7 @@ class Divider(wiring.Component):
 
     @property
     def latency(self):
-        return 1 + self._q_bits
+        return 2 + self._q_bits
 
     def elaborate(self, platform):
         m = Module()
@@ -77,17 +79,21 @@ class Divider(wiring.Component):
         # |G| and |F| need all their bits: the magnitude of the most negative value included.
         d_bits = self._g_bits
         n_bits = self._f_bits + self._shift
-        f_mag = Signal(unsigned(self._f_bits))
-        g_mag = Signal(unsigned(d_bits))
-        m.d.comb += [
+        # The magnitude stage: |F|, |G| and the signs, registered, so that the negations' carry
+        # chains and the overflow comparison's do not share a cycle.
+        f_mag = Signal(unsigned(self._f_bits), name="m_f")
+        g_mag = Signal(unsigned(d_bits), name="m_g")
+        m_ok = Signal(name="m_ok")
+        m.d.sync += [
             f_mag.eq(Mux(self.f[-1], -self.f, self.f)),
             g_mag.eq(Mux(self.g[-1], -self.g, self.g)),
+            m_ok.eq((self.g != 0) & (self.f != 0) & (self.f[-1] == self.g[-1])),
         ]
         dividend = Signal(unsigned(n_bits))
         m.d.comb += dividend.eq(f_mag.shift_left(self._shift))
         top = dividend[bits:]
 
-        # Stage 0: magnitudes, signs, overflow.
+        # Stage 0: overflow.
         rem = Signal(unsigned(d_bits), name="s0_rem")
         low = Signal(unsigned(bits), name="s0_low")
         div = Signal(unsigned(d_bits), name="s0_div")
@@ -97,7 +103,7 @@ class Divider(wiring.Component):
             rem.eq(top),
             low.eq(dividend[:bits]),
             div.eq(g_mag),
-            ok.eq((self.g != 0) & (self.f != 0) & (self.f[-1] == self.g[-1])),
+            ok.eq(m_ok),
             fits_all.eq(top < g_mag),
         ]
         quot = Const(0, 0)

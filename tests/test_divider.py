@@ -163,9 +163,10 @@ def test_random_and_corners_full_width():
 
 
 def test_latency_follows_formats():
-    assert Divider.for_formats(F).latency == 1 + F.lam.width
-    assert Divider.for_formats(F, "sphere").latency == 1 + F.lam.width
-    assert Divider(6, 6, 4, 2).latency == 5
+    # The magnitude stage, the overflow stage, and one stage per quotient bit.
+    assert Divider.for_formats(F).latency == 2 + F.lam.width
+    assert Divider.for_formats(F, "sphere").latency == 2 + F.lam.width
+    assert Divider(6, 6, 4, 2).latency == 6
 
 
 def test_refuses_bad_parameters():
