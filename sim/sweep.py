@@ -39,8 +39,10 @@ def sweep_points():
     for name, delta in (("coef_frac", -2), ("view_frac", -2), ("vg_frac", -2),
                         ("pos_frac", -4)):
         points[f"{name} {base[name] + delta}"] = {**base, name: base[name] + delta}
-    points["finer (24/30/28/30)"] = {**base, "coef_frac": 24, "view_frac": 30, "vg_frac": 28,
-                                     "g_frac": 30}
+    # V_g cannot be finer: lambda·V_g already takes the 63 bits the golden model holds exactly.
+    points["finer (24/29/22/24)"] = {**base, "coef_frac": 24, "view_frac": 29, "g_frac": 24}
+    for kwargs in points.values():
+        Formats(**kwargs)           # an impossible point fails here, before any flow runs
     return points
 
 
