@@ -9,6 +9,7 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -109,7 +110,6 @@ def bench_command():
     """``cpproc sim`` on the default scene, the way a user runs it: cold (the Verilator build
     included, its cache entry moved aside for the run) and warm (the build cached)."""
     import shutil
-    import tempfile
     from hdl.processor import Processor
     from .verilator_backend import BUILD_ROOT, build_key
     entry = BUILD_ROOT / build_key(Processor())
@@ -132,7 +132,6 @@ def bench_command():
 
 def bench_end_to_end():
     """``cpproc sim`` without the build: simulation and capture, then the comparison."""
-    import tempfile
     from hdl.processor import Processor
     from . import verilator_backend
     from .run import simulate
@@ -142,15 +141,20 @@ def bench_end_to_end():
                                           ((1920, 1080, "1920x1080@60"), 1.0)):
         scene = _scene(width, height, mode)
         simulate(processor, [scene], backend="verilator")
-        best = min((simulate(processor, [scene], backend="verilator") for _ in range(3)),
-                   key=lambda r: r.report["sim_seconds"] + r.report["compare_seconds"])
-        r = best.report
+        runs = []
+        for _ in range(3):
+            start = time.perf_counter()
+            result = simulate(processor, [scene], backend="verilator")
+            runs.append((time.perf_counter() - start, result.report))
+        wall, r = min(runs, key=lambda run: run[0])
         assert r["mismatches"] == 0
         rows += [
             (f"{width}x{height}: simulation and capture ({r['cycles']:,} cycles)",
              f"{r['sim_seconds']:.3f} s", f"< {target:g} s", verdict(r["sim_seconds"], target)),
-            (f"{width}x{height}: comparison with the golden model", f"{r['compare_seconds']:.3f} s",
-             "<= the simulation", verdict(r["compare_seconds"], r["sim_seconds"])),
+            (f"{width}x{height}: golden model, beside the simulation",
+             f"{r['golden_seconds']:.3f} s", "", ""),
+            (f"{width}x{height}: comparison of the two", f"{r['compare_seconds']:.3f} s", "", ""),
+            (f"{width}x{height}: all three, wall time", f"{wall:.3f} s", "", ""),
         ]
     # A cold build, in a cache of its own.
     with tempfile.TemporaryDirectory() as cache:
@@ -167,9 +171,24 @@ def bench_end_to_end():
     return rows
 
 
+def bench_fly(frames=60):
+    """``cpproc fly`` of 640x480 frames, every one checked, as a separate process: its frames
+    per second, start to exit, the animation included."""
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "sim.cli", "fly", "--frames", str(frames),
+                        "--out", str(Path(tmp) / "fly.gif")], check=True, capture_output=True,
+                       cwd=Path(__file__).resolve().parent.parent)
+        seconds = time.perf_counter() - start
+    return [(f"cpproc fly --frames {frames}, 640x480, every frame checked", f"{seconds:.1f} s",
+             "", ""),
+            ("  frames per second", f"{frames / seconds:.1f}", "", "")]
+
+
 BENCHMARKS = [("Golden models", bench_golden), ("Simulator backends", bench_backends),
               ("cpproc sim, end to end", bench_end_to_end),
-              ("cpproc sim as a user runs it", bench_command)]
+              ("cpproc sim as a user runs it", bench_command),
+              ("cpproc fly as a user runs it", bench_fly)]
 
 
 def machine():

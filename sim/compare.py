@@ -66,9 +66,12 @@ class Comparison:
         return self.mismatches == 0
 
 
-def compare(got, program, formats, latency, limit=20, progress=None):
-    """Every sync field on every cycle, every pixel field on every active pixel."""
-    want, (frame, row, col) = expected_stream(program, formats, latency, progress)
+def compare(got, program, formats, latency, limit=20, progress=None, expected=None):
+    """Every sync field on every cycle, every pixel field on every active pixel. ``expected``
+    is ``expected_stream``'s answer for the same arguments, if the caller has computed it."""
+    if expected is None:
+        expected = expected_stream(program, formats, latency, progress)
+    want, (frame, row, col) = expected
     timing = program.timing
     cycles = program.cycles
     de = want["de"].astype(bool)

@@ -3,6 +3,7 @@ write the frame, the difference map and the report."""
 
 import json
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import numpy as np
 from golden.fixed import decode
 from golden.scene import BUDGET_NS
 
-from .compare import compare, frames_from_stream
+from .compare import compare, expected_stream, frames_from_stream
 from .host import program_for
 from .progress import Progress
 from .render import render, render_diff, save_png
@@ -45,13 +46,23 @@ class SimResult:
 
 
 def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None):
-    """Draw ``scenes`` (one frame each) on ``backend`` and compare with the golden model."""
+    """Draw ``scenes`` (one frame each) on ``backend`` and compare with the golden model.
+
+    The golden model computes its frames while the backend runs, in a thread of its own: the
+    Verilator backend waits on its harness, a process of its own, so the two share no core."""
     program = program_for(processor, scenes)
-    words, seconds = BACKENDS[backend](processor, program, vcd=vcd, vcd_window=vcd_window)
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        running = pool.submit(BACKENDS[backend], processor, program, vcd=vcd,
+                              vcd_window=vcd_window)
+        start = time.perf_counter()
+        expected = expected_stream(program, processor.formats, processor.latency,
+                                   progress=Progress(len(scenes), "golden model"))
+        golden_seconds = time.perf_counter() - start
+        words, seconds = running.result()
     start = time.perf_counter()
     stream = unpack(words, processor.out.shape())
     comparison = compare(stream, program, processor.formats, processor.latency,
-                         progress=Progress(len(scenes), "checking"))
+                         expected=expected)
     compare_seconds = time.perf_counter() - start
     frames = [decode(raw, processor.formats)
               for raw in frames_from_stream(stream, program.timing)]
@@ -70,6 +81,7 @@ def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None):
         "budget_ns": BUDGET_NS,
         "sim_seconds": seconds,
         "cycles_per_second": program.cycles / seconds if seconds > 0 else None,
+        "golden_seconds": golden_seconds,
         "compare_seconds": compare_seconds,
         "first_mismatches": comparison.first,
     }
@@ -105,8 +117,8 @@ def summary(report):
         f"latency {r['latency_cycles']} cycles = {r['latency_ns']:.1f} ns; pixel period "
         f"{r['clock_period_ns']:.2f} ns of the {r['budget_ns']:g} ns budget",
         f"{r['cycles']} cycles simulated by {r['backend']} in {r['sim_seconds']:.2f} s "
-        f"({r['cycles_per_second']:,.0f} cycles/s); compared with the golden model in "
-        f"{r['compare_seconds']:.2f} s",
+        f"({r['cycles_per_second']:,.0f} cycles/s); golden model computed beside it in "
+        f"{r['golden_seconds']:.2f} s, compared in {r['compare_seconds']:.2f} s",
     ]
     for m in r["first_mismatches"][:10]:
         lines.append(f"  mismatch at cycle {m['cycle']} (frame {m['frame']}, row {m['row']}, "
