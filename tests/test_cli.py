@@ -100,12 +100,12 @@ def test_sim_writes_frame_diff_and_report(tmp_path, capsys):
 
 def test_sim_exits_1_on_mismatch(tmp_path, monkeypatch):
     import sim.run
-    real = sim.run.compare
+    real = sim.run.expected_stream
 
-    def off_by_one(stream, program, formats, latency, **kwargs):
-        return real(stream, program, formats, latency + 1, **kwargs)
+    def off_by_one(program, formats, latency, **kwargs):
+        return real(program, formats, latency + 1, **kwargs)
 
-    monkeypatch.setattr(sim.run, "compare", off_by_one)
+    monkeypatch.setattr(sim.run, "expected_stream", off_by_one)
     scene = tmp_path / "small.toml"
     scene.write_text(SMALL_SCENE)
     assert main(["sim", str(scene), "--backend", "amaranth", "--out",
