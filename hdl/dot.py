@@ -1,4 +1,4 @@
-from amaranth.hdl import Module, Signal, signed
+from amaranth.hdl import Module, Shape, Signal, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -14,19 +14,22 @@ class DotProduct(wiring.Component):
     """A signed dot product of ``terms`` terms, plus an optional exact bias, truncated:
     ``y = (a·b + bias) >> shift``.
 
-    Latency 4, one result per clock: the operands registered beside the multipliers, the
-    partial products of each term registered (one hardware multiplier each,
-    ``hdl.multiply``), then each term's exact product, then the sum of the terms shifted. The shift is arithmetic, so the sum is rounded towards minus infinity;
-    ``y`` keeps the low bits of the shifted sum, so the caller's ranges must make it fit.
+    One result per clock. The operands are registered beside the multipliers and the partial
+    products of every term registered (one hardware multiplier each, ``hdl.multiply``); then
+    a tree of two-input adders, one level a cycle, sums them and the bias, and its last level
+    registers the shifted sum. ``latency`` is ``multiply.LATENCY`` plus the tree's depth, the
+    base-2 logarithm of the number of addends rounded up (at least 1). The shift is
+    arithmetic, so the sum is rounded towards minus infinity; ``y`` keeps the low bits of the
+    shifted sum, so the caller's ranges must make it fit.
 
     Parameters
     ----------
     terms : int
-    a_shape, b_shape : signed shapes
+    a_shape, b_shape : shapes
         Shapes of the elements of ``a`` and ``b``.
-    y_shape : signed shape
+    y_shape : shape
     shift : int
-    bias_shape : signed shape or None
+    bias_shape : shape or None
         With a shape, the ``bias`` input is added to the products before the shift.
 
     Members
@@ -36,8 +39,6 @@ class DotProduct(wiring.Component):
     y : Out(y_shape)
     """
 
-    latency = multiply.LATENCY + 2
-
     def __init__(self, terms, a_shape, b_shape, y_shape, shift, bias_shape=None):
         if not isinstance(terms, int) or terms < 1:
             raise ValueError(f"a dot product needs at least one term, not {terms!r}")
@@ -45,6 +46,8 @@ class DotProduct(wiring.Component):
             raise ValueError(f"dot-product shift must be non-negative, not {shift!r}")
         self._terms = terms
         self._shift = shift
+        addends = terms * multiply.partial_products(a_shape, b_shape) + (bias_shape is not None)
+        self._levels = max(1, (addends - 1).bit_length())
         ports = {
             "a": In(data.ArrayLayout(a_shape, terms)),
             "b": In(data.ArrayLayout(b_shape, terms)),
@@ -54,23 +57,37 @@ class DotProduct(wiring.Component):
             ports["bias"] = In(bias_shape)
         super().__init__(ports)
 
+    @property
+    def latency(self):
+        return multiply.LATENCY + self._levels
+
     def elaborate(self, platform):
         m = Module()
-        width = self.a.shape().elem_shape.width + self.b.shape().elem_shape.width
+        a, b = (Shape.cast(port.shape().elem_shape) for port in (self.a, self.b))
+        width = a.width + b.width
+        if "bias" in self.signature.members:
+            width = max(width, self.bias.shape().width)
+        # The sum is exact before the shift: log2(terms + 1) more bits.
+        width += self._terms.bit_length()
         addends = []
         for i in range(self._terms):
-            p = Signal(signed(width), name=f"p{i}")
-            m.d.sync += p.eq(registered_partial_products(m, self.a[i], self.b[i], f"t{i}",
-                                                         width, platform))
-            addends.append(p)
-        if hasattr(self, "bias"):
-            # The bias meets the exact products.
-            m.submodules.bias_delay = bias = Delay(self.bias.shape(), multiply.LATENCY + 1)
+            addends += registered_partial_products(m, self.a[i], self.b[i], f"t{i}", width,
+                                                   platform)
+        if "bias" in self.signature.members:
+            # The bias meets the partial products.
+            m.submodules.bias_delay = bias = Delay(self.bias.shape(), multiply.LATENCY)
             m.d.comb += bias.i.eq(self.bias)
             addends.append(bias.o)
-            width = max(width, self.bias.shape().width)
-        # The sum is exact before the shift: log2(addends) more bits.
-        total = Signal(signed(width + (len(addends) - 1).bit_length()))
+        for level in range(self._levels - 1):
+            sums = []
+            for k in range(0, len(addends), 2):
+                # Every sum keeps width bits: modulo 2**width it is exact.
+                total = Signal(signed(width), name=f"s{level}_{k // 2}", reset_less=True)
+                m.d.sync += total.eq(sum(addends[k:k + 2]))
+                sums.append(total)
+            addends = sums
+        assert len(addends) <= 2
+        total = Signal(signed(width), name="total")
         m.d.comb += total.eq(sum(addends))
         m.d.sync += self.y.eq(total.shift_right(self._shift))
         return m

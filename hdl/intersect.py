@@ -1,10 +1,12 @@
-from amaranth.hdl import Module, Mux, Signal, signed
+# amaranth: UnusedElaboratable=no
+# (The units are built in __init__ for their latencies; a processor that is only described,
+# for its latency, registers or build key, is never elaborated.)
+from amaranth.hdl import Module, Mux, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from .delay import Delay
-from . import multiply
-from .multiply import registered_partial_products
+from .dot import DotProduct
 from .shapes import shape_of
 
 
@@ -14,9 +16,10 @@ __all__ = ["Intersect"]
 class Intersect(wiring.Component):
     """Eq. 20: P = r_h + lambda·V_g, three multiply-adds, zero where there is no hit.
 
-    Latency 4: the operands and then the partial products of lambda·V_g registered
-    (``hdl.multiply``), then the exact products, then truncated (>> p_shift), added to r_h and
-    registered, as ``golden.fixed.intersect``.
+    Each coordinate is a one-term ``DotProduct`` whose bias is r_h·2**p_shift: the shift that
+    truncates the product (``golden.fixed.intersect``) then leaves r_h whole, since the bias has
+    no fractional bits to round. Where there is no hit, ``p`` is 0, chosen behind the dot
+    products' last registers, from ``hit`` delayed beside them. Latency: the dot product's.
 
     Members
     -------
@@ -28,10 +31,12 @@ class Intersect(wiring.Component):
     p : Out(ArrayLayout(Formats.point, 3))
     """
 
-    latency = multiply.LATENCY + 2
-
     def __init__(self, formats):
         self._formats = formats
+        self._dots = [DotProduct(1, shape_of(formats.lam), shape_of(formats.vg),
+                                 shape_of(formats.point), formats.p_shift,
+                                 bias_shape=signed(formats.pos.width + formats.p_shift))
+                      for _ in range(3)]
         super().__init__({
             "lam": In(shape_of(formats.lam)),
             "hit": In(1),
@@ -40,15 +45,20 @@ class Intersect(wiring.Component):
             "p": Out(data.ArrayLayout(shape_of(formats.point), 3)),
         })
 
+    @property
+    def latency(self):
+        return self._dots[0].latency
+
     def elaborate(self, platform):
         m = Module()
-        fm = self._formats
-        m.submodules.hit_delay = hit = Delay(1, multiply.LATENCY + 1)
+        m.submodules.hit_delay = hit = Delay(1, self.latency)
         m.d.comb += hit.i.eq(self.hit)
-        for i in range(3):
-            # lambda is unsigned: one more bit makes it a signed operand.
-            product = Signal(signed(fm.lam.width + 1 + fm.vg.width), name=f"prod{i}")
-            m.d.sync += product.eq(registered_partial_products(m, self.lam, self.vg[i], f"p{i}",
-                                                               len(product), platform))
-            m.d.sync += self.p[i].eq(Mux(hit.o, self.eye[i] + product.shift_right(fm.p_shift), 0))
+        for i, dot in enumerate(self._dots):
+            m.submodules[f"p{i}"] = dot
+            m.d.comb += [
+                dot.a[0].eq(self.lam),
+                dot.b[0].eq(self.vg[i]),
+                dot.bias.eq(self.eye[i].shift_left(self._formats.p_shift)),
+                self.p[i].eq(Mux(hit.o, dot.y, 0)),
+            ]
         return m

@@ -11,7 +11,7 @@ block with its own registers.
 from amaranth.hdl import Cat, ClockSignal, Const, Instance, Signal, signed, unsigned
 
 
-__all__ = ["CHUNK_BITS", "LATENCY", "registered_partial_products"]
+__all__ = ["CHUNK_BITS", "LATENCY", "partial_products", "registered_partial_products"]
 
 #: The low pieces of an operand are unsigned and this wide, so that with the sign bit of an
 #: 18-bit signed multiplier they fit one MULT18X18D or SB_MAC16.
@@ -62,15 +62,16 @@ def _mult18x18d(m, a, b, product, name):
 
 def registered_partial_products(m, a, b, name, width, platform=None):
     """Register the operands beside the multipliers, then every partial product of ``a·b``,
-    each small enough for one hardware multiplier, and return an expression for their sum
-    modulo 2**``width``: ``LATENCY`` cycles, with no wide fan-out or long route in front of
-    the multipliers and the wide additions left for the next stage instead of behind them.
-    On ECP5 both registers are the multiplier block's own (see the module's docstring).
+    each small enough for one hardware multiplier, and return them as terms whose sum modulo
+    2**``width`` is the product: ``LATENCY`` cycles, with no wide fan-out or long route in
+    front of the multipliers and the wide additions left for the caller's adder tree instead
+    of behind them. On ECP5 both registers are the multiplier block's own (see the module's
+    docstring).
 
-    The caller assigns the sum to a signal of ``width`` bits that holds the exact product, so
-    the modular sum is exact; keeping every term ``width`` bits wide, instead of letting the
-    shifts grow it, also keeps the simulators' arithmetic within 64 bits. The registers have
-    no reset: a product of data from before a reset is never used."""
+    Every term is ``width`` bits wide at most, instead of letting the shifts grow it: the
+    caller keeps sums modulo 2**``width``, which hold the exact result when it fits, and the
+    simulators' arithmetic stays within 64 bits. The registers have no reset: a product of
+    data from before a reset is never used."""
     ecp5 = getattr(platform, "family", None) == "ecp5"
     if not ecp5:
         a_near = Signal.like(a, name=f"{name}_a", reset_less=True)
@@ -92,4 +93,10 @@ def registered_partial_products(m, a, b, name, width, platform=None):
             elif shift < width:
                 # Only the low bits count modulo 2**width.
                 terms.append(Cat(Const(0, shift), partial[:width - shift]))
-    return sum(terms)
+    return terms
+
+
+def partial_products(a_shape, b_shape):
+    """How many partial products ``registered_partial_products`` makes of operands of these
+    shapes."""
+    return len(_pieces(Signal(a_shape))) * len(_pieces(Signal(b_shape)))

@@ -16,7 +16,9 @@ class NearestHit(wiring.Component):
     ECP5-85k it was the critical path, 6.1-6.7 ns of routing). Then a chain of K - 1
     comparators in one stage over the keys (overflow, q): an overflowing quotient, lambda
     beyond its range, counts as larger than every quotient. A strictly smaller key replaces the
-    best so far, so the lowest index wins a tie, as ``golden.fixed.nearest``. Latency 2.
+    best so far, so the lowest index wins a tie, as ``golden.fixed.nearest``. Beside each
+    comparator, whether that unit's answer is a hit's: no overflow, certain and no nearer than
+    ``q_min`` (lambda_min, ``golden.bound``). Latency 2.
 
     Parameters
     ----------
@@ -34,8 +36,10 @@ class NearestHit(wiring.Component):
     best_q : Out(q_bits)
     best_meets : Out(1)
         Some surface is met.
+    q_min : In(q_bits)
+        The smallest lambda of a hit (a frame register), registered beside the answers.
     best_ok : Out(1)
-        The nearest neither overflows nor is uncertain.
+        The nearest neither overflows nor is uncertain, and its q is at least q_min.
     index : Out(index_bits)
     """
 
@@ -51,6 +55,7 @@ class NearestHit(wiring.Component):
             "meets": In(surfaces),
             "overflow": In(surfaces),
             "certain": In(surfaces),
+            "q_min": In(q_bits),
             "best_q": Out(q_bits),
             "best_meets": Out(1),
             "best_ok": Out(1),
@@ -68,8 +73,11 @@ class NearestHit(wiring.Component):
             near[name] = Signal.like(getattr(self, name), name=f"near_{name}", reset_less=True)
             m.d.sync += near[name].eq(getattr(self, name))
         q, meets, overflow, certain = near["q"], near["meets"], near["overflow"], near["certain"]
+        q_min = Signal.like(self.q_min, name="near_q_min", reset_less=True)
+        m.d.sync += q_min.eq(self.q_min)
         keys = [Cat(q[k], overflow[k]) for k in range(self._surfaces)]
-        key, met, ok = keys[0], meets[0], ~overflow[0] & certain[0]
+        oks = [~overflow[k] & certain[k] & (q[k] >= q_min) for k in range(self._surfaces)]
+        key, met, ok = keys[0], meets[0], oks[0]
         index = 0
         for k in range(1, self._surfaces):
             take = Signal(name=f"take{k}")
@@ -81,7 +89,7 @@ class NearestHit(wiring.Component):
                 take.eq(meets[k] & (~met | (keys[k] < key))),
                 n_key.eq(Mux(take, keys[k], key)),
                 n_met.eq(met | meets[k]),
-                n_ok.eq(Mux(take, ~overflow[k] & certain[k], ok)),
+                n_ok.eq(Mux(take, oks[k], ok)),
                 n_index.eq(Mux(take, k, index)),
             ]
             key, met, ok, index = n_key, n_met, n_ok, n_index

@@ -204,8 +204,8 @@ class Processor(wiring.Component):
 
         # A hit is met, in range and certain, and no nearer than lambda_min (golden.bound).
         hit = Signal()
-        m.d.comb += hit.eq(nearest.best_meets & nearest.best_ok &
-                           (nearest.best_q >= active["lam_min"]))
+        m.d.comb += [nearest.q_min.eq(active["lam_min"]),
+                     hit.eq(nearest.best_meets & nearest.best_ok)]
 
         # V_g waits for its lambda; the pixel's index and hit wait for its point.
         m.submodules.vg_delay = vg_delay = Delay(
@@ -241,7 +241,10 @@ class Processor(wiring.Component):
 
     def check_timing(self, timing):
         """Raise ``SceneError`` unless ``timing`` leaves the pipeline time to drain before the
-        register bank swaps."""
+        register bank swaps, and the raster at least 3 cycles a line (``hdl.raster``)."""
+        if timing.h_total < 3:
+            raise SceneError(f"timing: h_total = {timing.h_total}: the raster needs lines of at "
+                             f"least 3 cycles")
         drain = (timing.v_total - timing.height) * timing.h_total + \
             (timing.h_total - timing.width)
         if drain < self.latency:

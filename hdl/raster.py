@@ -21,10 +21,12 @@ class Raster(wiring.Component):
     After reset the counters wait at (0, 0) until ``run`` is high; ``start_cycles`` cycles after
     the first cycle it is, they show the first frame's pixel (0, 0), and from then on they
     advance one pixel per clock, forever. ``frame_end`` is high on the last cycle before each
-    frame, so the register bank swapped then is in force from the frame's first pixel. It comes
-    straight from a flip-flop, decided a cycle ahead, because it enables every flip-flop of the
-    active register bank. The timing is read from the active frame registers, so a new video
-    timing takes effect at a frame boundary; ``h_total`` must be at least 2.
+    frame, so the register bank swapped then is in force from the frame's first pixel. It
+    enables every flip-flop of the active register bank, across the die, so it comes straight
+    from a flip-flop whose input is another, decided two cycles ahead: no logic shares its
+    cycle with that route (on ECP5-85k the loop through the raster's logic was the critical
+    path, 7.8 ns, 5.9 of it routing). The timing is read from the active frame registers, so a
+    new video timing takes effect at a frame boundary; ``h_total`` must be at least 3.
 
     Latency 0: ``col``, ``row`` and ``tag`` are the counters' registered state and functions of it.
 
@@ -43,7 +45,7 @@ class Raster(wiring.Component):
     frame_end : Out(1)
     """
 
-    start_cycles = 2
+    start_cycles = 3
 
     def __init__(self, counter_bits):
         self._bits = counter_bits
@@ -66,9 +68,20 @@ class Raster(wiring.Component):
         running = Signal()
         last_col = Signal()
         last_row = Signal()
+        # The counters' last positions, registered: no subtraction between the frame registers
+        # and the counters' comparators. They follow a new timing one cycle late, at pixel
+        # (0, 0) of its frame, where every timing ``Processor.check_timing`` accepts (and the
+        # zeros of reset) compare the same, false: h_total >= 3, and h_total = 3 with
+        # v_total = 1 leaves too little blanking to drain the pipeline.
+        h_last, h_ahead, v_last = (Signal(self._bits, name=name)
+                                   for name in ("h_last", "h_ahead", "v_last"))
+        m.d.sync += [h_last.eq(self.h_total - 1), h_ahead.eq(self.h_total - 3),
+                     v_last.eq(self.v_total - 1)]
+        # High on the cycle before frame_end.
+        ahead = Signal()
         m.d.comb += [
-            last_col.eq(self.col == self.h_total - 1),
-            last_row.eq(self.row == self.v_total - 1),
+            last_col.eq(self.col == h_last),
+            last_row.eq(self.row == v_last),
             self.first_col.eq(self.col == 0),
             self.first_row.eq(self.row == 0),
             self.tag.de.eq(running & (self.col < self.width) & (self.row < self.height)),
@@ -78,13 +91,14 @@ class Raster(wiring.Component):
                               & (self.row < self.vsync_stop)),
             self.tag.frame_start.eq(running & self.first_col & self.first_row),
         ]
-        # Before the first frame, run starts it: frame_end for one cycle, then running. After,
-        # frame_end is set on the cycle before the last position of the raster.
+        # Before the first frame, run starts it: ahead for one cycle, frame_end for the next,
+        # then running. After, ahead is set two cycles before the last position of the raster.
+        m.d.sync += self.frame_end.eq(ahead)
         with m.If(running):
-            m.d.sync += self.frame_end.eq((self.col == self.h_total - 2) & last_row)
+            m.d.sync += ahead.eq((self.col == h_ahead) & last_row)
         with m.Else():
             m.d.sync += [
-                self.frame_end.eq(self.run & ~self.frame_end),
+                ahead.eq(self.run & ~ahead & ~self.frame_end),
                 running.eq(self.frame_end),
             ]
         with m.If(running):

@@ -163,9 +163,11 @@ class RegisterMap:
 class RegisterFile(wiring.Component):
     """Shadow and active banks of the frame registers.
 
-    A write (``we`` high) to ``addr`` loads ``data``'s low bits into the shadow register there;
-    ``swap`` copies the whole shadow bank, before that cycle's write, into ``active``. Writes to
-    addresses beyond the map are ignored and counted in ``unknown_writes``, which saturates.
+    A write (``we`` high) to ``addr`` loads ``data``'s low bits into the shadow register there
+    one cycle later: the address is decoded in the cycle between. ``swap`` copies the whole
+    shadow bank, before the write landing in that cycle, into ``active``. Writes to addresses
+    beyond the map are ignored and counted in ``unknown_writes``, which saturates, a cycle
+    later too.
 
     Parameters
     ----------
@@ -194,14 +196,22 @@ class RegisterFile(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         shadow = Signal(self._map.layout)
-        known = Signal()
-        with m.Switch(self.addr):
-            for addr, (name, shape) in enumerate(self._map.fields):
-                with m.Case(addr):
-                    m.d.comb += known.eq(1)
-                    with m.If(self.we):
-                        m.d.sync += shadow[name].eq(self.data[:shape.width])
-        with m.If(self.we & ~known & (self.unknown_writes != 0xFFFF)):
+        # The write is decoded in a cycle of its own, into one select flip-flop per register,
+        # each placed beside its register: the decoder's fan-out to the whole bank, across the
+        # die, was the critical path on ECP5-85k (7.4 ns, 6.4 of it routing).
+        fields = self._map.fields
+        select = Signal(len(fields))
+        unknown = Signal()
+        data = Signal.like(self.data, name="data_q", reset_less=True)
+        m.d.sync += [
+            data.eq(self.data),
+            unknown.eq(self.we & (self.addr >= len(fields))),
+            *(select[addr].eq(self.we & (self.addr == addr)) for addr in range(len(fields))),
+        ]
+        for addr, (name, shape) in enumerate(fields):
+            with m.If(select[addr]):
+                m.d.sync += shadow[name].eq(data[:shape.width])
+        with m.If(unknown & (self.unknown_writes != 0xFFFF)):
             m.d.sync += self.unknown_writes.eq(self.unknown_writes + 1)
         with m.If(self.swap):
             m.d.sync += self.active.eq(shadow)

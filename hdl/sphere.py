@@ -8,8 +8,6 @@ from amaranth.lib.wiring import In
 from .delay import Delay
 from .divider import Divider
 from .dot import DotProduct
-from . import multiply
-from .multiply import registered_partial_products
 from .shapes import shape_of
 from .sqrt import SquareRoot
 from .surface import answer_members
@@ -34,8 +32,8 @@ class SphereUnit(wiring.Component):
 
     ``certain`` is disc >= (s << e_shift) + d0 (``golden.bound``): where it holds, the ray meets
     the exact sphere and lambda keeps the accuracy rule's bound. Exactly ``golden.fixed.sphere_unit``.
-    Latency: the dot product's, the products' (``hdl.multiply`` plus one), one for disc, the
-    square root's, one for G, and the divider's.
+    Latency: the two dot products' and then the products', the later of the two paths; one
+    for disc, the square root's, one for G, and the divider's.
 
     Parameters
     ----------
@@ -57,6 +55,9 @@ class SphereUnit(wiring.Component):
         self._dot = DotProduct(3, shape_of(fm.u), shape_of(fm.vg), shape_of(fm.s), fm.s_shift)
         self._norm = DotProduct(3, shape_of(fm.vg), shape_of(fm.vg), signed(fm.v2.width + 1),
                                 fm.v2_shift)
+        self._s2 = DotProduct(1, shape_of(fm.s), shape_of(fm.s), signed(2 * fm.s.width), 0)
+        self._kv2 = DotProduct(1, shape_of(fm.k), unsigned(fm.v2.width),
+                               unsigned(fm.k.width + fm.v2.width), 0)
         self._sqrt = SquareRoot(x_bits=fm.disc.width - 1)
         self._div = Divider.for_formats(fm, "sphere")
         super().__init__({
@@ -68,12 +69,14 @@ class SphereUnit(wiring.Component):
             **answer_members(fm),
         })
 
-    _PRODUCTS = multiply.LATENCY + 1
+    @property
+    def _products(self):
+        """Cycles to s^2 and k·|V_g|^2, both."""
+        return max(self._dot.latency + self._s2.latency, self._norm.latency + self._kv2.latency)
 
     @property
     def latency(self):
-        return DotProduct.latency + self._PRODUCTS + 1 + self._sqrt.latency + 1 + \
-            self._div.latency
+        return self._products + 1 + self._sqrt.latency + 1 + self._div.latency
 
     def elaborate(self, platform):
         m = Module()
@@ -82,20 +85,21 @@ class SphereUnit(wiring.Component):
         m.submodules.norm = norm = self._norm
         m.d.comb += [dot.a.eq(self.w), dot.b.eq(self.vg), norm.a.eq(self.vg), norm.b.eq(self.vg)]
 
-        # The two exact products, each as its registered partial products and then their sum.
-        s2 = Signal(signed(2 * fm.s.width), name="s2")
-        kv2 = Signal(unsigned(fm.k.width + fm.v2.width), name="kv2")
-        m.d.sync += [
-            s2.eq(registered_partial_products(m, dot.y, dot.y, "s2", len(s2), platform)),
-            kv2.eq(registered_partial_products(m, self.k, norm.y[:fm.v2.width], "kv2",
-                                               len(kv2), platform)),
-        ]
-        m.submodules.s_delay = s_delay = Delay(dot.y.shape(), self._PRODUCTS)
-        m.d.comb += s_delay.i.eq(dot.y)
+        # The two exact products, the earlier one waiting for the other.
+        m.submodules.s2 = s2_dot = self._s2
+        m.submodules.kv2 = kv2_dot = self._kv2
+        m.d.comb += [s2_dot.a[0].eq(dot.y), s2_dot.b[0].eq(dot.y),
+                     kv2_dot.a[0].eq(self.k), kv2_dot.b[0].eq(norm.y[:fm.v2.width])]
+        m.submodules.s2_delay = s2 = Delay(
+            s2_dot.y.shape(), self._products - dot.latency - s2_dot.latency)
+        m.submodules.kv2_delay = kv2 = Delay(
+            kv2_dot.y.shape(), self._products - norm.latency - kv2_dot.latency)
+        m.submodules.s_delay = s_delay = Delay(dot.y.shape(), self._products - dot.latency)
+        m.d.comb += [s2.i.eq(s2_dot.y), kv2.i.eq(kv2_dot.y), s_delay.i.eq(dot.y)]
 
         disc = Signal(shape_of(fm.disc), name="disc")
         s = Signal(dot.y.shape(), name="s")
-        m.d.sync += [disc.eq(s2 - kv2.shift_right(fm.kv2_shift)), s.eq(s_delay.o)]
+        m.d.sync += [disc.eq(s2.o - kv2.o.shift_right(fm.kv2_shift)), s.eq(s_delay.o)]
 
         # The square root of disc where the ray points below the horizon, 0 elsewhere; s and
         # the flags wait for it.

@@ -56,8 +56,9 @@ class SurfaceUnit(wiring.Component):
             raise ValueError(f"a surface unit is 'plane' or 'horizontal', not {kind!r}")
         self._formats = formats
         self._kind = kind
+        # A horizontal unit elaborates no dot product, but waits as long as a plane's.
         self._dot = DotProduct(3, shape_of(formats.coef), shape_of(formats.vg),
-                               shape_of(formats.g), formats.g_shift) if kind == "plane" else None
+                               shape_of(formats.g), formats.g_shift)
         self._div = Divider.for_formats(formats)
         ports = {"normal": In(data.ArrayLayout(shape_of(formats.coef), 3))} \
             if kind == "plane" else {}
@@ -70,7 +71,7 @@ class SurfaceUnit(wiring.Component):
 
     @property
     def latency(self):
-        return DotProduct.latency + self._div.latency
+        return self._dot.latency + self._div.latency
 
     def elaborate(self, platform):
         m = Module()
@@ -83,7 +84,7 @@ class SurfaceUnit(wiring.Component):
             fm = self._formats
             up = fm.g_frac - fm.vg_frac
             g = self.vg[1].shift_left(up) if up >= 0 else self.vg[1].shift_right(-up)
-            m.submodules.g_delay = g_delay = Delay(shape_of(fm.g), DotProduct.latency)
+            m.submodules.g_delay = g_delay = Delay(shape_of(fm.g), self._dot.latency)
             m.d.comb += [g_delay.i.eq(g), div.g.eq(g_delay.o)]
         m.d.comb += [
             div.f.eq(self.f),

@@ -205,3 +205,12 @@ def test_short_vertical_blanking_refused(processor):
             f"timing: {drain} blanking cycles follow the last active pixel, fewer than the "
             f"pipeline latency of {processor.latency} cycles")):
         program_for(processor, [scene])
+
+
+def test_two_cycle_lines_refused(processor):
+    # One pixel a line and one of blanking: 40 blank lines drain the pipeline, but the raster
+    # decides the frame's end two cycles ahead and needs lines of 3.
+    scene = small_scene(width=1, height=1, h_blank=1, v_blank=40)
+    with pytest.raises(SceneError, match=re.escape(
+            "timing: h_total = 2: the raster needs lines of at least 3 cycles")):
+        program_for(processor, [scene])

@@ -66,20 +66,23 @@ def test_nearest_matches_golden(surfaces):
     overflow = meets & (rng.random((surfaces, count)) < 0.25)
     certain = rng.random((surfaces, count)) < 0.8
     qs = np.where(meets & ~overflow, qs, 0)            # as the divider gives them
+    # lambda_min: 0, 78 (the tie values either side of it) or anywhere.
+    q_min = rng.choice([0, 78, 1 << (F.lam.width - 1)], count)
+    q_min[100:] = rng.integers(0, 1 << F.lam.width, count - 100)
 
     def bits(flags, t):
         return sum(int(flags[k, t]) << k for k in range(surfaces))
 
     inputs = [[(dut.q[k], int(qs[k, t])) for k in range(surfaces)] +
               [(dut.meets, bits(meets, t)), (dut.overflow, bits(overflow, t)),
-               (dut.certain, bits(certain, t))]
+               (dut.certain, bits(certain, t)), (dut.q_min, int(q_min[t]))]
               for t in range(count)]
     got = run_pipeline(dut, inputs, {"q": dut.best_q, "meets": dut.best_meets,
                                      "ok": dut.best_ok, "i": dut.index}, dut.latency)
     index, met = nearest(qs, meets, overflow)
     picked = index[None].astype(np.int64)
-    ok = np.take_along_axis(~overflow & certain, picked, axis=0)[0]
     q = np.take_along_axis(qs, picked, axis=0)[0]
+    ok = np.take_along_axis(~overflow & certain, picked, axis=0)[0] & (q >= q_min)
     for t, out in enumerate(got):
         assert (out["meets"], out["i"]) == (met[t], index[t])
         if met[t]:
@@ -87,6 +90,8 @@ def test_nearest_matches_golden(surfaces):
     # Every kind of nearest: a quotient, a tie, an overflow, an uncertain one, none.
     assert met.any() and not met.all()
     assert (met & ok).any() and (met & ~ok).any()
+    near = met & (q < q_min) & np.take_along_axis(~overflow & certain, picked, axis=0)[0]
+    assert near.any() and (met & ok & (q_min > 0)).any()
     if surfaces > 1:
         tie = (qs[0] == qs[1]) & meets[0] & meets[1] & ~overflow[0] & ~overflow[1]
         assert tie.any() and (met & np.take_along_axis(overflow, picked, axis=0)[0]).any()
