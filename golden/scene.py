@@ -455,6 +455,9 @@ def load_scene(path):
             document = tomllib.load(f)
     except OSError as e:
         raise SceneError(f"{path}: cannot read the scene file: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise SceneError(f"{path}: not UTF-8 text (byte {e.object[e.start]:#04x} at offset "
+                         f"{e.start}); a scene file is TOML, which is UTF-8") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(f"{path}: not valid TOML: {e}") from None
     try:

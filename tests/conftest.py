@@ -1,9 +1,27 @@
 import copy
+import os
 import tomllib
 
 import pytest
+from hypothesis import settings
 
 from golden.scene import DEFAULT_SCENE_TOML, parse_scene
+
+
+# Hypothesis: CI (the CI variable set, as .ci/run's machines do) draws the same examples on
+# every run, so that a run fails only for a change; local runs draw new ones and keep the
+# failures they find in .hypothesis/; `make fuzz` draws ten times as many.
+settings.register_profile("ci", derandomize=True, database=None, deadline=None,
+                          print_blob=True)
+settings.register_profile("dev", deadline=None)
+settings.register_profile("explore", deadline=None)
+PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else "dev")
+settings.load_profile(PROFILE)
+
+
+def examples(n):
+    """The number of examples for a property test that draws ``n`` in CI."""
+    return 10 * n if PROFILE == "explore" else n
 
 
 @pytest.fixture

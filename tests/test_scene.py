@@ -193,6 +193,11 @@ def test_load_scene_names_the_file(tmp_path):
         load_scene(path)
     with pytest.raises(SceneError, match=r"cannot read the scene file: No such file"):
         load_scene(tmp_path / "missing.toml")
+    # Latin-1, not UTF-8: the e-acute is the byte 0xe9, at offset 9.
+    path.write_bytes('# scene "\u00e9"\n'.encode("latin-1"))
+    with pytest.raises(SceneError, match=rf"^{re.escape(str(path))}: not UTF-8 text \(byte "
+                                         rf"0xe9 at offset 9\)"):
+        load_scene(path)
 
 
 @pytest.mark.parametrize("height, altitude", [(-5.0, "-5"), (0.0, "0"), (0.4, "0.4")])

@@ -12,6 +12,7 @@ from golden.fixed import trace_fixed
 from golden.formats import Formats
 from golden.reference import trace_float
 from golden.scene import DEFAULT_SCENE_TOML, SceneError, parse_scene
+from tests.conftest import examples
 
 
 BASE = tomllib.loads(DEFAULT_SCENE_TOML)
@@ -26,7 +27,7 @@ values = st.one_of(
     st.text(max_size=3), st.booleans(), st.none())
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(300))
 @given(st.lists(st.tuples(st.sampled_from(FIELDS), values), max_size=3))
 def test_any_edit_loads_or_is_refused(edits):
     doc = copy.deepcopy(BASE)
@@ -46,7 +47,7 @@ def test_any_edit_loads_or_is_refused(edits):
         assert not np.isnan(frame.x[frame.hit]).any()
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(40), suppress_health_check=[HealthCheck.too_slow])
 @given(yaw=st.floats(-360, 360), pitch=st.floats(-90, 90), roll=st.floats(-180, 180),
        height=st.floats(20, 5000))
 def test_fixed_points_lie_on_the_ground_within_their_resolution(yaw, pitch, roll, height):
