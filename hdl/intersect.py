@@ -5,7 +5,6 @@ from amaranth.hdl import Module, Mux, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
-from .delay import Delay
 from .dot import DotProduct
 from .shapes import shape_of
 
@@ -18,12 +17,14 @@ class Intersect(wiring.Component):
 
     Each coordinate is a one-term ``DotProduct`` whose bias is r_h·2**p_shift: the shift that
     truncates the product (``golden.fixed.intersect``) then leaves r_h whole, since the bias has
-    no fractional bits to round. Where there is no hit, ``p`` is 0, chosen behind the dot
-    products' last registers, from ``hit`` delayed beside them. Latency: the dot product's.
+    no fractional bits to round. Where there is no hit, lambda is 0 already
+    (``NearestHit.best_q``) and r_h is replaced by 0 before the multipliers, so that P leaves the
+    last register with no logic behind it. Latency: the dot product's.
 
     Members
     -------
     lam : In(Formats.lam)
+        0 where there is no hit.
     hit : In(1)
     vg : In(ArrayLayout(Formats.vg, 3))
     eye : In(ArrayLayout(Formats.pos, 3))
@@ -51,14 +52,12 @@ class Intersect(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        m.submodules.hit_delay = hit = Delay(1, self.latency)
-        m.d.comb += hit.i.eq(self.hit)
         for i, dot in enumerate(self._dots):
             m.submodules[f"p{i}"] = dot
             m.d.comb += [
                 dot.a[0].eq(self.lam),
                 dot.b[0].eq(self.vg[i]),
-                dot.bias.eq(self.eye[i].shift_left(self._formats.p_shift)),
-                self.p[i].eq(Mux(hit.o, dot.y, 0)),
+                dot.bias.eq(Mux(self.hit, self.eye[i], 0).shift_left(self._formats.p_shift)),
+                self.p[i].eq(dot.y),
             ]
         return m

@@ -1,4 +1,4 @@
-from amaranth.hdl import Cat, Module, Mux, Signal, unsigned
+from amaranth.hdl import Cat, Module, Mux, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -9,16 +9,21 @@ __all__ = ["NearestHit"]
 
 
 class NearestHit(wiring.Component):
-    """Eq. 3: the nearest of the surfaces the ray meets, and its index.
+    """Eq. 3: the nearest of the surfaces the ray meets, and the pixel's answer from it.
 
     The units' answers are registered first, beside the comparators: the units lie apart on
     an FPGA, and the route from them would otherwise share a cycle with the comparison (on
-    ECP5-85k it was the critical path, 6.1-6.7 ns of routing). Then a chain of K - 1
-    comparators in one stage over the keys (overflow, q): an overflowing quotient, lambda
-    beyond its range, counts as larger than every quotient. A strictly smaller key replaces the
-    best so far, so the lowest index wins a tie, as ``golden.fixed.nearest``. Beside each
-    comparator, whether that unit's answer is a hit's: no overflow, certain and no nearer than
-    ``q_min`` (lambda_min, ``golden.bound``). Latency 2.
+    ECP5-85k it was the critical path, 6.1-6.7 ns of routing). Then a tournament over the keys
+    (overflow, q), pairs of units and then pairs of winners: an overflowing quotient, lambda
+    beyond its range, counts as larger than every quotient, and the right one of a pair wins
+    only if its key is strictly smaller, so the lowest index wins a tie, as
+    ``golden.fixed.nearest``. Each level takes two cycles, the comparison and then the choice,
+    so that no carry chain shares a cycle with a multiplexer's fan-out (the two together were
+    the critical path on ECP5-85k, 7.2 ns). Beside the first comparisons, whether each unit's
+    answer is a hit's: no overflow, certain and no nearer than ``q_min`` (lambda_min,
+    ``golden.bound``). The last choice registers the pixel's fields as the processor outputs
+    them, so that they can travel to the output with no logic in front of the route.
+    Latency 1 + 2·ceil(log2 K), at least 3.
 
     Parameters
     ----------
@@ -33,17 +38,18 @@ class NearestHit(wiring.Component):
     meets, overflow, certain : In(K)
         Per unit, as ``hdl.divider.Divider`` and ``hdl.sphere.SphereUnit`` give them: q is 0
         on overflow, so that all overflows tie, as in the golden model.
-    best_q : Out(q_bits)
-    best_meets : Out(1)
-        Some surface is met.
     q_min : In(q_bits)
         The smallest lambda of a hit (a frame register), registered beside the answers.
-    best_ok : Out(1)
-        The nearest neither overflows nor is uncertain, and its q is at least q_min.
+    hit : Out(1)
+        Some surface is met, and the nearest neither overflows nor is uncertain, and its q is
+        at least q_min.
+    oor : Out(1)
+        Some surface is met, but the nearest gives no hit: out of range.
+    best_q : Out(q_bits)
+        The nearest's q on a hit, else 0.
     index : Out(index_bits)
+        The nearest's index where some surface is met, else 0.
     """
-
-    latency = 2
 
     def __init__(self, surfaces, q_bits):
         if not isinstance(surfaces, int) or surfaces < 1:
@@ -56,9 +62,9 @@ class NearestHit(wiring.Component):
             "overflow": In(surfaces),
             "certain": In(surfaces),
             "q_min": In(q_bits),
+            "hit": Out(1),
+            "oor": Out(1),
             "best_q": Out(q_bits),
-            "best_meets": Out(1),
-            "best_ok": Out(1),
             "index": Out(self.index_bits(surfaces)),
         })
 
@@ -66,37 +72,65 @@ class NearestHit(wiring.Component):
     def index_bits(surfaces):
         return max(1, (surfaces - 1).bit_length())
 
+    @property
+    def latency(self):
+        return 1 + 2 * self._levels
+
+    @property
+    def _levels(self):
+        return max(1, (self._surfaces - 1).bit_length())
+
     def elaborate(self, platform):
         m = Module()
         near = {}
         for name in ANSWER:
             near[name] = Signal.like(getattr(self, name), name=f"near_{name}", reset_less=True)
             m.d.sync += near[name].eq(getattr(self, name))
-        q, meets, overflow, certain = near["q"], near["meets"], near["overflow"], near["certain"]
         q_min = Signal.like(self.q_min, name="near_q_min", reset_less=True)
         m.d.sync += q_min.eq(self.q_min)
-        keys = [Cat(q[k], overflow[k]) for k in range(self._surfaces)]
-        oks = [~overflow[k] & certain[k] & (q[k] >= q_min) for k in range(self._surfaces)]
-        key, met, ok = keys[0], meets[0], oks[0]
-        index = 0
-        for k in range(1, self._surfaces):
-            take = Signal(name=f"take{k}")
-            n_key = Signal(len(key), name=f"key{k}")
-            n_met = Signal(name=f"met{k}")
-            n_ok = Signal(name=f"ok{k}")
-            n_index = Signal(unsigned(self.index.shape().width), name=f"index{k}")
-            m.d.comb += [
-                take.eq(meets[k] & (~met | (keys[k] < key))),
-                n_key.eq(Mux(take, keys[k], key)),
-                n_met.eq(met | meets[k]),
-                n_ok.eq(Mux(take, oks[k], ok)),
-                n_index.eq(Mux(take, k, index)),
-            ]
-            key, met, ok, index = n_key, n_met, n_ok, n_index
+        candidate = data.StructLayout({"key": len(self.best_q) + 1, "met": 1, "ok": 1,
+                                       "index": len(self.index)})
+
+        def register(value, name):
+            reg = Signal(candidate, name=name, reset_less=True)
+            m.d.sync += reg.eq(value)
+            return reg
+
+        # The leaves: each unit's key and whether its answer is a hit's, decided in the
+        # first level's comparison cycle.
+        q, meets, overflow, certain = near["q"], near["meets"], near["overflow"], near["certain"]
+        cands = []
+        for k in range(self._surfaces):
+            leaf = Signal(candidate, name=f"leaf{k}")
+            m.d.comb += [leaf.key.eq(Cat(q[k], overflow[k])), leaf.met.eq(meets[k]),
+                         leaf.ok.eq(~overflow[k] & certain[k] & (q[k] >= q_min)),
+                         leaf.index.eq(k)]
+            cands.append(leaf)
+        for level in range(self._levels):
+            last = level == self._levels - 1
+            winners = []
+            for j in range(0, len(cands), 2):
+                left, *right = cands[j:j + 2]
+                name = f"l{level}_{j // 2}"
+                if not right:
+                    won = register(left, f"{name}_a")
+                else:
+                    right, = right
+                    # The comparison in one cycle, the choice in the next.
+                    take = Signal(name=f"{name}_take", reset_less=True)
+                    m.d.sync += take.eq(right.met & (~left.met | (right.key < left.key)))
+                    left, right = register(left, f"{name}_left"), register(right, f"{name}_right")
+                    won = Signal(candidate, name=f"{name}_won")
+                    m.d.comb += [won.eq(Mux(take, right, left)),
+                                 won.met.eq(left.met | right.met)]
+                winners.append(won if last else register(won, name))
+            cands = winners
+        best, = cands
+        hit = best.met & best.ok
         m.d.sync += [
-            self.best_q.eq(key[:len(self.best_q)]),
-            self.best_meets.eq(met),
-            self.best_ok.eq(ok),
-            self.index.eq(index),
+            self.hit.eq(hit),
+            self.oor.eq(best.met & ~best.ok),
+            self.best_q.eq(Mux(hit, best.key[:len(self.best_q)], 0)),
+            self.index.eq(Mux(best.met, best.index, 0)),
         ]
         return m

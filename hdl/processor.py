@@ -202,10 +202,7 @@ class Processor(wiring.Component):
                 m.d.comb += [getattr(align.i, name).eq(getattr(unit, name)),
                              getattr(nearest, name)[k].eq(getattr(align.o, name))]
 
-        # A hit is met, in range and certain, and no nearer than lambda_min (golden.bound).
-        hit = Signal()
-        m.d.comb += [nearest.q_min.eq(active["lam_min"]),
-                     hit.eq(nearest.best_meets & nearest.best_ok)]
+        m.d.comb += nearest.q_min.eq(active["lam_min"])
 
         # V_g waits for its lambda; the pixel's index and hit wait for its point.
         m.submodules.vg_delay = vg_delay = Delay(
@@ -215,20 +212,22 @@ class Processor(wiring.Component):
             vg_delay.i.eq(view.vg),
             intersect.vg.eq(vg_delay.o),
             intersect.lam.eq(nearest.best_q),
-            intersect.hit.eq(hit),
+            intersect.hit.eq(nearest.hit),
         ]
         for i in range(3):
             m.d.comb += intersect.eye[i].eq(active[f"eye{i}"])
 
+        # The nearest's answer waits for P: the pixel's fields, straight from registers to the
+        # output, with no logic in front of the routes that cross the die.
         result = data.StructLayout({"hit": 1, "oor": 1, "surface": nearest.index.shape(),
                                     "lam": nearest.best_q.shape()})
         m.submodules.result_delay = result_delay = Delay(result, intersect.latency)
         m.submodules.tag_delay = tag_delay = Delay(RasterTag, self.latency)
         m.d.comb += [
-            result_delay.i.hit.eq(hit),
-            result_delay.i.oor.eq(nearest.best_meets & ~hit),
-            result_delay.i.surface.eq(Mux(nearest.best_meets, nearest.index, 0)),
-            result_delay.i.lam.eq(Mux(hit, nearest.best_q, 0)),
+            result_delay.i.hit.eq(nearest.hit),
+            result_delay.i.oor.eq(nearest.oor),
+            result_delay.i.surface.eq(nearest.index),
+            result_delay.i.lam.eq(nearest.best_q),
             tag_delay.i.eq(raster.tag),
             self.out.tag.eq(tag_delay.o),
             self.out.hit.eq(result_delay.o.hit),

@@ -70,3 +70,9 @@ def test_formats_table_matches_formats():
         if len(cells) == 5 and cells[0] in expected:
             rows[cells[0]] = (cells[1], cells[2])
     assert rows == {name: (str(f), str(f.width)) for name, f in expected.items()}
+
+
+def test_readme_latencies_match():
+    text = (DOC.parent.parent / "README.md").read_text()
+    assert f"One pixel per clock, {Processor().latency} cycles from the raster" in text
+    assert f"with one, the latency is {Processor(spheres=1).latency} cycles" in text

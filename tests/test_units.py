@@ -55,7 +55,7 @@ def test_surface_unit_matches_golden(kind):
     assert seen == {"meets": {False, True}, "overflow": {False, True}}
 
 
-@pytest.mark.parametrize("surfaces", [1, 2, 3])
+@pytest.mark.parametrize("surfaces", [1, 2, 3, 4, 5])
 def test_nearest_matches_golden(surfaces):
     rng = np.random.default_rng(50 + surfaces)
     dut = NearestHit(surfaces, F.lam.width)
@@ -77,16 +77,16 @@ def test_nearest_matches_golden(surfaces):
               [(dut.meets, bits(meets, t)), (dut.overflow, bits(overflow, t)),
                (dut.certain, bits(certain, t)), (dut.q_min, int(q_min[t]))]
               for t in range(count)]
-    got = run_pipeline(dut, inputs, {"q": dut.best_q, "meets": dut.best_meets,
-                                     "ok": dut.best_ok, "i": dut.index}, dut.latency)
+    got = run_pipeline(dut, inputs, {"q": dut.best_q, "hit": dut.hit, "oor": dut.oor,
+                                     "i": dut.index}, dut.latency)
     index, met = nearest(qs, meets, overflow)
     picked = index[None].astype(np.int64)
     q = np.take_along_axis(qs, picked, axis=0)[0]
     ok = np.take_along_axis(~overflow & certain, picked, axis=0)[0] & (q >= q_min)
     for t, out in enumerate(got):
-        assert (out["meets"], out["i"]) == (met[t], index[t])
-        if met[t]:
-            assert (out["q"], out["ok"]) == (q[t], ok[t])
+        hit = met[t] and ok[t]
+        assert out == {"q": q[t] if hit else 0, "hit": hit, "oor": met[t] and not ok[t],
+                       "i": index[t] if met[t] else 0}, t
     # Every kind of nearest: a quotient, a tie, an overflow, an uncertain one, none.
     assert met.any() and not met.all()
     assert (met & ok).any() and (met & ~ok).any()
@@ -106,6 +106,7 @@ def test_intersect_matches_golden():
     lams[:2] = [(1 << F.lam.width) - 1, 1]       # the extremes of lambda
     vg = np.concatenate([vg[:98], [[F.vg.max_int // 8] * 3, [F.vg.min_int // 8] * 3]])
     hits = [t % 7 != 0 for t in range(100)]
+    lams = [lam if hit else 0 for lam, hit in zip(lams, hits)]     # as NearestHit gives it
     inputs = [[(dut.lam, int(lams[t])), (dut.hit, hits[t])] +
               [(dut.vg[i], int(vg[t][i])) for i in range(3)] for t in range(100)]
     constants = [(dut.eye[i], regs.eye[i]) for i in range(3)]
