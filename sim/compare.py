@@ -7,50 +7,64 @@ import numpy as np
 from golden.fixed import PIXEL_FIELDS, trace_fixed_raw
 
 
-__all__ = ["SYNC_FIELDS", "PIXEL_FIELDS", "expected_stream", "Comparison", "compare",
-           "frames_from_stream"]
+__all__ = ["SYNC_FIELDS", "PIXEL_FIELDS", "Expected", "expected_stream", "Comparison",
+           "compare", "frames_from_stream"]
 
 SYNC_FIELDS = ("de", "hsync", "vsync", "frame_start")
 
 
-def raster_position(program, latency, cycles):
-    """For each output cycle: (frame, row, col) of the pixel the output shows, -1 before the
-    first pixel reaches the output."""
-    timing = program.timing
-    s = np.arange(cycles, dtype=np.int64) - latency - program.first_frame_cycle
-    running = s >= 0
-    s = np.where(running, s, 0)
-    frame, pos = np.divmod(s, timing.frame_cycles)
-    row, col = np.divmod(pos, timing.h_total)
-    return (np.where(running, frame, -1), np.where(running, row, -1),
-            np.where(running, col, -1))
+@dataclass
+class Expected:
+    """What the processor must output: ``sync``, each sync field on every cycle; ``pixels``,
+    each pixel field of every frame, (frames, height, width); ``cycles``, the output cycle of
+    each of those pixels, (frames, height, width); ``first_pixel``, the cycle at which pixel
+    (0, 0) of frame 0 leaves the pipeline; ``timing``, the video timing."""
+    sync: dict
+    pixels: dict
+    cycles: np.ndarray
+    first_pixel: int
+    timing: object
+
+    def position(self, cycle):
+        """(frame, row, col) of the raster position the output shows at ``cycle``, all -1
+        before the first pixel."""
+        s = cycle - self.first_pixel
+        if s < 0:
+            return -1, -1, -1
+        frame, pos = divmod(s, self.timing.frame_cycles)
+        return (frame, *divmod(pos, self.timing.h_total))
 
 
 def expected_stream(program, formats, latency, progress=None):
-    """What the processor must output at every cycle of ``program``: the sync signals on every
-    cycle, and on active pixels the golden model's fields. ``progress.step()`` is called after
-    each frame."""
+    """:class:`Expected` for ``program`` on a processor of ``latency`` cycles: the sync signals
+    of the raster on every cycle, and the golden model's frames. ``progress.step()`` is called
+    after each frame."""
     timing = program.timing
-    frame, row, col = raster_position(program, latency, program.cycles)
-    running = frame >= 0
-    de = running & (row < timing.height) & (col < timing.width)
-    out = {
-        "de": de.astype(np.int64),
-        "hsync": (running & (col >= timing.hsync[0]) & (col < timing.hsync[1])).astype(np.int64),
-        "vsync": (running & (row >= timing.vsync[0]) & (row < timing.vsync[1])).astype(np.int64),
-        "frame_start": (running & (row == 0) & (col == 0)).astype(np.int64),
+    first_pixel = program.first_frame_cycle + latency
+    s = np.arange(program.cycles, dtype=np.int64) - first_pixel
+    running = s >= 0
+    row, col = np.divmod(np.where(running, s, 0) % timing.frame_cycles, timing.h_total)
+    sync = {
+        "de": running & (row < timing.height) & (col < timing.width),
+        "hsync": running & (col >= timing.hsync[0]) & (col < timing.hsync[1]),
+        "vsync": running & (row >= timing.vsync[0]) & (row < timing.vsync[1]),
+        "frame_start": running & (row == 0) & (col == 0),
     }
-    for name in PIXEL_FIELDS:
-        out[name] = np.zeros(program.cycles, dtype=np.int64)
     rows, cols = np.arange(timing.height), np.arange(timing.width)
-    for n, regs in enumerate(program.frames):
+    frames = np.arange(len(program.frames))
+    cycles = (first_pixel + frames[:, None, None] * timing.frame_cycles +
+              rows[None, :, None] * timing.h_total + cols[None, None, :])
+    # A frame the run ends before it is drawn in full is not checked.
+    complete = cycles[:, -1, -1] < program.cycles
+    shape = (int(complete.sum()), timing.height, timing.width)
+    pixels = {name: np.empty(shape, dtype=np.int64) for name in PIXEL_FIELDS}
+    for n, regs in enumerate(program.frames[:shape[0]]):
         raw = trace_fixed_raw(regs, formats, rows, cols)
-        here = de & (frame == n)
         for name in PIXEL_FIELDS:
-            out[name][here] = raw[name][row[here], col[here]]
+            pixels[name][n] = raw[name]
         if progress is not None:
             progress.step()
-    return out, (frame, row, col)
+    return Expected(sync, pixels, cycles[complete], first_pixel, timing)
 
 
 @dataclass
@@ -66,33 +80,42 @@ class Comparison:
         return self.mismatches == 0
 
 
+def _rows(got, cycles):
+    """The pixel fields of ``got`` at ``cycles``: a ``sim.stream.Stream`` unpacks only those."""
+    if hasattr(got, "rows"):
+        return got.rows(cycles)
+    return {name: np.asarray(got[name])[cycles] for name in PIXEL_FIELDS}
+
+
 def compare(got, program, formats, latency, limit=20, progress=None, expected=None):
     """Every sync field on every cycle, every pixel field on every active pixel. ``expected``
     is ``expected_stream``'s answer for the same arguments, if the caller has computed it."""
     if expected is None:
         expected = expected_stream(program, formats, latency, progress)
-    want, (frame, row, col) = expected
-    timing = program.timing
     cycles = program.cycles
-    de = want["de"].astype(bool)
-    differs = {}
-    for name in SYNC_FIELDS + PIXEL_FIELDS:
-        differ = got[name][:cycles] != want[name]
-        differs[name] = differ & de if name in PIXEL_FIELDS else differ
-    bad = np.logical_or.reduce(list(differs.values()))
-    diffs = sorted((int(t), name) for name, differ in differs.items()
-                   for t in np.flatnonzero(differ)[:limit])
-    first = [dict(cycle=t, frame=int(frame[t]), row=int(row[t]), col=int(col[t]), field=name,
-                  got=int(got[name][t]), expected=int(want[name][t]))
-             for t, name in diffs[:limit]]
-    mismatches = sum(int(np.count_nonzero(differ)) for differ in differs.values())
-    maps = []
-    for n in range(len(program.frames)):
-        m = np.zeros((timing.height, timing.width), dtype=bool)
-        here = bad & de & (frame == n)
-        m[row[here], col[here]] = True
-        maps.append(m)
-    return Comparison(int(de.sum()), cycles, mismatches, maps, first)
+    active = expected.cycles.reshape(-1)
+    differs = {}                    # field -> cycles at which it differs
+    bad = np.zeros(active.size, dtype=bool)
+    for name in SYNC_FIELDS:
+        differ = np.asarray(got[name][:cycles]) != expected.sync[name]
+        differs[name] = np.flatnonzero(differ)
+        bad |= differ[active]
+    at_active = _rows(got, active)
+    for name in PIXEL_FIELDS:
+        differ = at_active[name] != expected.pixels[name].reshape(-1)
+        differs[name] = active[differ]
+        bad |= differ
+    diffs = sorted((int(t), name) for name, at in differs.items() for t in at[:limit])
+    first = []
+    for t, name in diffs[:limit]:
+        frame, row, col = expected.position(t)
+        want = expected.sync[name][t] if name in SYNC_FIELDS else \
+            expected.pixels[name][frame, row, col]
+        first.append(dict(cycle=t, frame=int(frame), row=int(row), col=int(col), field=name,
+                          got=int(got[name][t]), expected=int(want)))
+    mismatches = sum(at.size for at in differs.values())
+    maps = list(bad.reshape(expected.cycles.shape))
+    return Comparison(int(expected.sync["de"].sum()), cycles, mismatches, maps, first)
 
 
 def frames_from_stream(got, timing):
@@ -107,6 +130,7 @@ def frames_from_stream(got, timing):
         index = de[np.searchsorted(de, start):][:pixels]
         if len(index) < pixels:
             break
-        frames.append({name: got[name][index].reshape(timing.height, timing.width)
+        rows = _rows(got, index)
+        frames.append({name: rows[name].reshape(timing.height, timing.width)
                        for name in PIXEL_FIELDS})
     return frames

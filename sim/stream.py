@@ -1,9 +1,11 @@
 """The processor's output stream: one packed ``out`` word per cycle, and its fields."""
 
+from collections.abc import Mapping
+
 import numpy as np
 
 
-__all__ = ["words_per_cycle", "pack_ints", "unpack"]
+__all__ = ["words_per_cycle", "pack_ints", "Stream", "unpack"]
 
 
 def words_per_cycle(layout):
@@ -31,18 +33,46 @@ def _bits(words, offset, width):
     return out.astype(np.int64)
 
 
+class Stream(Mapping):
+    """The fields of the processor's output layout over an (N, words) uint64 array: a mapping
+    of int64 arrays ``de, hsync, vsync, frame_start, hit, oor, surface, lam, x, y, z``, each
+    unpacked when first asked for. ``rows(cycles)`` is the stream of some cycles only: a
+    comparison needs the pixel fields at the active pixels alone."""
+
+    def __init__(self, words, layout):
+        self._words = words
+        self._layout = layout
+        tag = layout["tag"]
+        self._fields = {name: (tag.offset + tag.shape[name].offset, 1, False)
+                        for name in ("de", "hsync", "vsync", "frame_start")}
+        for name in ("hit", "oor", "surface", "lam"):
+            self._fields[name] = (layout[name].offset, layout[name].width, False)
+        p = layout["p"]
+        width = p.shape.elem_shape.width
+        for i, name in enumerate("xyz"):
+            self._fields[name] = (p.offset + i * width, width, True)
+        self._cache = {}
+
+    def _unpack(self, name, words):
+        offset, width, signed = self._fields[name]
+        raw = _bits(words, offset, width)
+        return raw - ((raw >> (width - 1)) & 1) * (1 << width) if signed else raw
+
+    def __getitem__(self, name):
+        if name not in self._cache:
+            self._cache[name] = self._unpack(name, self._words)
+        return self._cache[name]
+
+    def rows(self, cycles):
+        return Stream(self._words[cycles], self._layout)
+
+    def __iter__(self):
+        return iter(self._fields)
+
+    def __len__(self):
+        return len(self._fields)
+
+
 def unpack(words, layout):
-    """Fields of the processor's output layout from an (N, words) uint64 array: a dict of int64
-    arrays ``de, hsync, vsync, frame_start, hit, oor, surface, lam, x, y, z``."""
-    fields = {}
-    tag = layout["tag"]
-    for name in ("de", "hsync", "vsync", "frame_start"):
-        fields[name] = _bits(words, tag.offset + tag.shape[name].offset, 1)
-    for name in ("hit", "oor", "surface", "lam"):
-        fields[name] = _bits(words, layout[name].offset, layout[name].width)
-    p = layout["p"]
-    width = p.shape.elem_shape.width
-    for i, name in enumerate("xyz"):
-        raw = _bits(words, p.offset + i * width, width)
-        fields[name] = raw - ((raw >> (width - 1)) & 1) * (1 << width)
-    return fields
+    """The fields of ``words``, a :class:`Stream`."""
+    return Stream(words, layout)
