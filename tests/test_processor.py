@@ -214,3 +214,36 @@ def test_two_cycle_lines_refused(processor):
     with pytest.raises(SceneError, match=re.escape(
             "timing: h_total = 2: the raster needs lines of at least 3 cycles")):
         program_for(processor, [scene])
+
+
+# K other than 2 (the nearest hit's tournament with a bye, and with two levels), and formats
+# other than the default, where G's fraction differs from V_g's (the shifts of hdl/surface.py
+# and hdl/dot.py that the default formats never take). Verilator, so that every run is a full
+# small frame on its own build.
+# A bowl of four planes rising away from the point below the eye: looking straight down, each
+# is the nearest in its own sector, and all four tie at the bottom.
+BOWL = [dict(kind="plane", normal=n, d_m=-50.0)
+        for n in ([-0.4, 1.0, 0.0], [0.4, 1.0, 0.0], [0.0, 1.0, -0.4], [0.0, 1.0, 0.4])]
+CONFIGURATIONS = {
+    "one_unit": dict(surfaces=1),
+    "three_units": dict(surfaces=3),
+    "four_units": dict(surfaces=4),
+    "g_frac_above_vg_frac": dict(formats=Formats(g_frac=24, vg_frac=20)),
+    "g_frac_below_vg_frac": dict(formats=Formats(g_frac=20, vg_frac=22)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CONFIGURATIONS))
+def test_other_configurations(name):
+    processor = Processor(**CONFIGURATIONS[name])
+    surfaces = BOWL[:processor.surfaces]
+    scenes = [small_scene(pitch_deg=-90.0, position_m=[0.0, 200.0, 0.0], surfaces=surfaces),
+              small_scene(pitch_deg=20.0, yaw_deg=45.0, roll_deg=20.0,
+                          position_m=[20.0, 200.0, 0.0], surfaces=surfaces)]
+    result = simulate(processor, scenes, backend="verilator")
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    # Every unit is the nearest somewhere; the second frame, looking up out of the bowl, has
+    # sky and ground.
+    assert set(result.frames[0].surface[result.frames[0].hit].tolist()) == \
+        set(range(len(surfaces)))
+    assert result.frames[1].hit.any() and not result.frames[1].hit.all()
