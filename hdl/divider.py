@@ -6,7 +6,44 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 
-__all__ = ["Divider"]
+__all__ = ["DivideStep", "Divider"]
+
+
+class DivideStep(wiring.Component):
+    """One stage of the restoring divider, combinational: the next bit of the dividend joins
+    the partial remainder, and the divisor is subtracted where it fits.
+
+    With ``trial = 2·rem + bit``: ``fits = trial >= divisor`` and
+    ``rem_out = trial - fits·divisor``. Where ``rem < divisor`` (the invariant the divider's
+    overflow stage establishes), ``rem_out < divisor`` again, so ``d_bits`` hold every remainder; ``tests/test_formal.py``
+    proves both at the divider's full width.
+
+    Members
+    -------
+    rem, divisor : In(unsigned(d_bits))
+    bit : In(1)
+    rem_out : Out(unsigned(d_bits))
+    fits : Out(1)
+    """
+
+    def __init__(self, d_bits):
+        super().__init__({
+            "rem": In(unsigned(d_bits)),
+            "bit": In(1),
+            "divisor": In(unsigned(d_bits)),
+            "rem_out": Out(unsigned(d_bits)),
+            "fits": Out(1),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        trial = Signal(unsigned(len(self.rem) + 1))
+        m.d.comb += [
+            trial.eq(Cat(self.bit, self.rem)),
+            self.fits.eq(trial >= self.divisor),
+            self.rem_out.eq(Mux(self.fits, trial - self.divisor, trial)),
+        ]
+        return m
 
 
 class Divider(wiring.Component):
@@ -20,7 +57,9 @@ class Divider(wiring.Component):
     ECP5-85k). Stage 0 checks for overflow: q fits exactly when the top part of N,
     N >> lam.width, is below D, which also keeps every later partial
     remainder below D, so each stage needs only a (D + 1)-bit subtractor. Stages 1 .. lam.width
-    each shift one more bit of N into the remainder and subtract D where it fits. Each stage
+    each shift one more bit of N into the remainder and subtract D where it fits
+    (``DivideStep``): after stage i, N's top bits down to the i-th quotient bit equal
+    quot·D + rem with rem < D, so after the last, quot = floor(N / D). Each stage
     carries only the bits that can still matter: the dividend bits not yet brought down, and
     the quotient bits found so far.
 
@@ -110,19 +149,16 @@ class Divider(wiring.Component):
 
         # Stages 1 .. bits: one quotient bit each, most significant first.
         for i in range(1, bits + 1):
-            trial = Signal(unsigned(d_bits + 1), name=f"s{i}_trial")
-            fits = Signal(name=f"s{i}_fits")
-            m.d.comb += [
-                trial.eq(Cat(low[-1], rem)),
-                fits.eq(trial >= div),
-            ]
+            m.submodules[f"step{i}"] = step = DivideStep(d_bits)
+            m.d.comb += [step.rem.eq(rem), step.bit.eq(low[-1]), step.divisor.eq(div)]
+            fits = step.fits
             n_rem = Signal(unsigned(d_bits), name=f"s{i}_rem")
             n_div = Signal(unsigned(d_bits), name=f"s{i}_div")
             n_ok = Signal(name=f"s{i}_ok")
             n_fits_all = Signal(name=f"s{i}_fits_all")
             n_quot = Signal(unsigned(i), name=f"s{i}_q")
             m.d.sync += [
-                n_rem.eq(Mux(fits, trial - div, trial)),
+                n_rem.eq(step.rem_out),
                 n_div.eq(div),
                 n_ok.eq(ok),
                 n_fits_all.eq(fits_all),

@@ -3,7 +3,50 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
 
-__all__ = ["SquareRoot"]
+__all__ = ["RootStep", "SquareRoot"]
+
+
+class RootStep(wiring.Component):
+    """Stage ``i`` of the restoring square root, combinational: the next two bits of the
+    radicand join the partial remainder, and 4·root + 1 is subtracted where it fits.
+
+    With ``trial = 4·rem + pair``: ``fits = trial >= 4·root + 1``,
+    ``rem_out = trial - fits·(4·root + 1)`` and ``root_out = 2·root + fits``. Where
+    ``rem <= 2·root``, ``rem_out <= 2·root_out`` again, and the radicand's prefix minus the
+    root's square stays the remainder: (4·P + pair) - root_out^2 = rem_out whenever
+    P - root^2 = rem. ``tests/test_formal.py`` proves both for every stage of the sphere
+    unit's root.
+
+    Members
+    -------
+    rem : In(unsigned(i + 1))
+    root : In(unsigned(max(i, 1)))
+    pair : In(2)
+    rem_out : Out(unsigned(i + 2))
+    root_out : Out(unsigned(i + 1))
+    """
+
+    def __init__(self, i):
+        super().__init__({
+            "rem": In(unsigned(i + 1)),
+            "root": In(unsigned(max(i, 1))),
+            "pair": In(2),
+            "rem_out": Out(unsigned(i + 2)),
+            "root_out": Out(unsigned(i + 1)),
+        })
+
+    def elaborate(self, platform):
+        m = Module()
+        trial = Signal(unsigned(len(self.rem) + 2))
+        subtrahend = Cat(Const(1, 2), self.root)
+        fits = Signal()
+        m.d.comb += [
+            trial.eq(Cat(self.pair, self.rem)),
+            fits.eq(trial >= subtrahend),
+            self.rem_out.eq(Mux(fits, trial - subtrahend, trial)),
+            self.root_out.eq(Cat(fits, self.root)),
+        ]
+        return m
 
 
 class SquareRoot(wiring.Component):
@@ -54,19 +97,11 @@ class SquareRoot(wiring.Component):
         rem = Const(0, 1)
         root = Const(0, 1)
         for i in range(n):
-            pair = low[-2:]
-            trial = Signal(unsigned(i + 3), name=f"s{i}_trial")
-            fits = Signal(name=f"s{i}_fits")
-            m.d.comb += [
-                trial.eq(Cat(pair, rem)),
-                fits.eq(trial >= Cat(Const(1, 2), root)),
-            ]
+            m.submodules[f"step{i}"] = step = RootStep(i)
+            m.d.comb += [step.rem.eq(rem), step.root.eq(root), step.pair.eq(low[-2:])]
             n_rem = Signal(unsigned(i + 2), name=f"s{i}_rem")
             n_root = Signal(unsigned(i + 1), name=f"s{i}_root")
-            m.d.sync += [
-                n_rem.eq(Mux(fits, trial - Cat(Const(1, 2), root), trial)),
-                n_root.eq(Cat(fits, root)),
-            ]
+            m.d.sync += [n_rem.eq(step.rem_out), n_root.eq(step.root_out)]
             if i + 1 < n:
                 # Only the pairs not yet brought down travel on.
                 n_low = Signal(unsigned(2 * (n - i - 1)), name=f"s{i}_low")
