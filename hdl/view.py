@@ -63,9 +63,10 @@ class ViewUnit(wiring.Component):
     is what makes them identical:
 
     - ``canonical``: the view-vector accumulators, then three 3-term dot products (nine
-      multipliers). Latency 3.
+      multipliers). Latency: the accumulators' cycle and the dot products' (``DotProduct``).
     - ``first_column``: V_v's first component U_3 is constant through a frame, so the host
-      loads A_i0·U_3 and each row of A needs two products (six multipliers). Latency 3.
+      loads A_i0·U_3 and each row of A needs two products (six multipliers). Latency as the
+      canonical form's.
     - ``incremental``: S_i itself is stepped, by -A_i1·pitch per line and A_i2·pitch per pixel,
       constants the host loads (no multiplier). Latency 1.
 
