@@ -13,13 +13,11 @@ and the direction error of V_g. From them the host loads, once per frame:
   that the ray V_g meets the exact sphere, so that its error bound applies.
 
 Every bound is an upper bound by construction (triangle inequalities, worst-case roundings); the
-sweep of ``tests/test_guarantee.py`` checks that no reported point breaks the rule.
+sweep of ``tests/test_accuracy.py`` checks that no reported point breaks the rule.
 """
 
 import math
 from dataclasses import dataclass
-
-import numpy as np
 
 
 __all__ = ["RULE_PX", "RULE_FOOTPRINT", "SurfaceBound", "FrameBounds", "frame_bounds"]

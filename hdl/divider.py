@@ -15,8 +15,8 @@ class DivideStep(wiring.Component):
 
     With ``trial = 2·rem + bit``: ``fits = trial >= divisor`` and
     ``rem_out = trial - fits·divisor``. Where ``rem < divisor`` (the invariant the divider's
-    overflow stage establishes), ``rem_out < divisor`` again, so ``d_bits`` hold every remainder; ``tests/test_formal.py``
-    proves both at the divider's full width.
+    overflow stage establishes), ``rem_out < divisor`` again, so ``d_bits`` hold every
+    remainder; ``tests/test_formal.py`` proves both at the divider's full width.
 
     Members
     -------

@@ -3,7 +3,7 @@
 # for its latency, registers or build key, is never elaborated.)
 """The special processor: one ray per pixel, one pixel per clock."""
 
-from amaranth.hdl import Module, Mux, Signal
+from amaranth.hdl import Module
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 

@@ -1,7 +1,6 @@
 import math
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from golden.accuracy import measure, random_scenes, sweep_scenes
