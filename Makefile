@@ -28,10 +28,10 @@ fuzz: $(STAMP)
 	HYPOTHESIS_PROFILE=explore $(BIN)/python -m pytest -n 2 -q -m hypothesis
 
 bench: $(STAMP)
-	$(BIN)/python -m sim.bench --out docs/benchmarks.md
+	$(BIN)/python -m sim.reports.bench --out docs/benchmarks.md
 
 synth: $(STAMP)
-	$(BIN)/python -m sim.sweep --out build/synth --docs docs
+	$(BIN)/python -m sim.fpga.sweep --out build/synth --docs docs
 
 clean:
 	rm -rf build

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 
-__all__ = ["QFormat", "SQ", "UQ"]
+__all__ = ["QFormat", "SQ", "UQ", "to_unsigned", "from_unsigned"]
 
 
 @dataclass(frozen=True)
@@ -81,15 +81,26 @@ class QFormat:
 
     def to_unsigned(self, raw):
         """The ``width``-bit pattern of ``raw``, as a register or a port carries it."""
-        return int(raw) & ((1 << self.width) - 1)
+        return to_unsigned(raw, self.width)
 
     def from_unsigned(self, bits):
         """Inverse of :meth:`to_unsigned`; works on integers and NumPy arrays."""
-        bits = np.asarray(bits, dtype=np.int64) if not isinstance(bits, int) else bits
-        bits = bits & ((1 << self.width) - 1)
-        if self.signed:
-            bits = bits - ((bits >> (self.width - 1)) & 1) * (1 << self.width)
-        return bits
+        return from_unsigned(bits, self.width, self.signed)
+
+
+def to_unsigned(raw, width):
+    """The ``width``-bit two's complement pattern of the integer ``raw``."""
+    return int(raw) & ((1 << width) - 1)
+
+
+def from_unsigned(bits, width, signed=True):
+    """The integer whose ``width``-bit pattern is ``bits`` (an integer or an int64 array;
+    ``width`` <= 63 for arrays)."""
+    bits = np.asarray(bits, dtype=np.int64) if not isinstance(bits, int) else bits
+    bits = bits & ((1 << width) - 1)
+    if signed:
+        bits = bits - ((bits >> (width - 1)) & 1) * (1 << width)
+    return bits
 
 
 def SQ(int_bits, frac_bits):

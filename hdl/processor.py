@@ -8,7 +8,6 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.formats import Formats
-from golden.scene import SceneError
 
 from .delay import Delay
 from .intersect import Intersect
@@ -48,7 +47,7 @@ class Processor(wiring.Component):
     Every pixel leaves ``latency`` cycles after the raster reaches it, with its sync signals
     delayed alike; the pipeline never stalls. The register bank swaps at each frame boundary, so
     the timing must leave the pipeline at least ``latency`` cycles of blanking after the last
-    active pixel to drain (``check_timing``).
+    active pixel to drain (``sim.host.check_timing``).
 
     Parameters
     ----------
@@ -68,10 +67,13 @@ class Processor(wiring.Component):
     Members
     -------
     reg_addr, reg_data, reg_we : In
-        The frame-register write port (see ``RegisterMap``).
+        The frame-register write port, with its commit address (see ``RegisterFile``).
     run : In(1)
-        Starts the raster; the first frame's pixel (0, 0) reaches the raster's counters
-        ``start_latency`` cycles after the first cycle it is high.
+        Runs the raster; the first frame's pixel (0, 0) reaches the raster's counters
+        ``golden.frames.START_CYCLES`` cycles after the first cycle it is high, and a frame
+        that ends with it low is the last until it is high again.
+    pending : Out(1)
+        A committed register set waits for the next frame.
     unknown_writes : Out(16)
         Writes to unknown register addresses so far.
     out : Out(output_layout(formats, surfaces))
@@ -109,6 +111,7 @@ class Processor(wiring.Component):
             "reg_data": In(self._map.data_bits),
             "reg_we": In(1),
             "run": In(1),
+            "pending": Out(1),
             "unknown_writes": Out(16),
             "out": Out(output_layout(formats, surfaces)),
         })
@@ -130,10 +133,6 @@ class Processor(wiring.Component):
     @property
     def surfaces(self):
         return self._map.surfaces
-
-    @property
-    def start_latency(self):
-        return Raster.start_cycles
 
     def stages(self):
         """(unit name, first stage, latency) in pipeline order, stages counted from the
@@ -170,6 +169,7 @@ class Processor(wiring.Component):
             regs.data.eq(self.reg_data),
             regs.we.eq(self.reg_we),
             regs.swap.eq(raster.frame_end),
+            self.pending.eq(regs.pending),
             self.unknown_writes.eq(regs.unknown_writes),
             raster.run.eq(self.run),
         ]
@@ -237,17 +237,3 @@ class Processor(wiring.Component):
             self.out.p.eq(intersect.p),
         ]
         return m
-
-    def check_timing(self, timing):
-        """Raise ``SceneError`` unless ``timing`` leaves the pipeline time to drain before the
-        register bank swaps, and the raster at least 3 cycles a line (``hdl.raster``)."""
-        if timing.h_total < 3:
-            raise SceneError(f"timing: h_total = {timing.h_total}: the raster needs lines of at "
-                             f"least 3 cycles")
-        drain = (timing.v_total - timing.height) * timing.h_total + \
-            (timing.h_total - timing.width)
-        if drain < self.latency:
-            raise SceneError(f"timing: {drain} blanking cycles follow the last active pixel, "
-                             f"fewer than the pipeline latency of {self.latency} cycles; the "
-                             f"registers of the next frame would reach pixels still in the "
-                             f"pipeline; add blanking lines (v_total)")

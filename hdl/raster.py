@@ -2,31 +2,34 @@ from amaranth.hdl import Module, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
+from golden.frames import SYNC_FIELDS
 
-__all__ = ["RasterTag", "Raster"]
+
+__all__ = ["RasterTag", "Raster", "MIN_H_TOTAL"]
 
 
-#: What travels with every pixel down the pipeline.
-RasterTag = data.StructLayout({
-    "de": 1,             # an active pixel
-    "hsync": 1,
-    "vsync": 1,
-    "frame_start": 1,    # pixel (0, 0)
-})
+#: What travels with every pixel down the pipeline: ``golden.frames.SYNC_FIELDS``.
+RasterTag = data.StructLayout({name: 1 for name in SYNC_FIELDS})
+
+#: The shortest line the counters run: the frame's end is decided two cycles ahead.
+MIN_H_TOTAL = 3
 
 
 class Raster(wiring.Component):
     """The raster generator: column and line counters over the whole video timing.
 
-    After reset the counters wait at (0, 0) until ``run`` is high; ``start_cycles`` cycles after
-    the first cycle it is, they show the first frame's pixel (0, 0), and from then on they
-    advance one pixel per clock, forever. ``frame_end`` is high on the last cycle before each
-    frame, so the register bank swapped then is in force from the frame's first pixel. It
+    After reset the counters wait at (0, 0) until ``run`` is high; ``golden.frames.START_CYCLES``
+    cycles after the first cycle it is, they show the first frame's pixel (0, 0), and from then
+    on they advance one pixel per clock. A frame whose last cycle finds ``run`` low is the last:
+    the counters wait at (0, 0) again until ``run`` is high (``golden.frames``). ``frame_end``
+    is high on the last cycle before each frame, and on the last of a frame that stops the
+    raster, so the register bank swapped then is in force from the next frame's first pixel. It
     enables every flip-flop of the active register bank, across the die, so it comes straight
     from a flip-flop whose input is another, decided two cycles ahead: no logic shares its
     cycle with that route (on ECP5-85k the loop through the raster's logic was the critical
     path, 7.8 ns, 5.9 of it routing). The timing is read from the active frame registers, so a
-    new video timing takes effect at a frame boundary; ``h_total`` must be at least 3.
+    new video timing takes effect at a frame boundary; ``h_total`` must be at least
+    ``MIN_H_TOTAL``.
 
     Latency 0: ``col``, ``row`` and ``tag`` are the counters' registered state and functions of it.
 
@@ -44,8 +47,6 @@ class Raster(wiring.Component):
     tag : Out(RasterTag)
     frame_end : Out(1)
     """
-
-    start_cycles = 3
 
     def __init__(self, counter_bits):
         self._bits = counter_bits
@@ -96,6 +97,8 @@ class Raster(wiring.Component):
         m.d.sync += self.frame_end.eq(ahead)
         with m.If(running):
             m.d.sync += ahead.eq((self.col == h_ahead) & last_row)
+            with m.If(self.frame_end):
+                m.d.sync += running.eq(self.run)
         with m.Else():
             m.d.sync += [
                 ahead.eq(self.run & ~ahead & ~self.frame_end),

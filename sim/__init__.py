@@ -1,1 +1,4 @@
-"""Simulation, comparison against the golden model, reports and the cpproc command."""
+"""Everything around the hardware and its specification: the host driver (``host``), the
+simulation library (``simulation``), the FPGA flow (``fpga``), the ``cpproc`` command
+(``app``) and the generated documents (``reports``). Each depends only on those before it,
+``app`` and ``reports`` excepted, which use the others."""

@@ -7,7 +7,7 @@ from golden.accuracy import measure, random_scenes, sweep_scenes
 from golden.bound import RULE_FOOTPRINT, RULE_PX
 from golden.formats import Formats
 from golden.scene import default_scene
-from sim.cli import main
+from sim.app.cli import main
 
 
 def test_default_scene_keeps_the_rule():

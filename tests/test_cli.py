@@ -8,7 +8,7 @@ from golden.fixed import trace_fixed
 from golden.frame import Frame
 from golden.formats import Formats
 from golden.scene import DEFAULT_SCENE_TOML, default_scene
-from sim.cli import main
+from sim.app.cli import main
 
 
 def test_golden_writes_arrays(tmp_path):
@@ -99,13 +99,13 @@ def test_sim_writes_frame_diff_and_report(tmp_path, capsys):
 
 
 def test_sim_exits_1_on_mismatch(tmp_path, monkeypatch):
-    import sim.run
-    real = sim.run.expected_stream
+    import sim.simulation.run
+    real = sim.simulation.run.expected_stream
 
     def off_by_one(program, formats, latency, **kwargs):
         return real(program, formats, latency + 1, **kwargs)
 
-    monkeypatch.setattr(sim.run, "expected_stream", off_by_one)
+    monkeypatch.setattr(sim.simulation.run, "expected_stream", off_by_one)
     scene = tmp_path / "small.toml"
     scene.write_text(SMALL_SCENE)
     assert main(["sim", str(scene), "--backend", "amaranth", "--out",

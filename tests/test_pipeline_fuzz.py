@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, assume, given, settings, strategies as st
 from golden.scene import SceneError
 from hdl.processor import Processor
 from sim.host import program_for
-from sim.run import simulate
+from sim.simulation import simulate
 from tests.conftest import examples, small_scene
 
 

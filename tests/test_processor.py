@@ -10,9 +10,9 @@ from golden.fixed import frame_registers, trace_fixed_raw
 from golden.formats import Formats
 from golden.scene import SceneError, parse_scene
 from hdl.processor import Processor
-from sim.compare import compare
+from sim.simulation.compare import compare
 from sim.host import program_for
-from sim.run import BACKENDS, simulate
+from sim.simulation import BACKENDS, simulate
 from tests.conftest import small_scene
 
 
@@ -117,8 +117,7 @@ def test_horizontal_unit_refuses_a_tilted_plane():
     processor = Processor(Formats(), surfaces=2, horizontal=1)
     with pytest.raises(SceneError, match=re.escape(
             "surface[0]: surface unit 0 of this processor draws only horizontal planes, normal "
-            "(0, 1, 0); list the horizontal surfaces first or build it with fewer horizontal "
-            "units")):
+            "(0, 1, 0); list the horizontal surfaces first, one for each horizontal unit")):
         program_for(processor, [small_scene(surfaces=[RIDGE, GROUND])])
 
 
@@ -147,8 +146,7 @@ def test_comparison_catches_a_wrong_bit(processor):
 def test_too_many_surfaces_refused():
     scene = small_scene(surfaces=[GROUND, RIDGE, GROUND])
     with pytest.raises(SceneError, match=re.escape(
-            "surface: the scene has 3 surfaces, but this processor has 2 surface units; build "
-            "it with --surfaces 3 or remove surfaces")):
+            "surface: the scene has 3 surfaces, but this processor has 2 surface units")):
         program_for(Processor(Formats(), surfaces=2), [scene])
 
 
@@ -192,8 +190,7 @@ def test_sphere_scene(sphere_processor, backend, name):
 def test_sphere_on_a_plane_unit_refused():
     with pytest.raises(SceneError, match=re.escape(
             "surface[0]: surface unit 0 of this processor draws planes, but the scene's "
-            "surface[0] is a sphere; list the spheres first and build it with as many sphere "
-            "units")):
+            "surface[0] is a sphere; list the spheres first, one for each sphere unit")):
         program_for(Processor(), [small_scene(surfaces=[EARTH])])
 
 

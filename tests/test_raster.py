@@ -1,21 +1,28 @@
+import numpy as np
 from amaranth.sim import Simulator
 
+from golden.frames import START_CYCLES, frame_starts, sync_signals
+from golden.scene import Timing
 from hdl.raster import Raster
 
 
-def test_counters_sync_and_frame_end():
-    width, height, h_total, v_total = 5, 3, 8, 5
-    hs, vs = (6, 7), (3, 4)
+TIMING = Timing(5, 3, 8, 5, 25.0, (6, 7), (3, 4))
+
+
+def _run(run):
+    """(col, row, de, hsync, vsync, frame_start, frame_end) of the raster in every cycle of
+    ``run``, the level of its input."""
     dut = Raster(6)
     got = []
 
     async def testbench(ctx):
-        for name, value in dict(width=width, height=height, h_total=h_total, v_total=v_total,
-                                hsync_start=hs[0], hsync_stop=hs[1], vsync_start=vs[0],
-                                vsync_stop=vs[1]).items():
+        for name, value in dict(width=TIMING.width, height=TIMING.height,
+                                h_total=TIMING.h_total, v_total=TIMING.v_total,
+                                hsync_start=TIMING.hsync[0], hsync_stop=TIMING.hsync[1],
+                                vsync_start=TIMING.vsync[0], vsync_stop=TIMING.vsync[1]).items():
             ctx.set(getattr(dut, name), value)
-        for t in range(3 + dut.start_cycles + 2 * h_total * v_total):
-            ctx.set(dut.run, t >= 3)
+        for level in run:
+            ctx.set(dut.run, int(level))
             got.append((ctx.get(dut.col), ctx.get(dut.row), ctx.get(dut.tag.de),
                         ctx.get(dut.tag.hsync), ctx.get(dut.tag.vsync),
                         ctx.get(dut.tag.frame_start), ctx.get(dut.frame_end)))
@@ -25,14 +32,41 @@ def test_counters_sync_and_frame_end():
     sim.add_clock(1e-6)
     sim.add_testbench(testbench)
     sim.run()
+    return got
 
-    # Waiting at (0, 0) with no sync until run; then one frame end, then the first frame.
-    start = 3 + dut.start_cycles
+
+def test_counters_sync_and_frame_end():
+    frame = TIMING.h_total * TIMING.v_total
+    got = _run([t >= 3 for t in range(3 + 3 + 2 * frame)])
+    # Waiting at (0, 0) with no sync until run; then one frame end, then the first frame
+    # three cycles after run rose (hand count: ahead, frame_end, running).
+    start = 6
     assert got[:start - 1] == [(0, 0, 0, 0, 0, 0, 0)] * (start - 1)
     assert got[start - 1] == (0, 0, 0, 0, 0, 0, 1)
     for t, state in enumerate(got[start:]):
-        pos = t % (h_total * v_total)
-        row, col = divmod(pos, h_total)
-        assert state == (col, row, int(col < width and row < height),
-                         int(hs[0] <= col < hs[1]), int(vs[0] <= row < vs[1]), int(pos == 0),
-                         int(pos == h_total * v_total - 1)), t
+        pos = t % frame
+        row, col = divmod(pos, TIMING.h_total)
+        assert state == (col, row, int(col < TIMING.width and row < TIMING.height),
+                         int(6 <= col < 7), int(3 <= row < 4), int(pos == 0),
+                         int(pos == frame - 1)), t
+
+
+def test_run_dropping_stops_at_the_frame_end_and_restarts():
+    frame = TIMING.h_total * TIMING.v_total
+    # Run high from cycle 2; low from the middle of frame 1 through the last cycle of frame 2's
+    # place, high again for a cycle, then low. By hand: frame 0 starts at 5, frame 1 at 45; its
+    # last cycle (84) finds run low, so the raster waits until run is high at 100, and the
+    # next frame starts at 103; that frame's last cycle (142) finds run low again.
+    run = np.zeros(190, dtype=bool)
+    run[2:60] = True
+    run[100] = True
+    assert frame_starts(TIMING, run) == [5, 5 + frame, 103]
+    got = _run(run)
+    assert [t for t, state in enumerate(got) if state[5]] == [5, 45, 103]
+    assert [t for t, state in enumerate(got) if state[6]] == [4, 44, 84, 102, 142]
+    assert all(state[:2] == (0, 0) for state in got[85:103] + got[143:])
+    # The sync signals, cycle for cycle, as golden.frames gives them.
+    sync = sync_signals(TIMING, frame_starts(TIMING, run), len(run))
+    for i, name in enumerate(("de", "hsync", "vsync", "frame_start")):
+        assert [state[2 + i] for state in got] == list(sync[name].astype(int)), name
+    assert START_CYCLES == 3

@@ -1,13 +1,7 @@
-import re
-
-import pytest
 from amaranth.sim import Simulator
 
-from golden.fixed import frame_registers
 from golden.formats import Formats
-from golden.scene import SceneError, Timing
 from hdl.regs import RegisterFile, RegisterMap
-from tests.conftest import small_scene
 
 
 MAP = RegisterMap(Formats(), ("plane", "plane"), counter_bits=12)
@@ -20,43 +14,70 @@ def test_map_is_dense_and_holds_every_register():
     assert MAP.data_bits == max(shape.width for _, shape in MAP.fields)
 
 
-def test_shadow_takes_effect_at_swap_and_unknown_writes_are_counted():
+def test_commit_protocol():
+    """Writes go to the shadow bank; a commit copies it into the pending bank; a swap makes a
+    pending set active. Each step's expected state is worked out by hand from the protocol in
+    golden.frames."""
     dut = RegisterFile(MAP)
-    a0, f1 = MAP.addresses["a0"], MAP.addresses["f1"]
-    unknown = len(MAP.fields) + 3
-    seen = {}
+    a0, f1, commit = MAP.addresses["a0"], MAP.addresses["f1"], MAP.commit_address
+    seen = []
 
     async def testbench(ctx):
-        async def write(addr, value):
-            ctx.set(dut.addr, addr)
+        async def cycle(addr=None, value=0, swap=0):
+            ctx.set(dut.addr, 0 if addr is None else addr)
             ctx.set(dut.data, value)
-            ctx.set(dut.we, 1)
+            ctx.set(dut.we, addr is not None)
+            ctx.set(dut.swap, swap)
             await ctx.tick()
-            ctx.set(dut.we, 0)
 
-        await write(a0, 123)
-        await write(f1, (1 << MAP.fields[f1][1].width) - 5)    # -5 as a bit pattern
-        await write(unknown, 9)
-        seen["before_swap"] = (ctx.get(dut.active.a0), ctx.get(dut.active.f1))
-        ctx.set(dut.swap, 1)
-        # A write in the swap's cycle lands in the shadow after the copy.
-        await write(a0, 456)
-        ctx.set(dut.swap, 0)
-        seen["after_swap"] = (ctx.get(dut.active.a0), ctx.get(dut.active.f1))
-        # With we low, the address alone changes nothing.
-        ctx.set(dut.addr, unknown)
-        await ctx.tick()
-        seen["unknown"] = ctx.get(dut.unknown_writes)
-        ctx.set(dut.swap, 1)
-        await ctx.tick()
-        seen["second_swap"] = ctx.get(dut.active.a0)
+        def state(label):
+            seen.append((label, ctx.get(dut.active.a0), ctx.get(dut.active.f1),
+                         ctx.get(dut.pending)))
+
+        await cycle(a0, 123)
+        await cycle(f1, (1 << MAP.fields[f1][1].width) - 5)    # -5 as a bit pattern
+        await cycle(commit + 3, 9)                              # unknown: ignored, counted
+        await cycle(swap=1)                                     # nothing committed yet
+        state("swap before any commit")
+        await cycle(commit)
+        state("commit presented")                               # decoded, not landed
+        await cycle(a0, 456)                                    # after the commit: shadow only
+        state("commit landed")
+        await cycle()
+        await cycle(swap=1)
+        state("first swap")
+        await cycle(commit)                                     # lands at the swap's edge
+        await cycle(swap=1)
+        state("commit in the swap's cycle waits")
+        await cycle(swap=1)
+        state("next swap")
+        for value in (7, 8):                                    # two sets in one frame
+            await cycle(a0, value)
+            await cycle(commit)
+        await cycle()
+        await cycle(swap=1)
+        state("the last of two commits")
+        await cycle(commit)                                     # nothing written since
+        await cycle()
+        await cycle(swap=1)
+        state("an empty commit")
+        seen.append(("unknown", ctx.get(dut.unknown_writes)))
 
     sim = Simulator(dut)
     sim.add_clock(1e-6)
     sim.add_testbench(testbench)
     sim.run()
-    assert seen == {"before_swap": (0, 0), "after_swap": (123, -5), "unknown": 1,
-                    "second_swap": 456}
+    assert seen == [
+        ("swap before any commit", 0, 0, 0),
+        ("commit presented", 0, 0, 0),
+        ("commit landed", 0, 0, 1),
+        ("first swap", 123, -5, 0),
+        ("commit in the swap's cycle waits", 123, -5, 1),
+        ("next swap", 456, -5, 0),
+        ("the last of two commits", 8, -5, 0),
+        ("an empty commit", 8, -5, 0),
+        ("unknown", 1),
+    ]
 
 
 def test_unknown_write_counter_saturates():
@@ -64,7 +85,7 @@ def test_unknown_write_counter_saturates():
     result = []
 
     async def testbench(ctx):
-        ctx.set(dut.addr, len(MAP.fields))
+        ctx.set(dut.addr, MAP.commit_address + 1)
         ctx.set(dut.we, 1)
         for _ in range(0x10000 + 5):
             await ctx.tick()
@@ -75,14 +96,3 @@ def test_unknown_write_counter_saturates():
     sim.add_testbench(testbench)
     sim.run()
     assert result == [0xFFFF]
-
-
-def test_timing_beyond_the_counters_is_refused():
-    scene = small_scene()
-    regs = frame_registers(scene, MAP.formats)
-    fits = Timing(64, 48, 4095, 52, 25.0, (64, 65), (48, 49))
-    assert dict(zip(MAP.addresses, (v for _, v in MAP.writes(regs, fits))))["h_total"] == 4095
-    with pytest.raises(SceneError, match=re.escape(
-            "timing: h_total = 4096, v_total = 52; the raster's 12-bit counters hold totals of "
-            "at most 4095")):
-        MAP.writes(regs, Timing(64, 48, 4096, 52, 25.0, (64, 65), (48, 49)))

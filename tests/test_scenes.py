@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 
 from golden.scene import parse_scene
-from sim.cli import build_parser, hardware_from_arguments
-from sim.run import simulate
+from sim.app.cli import build_parser, hardware_from_arguments
+from sim.simulation import simulate
 
 
 SCENES = sorted((Path(__file__).parent.parent / "scenes").glob("*.toml"))

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from sim.sphere_doc import Case, hardware_table, iteration_table, main
+from sim.reports.sphere_doc import Case, hardware_table, iteration_table, main
 
 
 DOC = Path(__file__).parent.parent / "docs" / "sphere.md"
@@ -67,7 +67,7 @@ def test_docs_are_current(tmp_path, capsys):
     out = tmp_path / "sphere.md"
     assert main(["--out", str(out)]) == 0
     assert DOC.read_text() == out.read_text(), \
-        "docs/sphere.md is stale; run python -m sim.sphere_doc --out docs/sphere.md"
+        "docs/sphere.md is stale; run python -m sim.reports.sphere_doc --out docs/sphere.md"
 
 
 def test_hardware_table_keeps_the_rule_to_the_horizon():

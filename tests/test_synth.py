@@ -13,8 +13,8 @@ from amaranth.sim import Simulator
 from golden.formats import Formats
 from golden.scene import default_scene
 from hdl.processor import Processor
-from sim.cli import CommandError, build_parser
-from sim.synth import (BUDGET_MHZ, TARGETS, PortRegisters, SynthError,
+from sim.app.cli import CommandError, build_parser
+from sim.fpga.synth import (BUDGET_MHZ, TARGETS, PortRegisters, SynthError,
                        parse_utilisation_log, parse_yosys_stat, summary, synthesize)
 
 

@@ -12,13 +12,13 @@ from amaranth.back import verilog
 from golden.formats import Formats
 from golden.scene import default_scene, load_scene, parse_scene
 from hdl.processor import Processor
-from sim.amaranth_backend import run_amaranth
-from sim.cli import main
-from sim.compare import compare
+from sim.simulation.amaranth_backend import run_amaranth
+from sim.app.cli import main
+from sim.simulation.compare import compare
 from sim.host import program_for
-from sim.run import simulate
-from sim.stream import unpack, words_per_cycle
-from sim.verilator_backend import build_key, run_verilator, verilator_build, verilator_command
+from sim.simulation import simulate
+from sim.simulation.stream import unpack, words_per_cycle
+from sim.simulation.verilator_backend import build_key, run_verilator, verilator_build, verilator_command
 from tests.conftest import small_scene
 
 
@@ -109,7 +109,7 @@ def test_build_is_cached(processor):
 @pytest.mark.parametrize("scene_file", ["approach.toml", "cruise.toml"])
 def test_ecp5_multipliers_match_golden(scene_file):
     # The netlist elaborated for ECP5, each partial product a MULT18X18D with its registers
-    # (sim/models/MULT18X18D.v), draws the same full frame, bit for bit and cycle for cycle.
+    # (sim/simulation/models/MULT18X18D.v), draws the same full frame, bit for bit and cycle for cycle.
     scene = load_scene(SCENES / scene_file)
     processor = Processor(surfaces=max(2, len(scene.surfaces)),
                           spheres=sum(not s.is_plane for s in scene.surfaces))
@@ -151,7 +151,7 @@ def test_comparison_catches_one_corrupted_word(processor, field):
         bit = layout["lam"].offset
     else:
         # The first blanking cycle of the frame, where only the sync signals are checked.
-        start = program.first_frame_cycle + processor.latency
+        start = program.frame_starts()[0] + processor.latency
         cycle = start + int(np.flatnonzero(fields["de"][start:] == 0)[0])
         bit = layout["tag"].offset + layout["tag"].shape["hsync"].offset
     wrong = compare(unpack(_flip(words, cycle, bit), layout), program, processor.formats,
@@ -163,7 +163,7 @@ def test_comparison_catches_one_corrupted_word(processor, field):
 def test_vcd_window(processor, tmp_path):
     program = program_for(processor, [small_scene()])
     plain, _ = run_verilator(processor, program)
-    first = program.first_frame_cycle + processor.latency
+    first = program.frame_starts()[0] + processor.latency
     last = first + 9
     vcd = tmp_path / "w.vcd"
     words, _ = run_verilator(processor, program, vcd=vcd, vcd_window=(first, last))

@@ -8,6 +8,7 @@ from hdl.dot import DotProduct
 from hdl.regs import RegisterMap
 from hdl.shapes import shape_of
 from hdl.view import ROTATIONS, ViewUnit, ViewVector
+from sim.host import register_values
 from tests.conftest import small_scene
 from tests.rtl import run_pipeline
 
@@ -40,7 +41,7 @@ def test_view_unit_matches_golden(rotation):
                               yaw_deg=-150.0, pitch_deg=80.0, roll_deg=-170.0)):
         regs = frame_registers(scene, F)
         dut = ViewUnit(regmap)
-        values = regmap.values(regs, scene.timing)
+        values = register_values(regmap, regs, scene.timing)
         constants = [(dut.regs[name], values[name]) for name, _ in regmap.fields]
         # Two frames, so the second starts from the accumulators' end-of-frame state.
         inputs = [[(dut.first_col, c == 0), (dut.first_row, r == 0)]

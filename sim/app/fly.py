@@ -46,10 +46,10 @@ def _wrap(angle_deg):
 
 def write_animation(frames, scenes, path, fps=15):
     """An animated GIF of the decoded hardware frames."""
-    progress = Progress(len(frames), "rendering")
+    progress = Progress("rendering")
     images = []
     for frame, scene in zip(frames, scenes):
         images.append(Image.fromarray(render(frame, scene.eye_position()), "RGB"))
-        progress.step()
+        progress(len(images), len(frames))
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
                    loop=0)

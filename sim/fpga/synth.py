@@ -34,8 +34,8 @@ from golden.scene import BUDGET_NS
 from hdl.platform import Family
 
 
-__all__ = ["Target", "TARGETS", "SynthError", "PortRegisters", "synthesize",
-           "parse_yosys_stat", "parse_utilisation_log", "summary", "add_synth_command"]
+__all__ = ["BUDGET_MHZ", "Target", "TARGETS", "SynthError", "PortRegisters", "target_named",
+           "megahertz", "synthesize", "parse_yosys_stat", "parse_utilisation_log", "summary"]
 
 
 #: The clock of the paper's real-time budget, one pixel per 50 ns.
@@ -149,14 +149,16 @@ class PortRegisters(wiring.Component):
         return m
 
 
-def _target(name):
+def target_named(name):
+    """The :class:`Target` called ``name``; ValueError naming the choices otherwise."""
     if name not in TARGETS:
         raise ValueError(f"unknown target {name!r}; choose one of "
                          f"{', '.join(sorted(TARGETS))}")
     return TARGETS[name]
 
 
-def _mhz(value, what="the requested frequency"):
+def megahertz(value, what="the requested frequency"):
+    """``value`` as a positive, finite number of MHz; ValueError otherwise."""
     try:
         mhz = float(value)
     except (TypeError, ValueError):
@@ -321,10 +323,10 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
     SynthError
         If a tool is missing, yosys fails, or the flow takes longer than ``timeout_s``.
     """
-    spec = _target(target)
-    freq_mhz = _mhz(freq_mhz)
+    spec = target_named(target)
+    freq_mhz = megahertz(freq_mhz)
     if pixel_clock_mhz is not None:
-        pixel_clock_mhz = _mhz(pixel_clock_mhz, "the pixel clock")
+        pixel_clock_mhz = megahertz(pixel_clock_mhz, "the pixel clock")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     deadline = None if timeout_s is None else time.monotonic() + timeout_s
@@ -456,62 +458,3 @@ def summary(report):
     lines += ["", f"Run time {s['total']:.0f} s: RTLIL {s['rtlil']:.1f} s, yosys "
                   f"{s['yosys']:.1f} s, nextpnr {s['nextpnr']:.1f} s."]
     return "\n".join(lines)
-
-
-def cmd_synth(args):
-    from golden.scene import load_scene
-
-    from .cli import CommandError, hardware_from_arguments
-    from .host import program_for
-
-    try:
-        target = _target(args.target)
-    except ValueError as e:
-        raise CommandError(f"--target: {e}") from None
-    try:
-        freq = target.default_freq_mhz if args.freq is None else _mhz(args.freq)
-    except ValueError as e:
-        raise CommandError(f"--freq: {e}") from None
-    scene = load_scene(args.scene)
-    processor = hardware_from_arguments(args, scene)
-    # Refuse a scene this configuration cannot draw, as the simulator would.
-    program_for(processor, [scene])
-    out = args.out if args.out is not None else str(Path("build", "synth", args.target))
-    try:
-        report = synthesize(processor, args.target, freq, out,
-                            pixel_clock_mhz=scene.timing.pixel_clock_mhz)
-    except OSError as e:
-        raise CommandError(f"--out {out!r}: {e.strerror}") from None
-    except SynthError as e:
-        raise CommandError(str(e)) from None
-    print(summary(report))
-    print(f"\nwrote {out}/report.json, summary.md")
-    fast = report["fmax_mhz"] is not None and report["fmax_mhz"] >= BUDGET_MHZ
-    return 0 if report["fits"] and fast else 1
-
-
-def add_synth_command(commands, add_hardware_arguments):
-    """Register ``cpproc synth`` on ``commands``, the parser's sub-command action;
-    ``add_hardware_arguments(parser)`` adds the options that configure the processor."""
-    synth = commands.add_parser(
-        "synth", help="synthesize, place and route the processor for an FPGA",
-        description=f"Synthesize the processor with yosys and place and route it with nextpnr "
-                    f"for an FPGA; write DIR/report.json and summary.md with the cells, the "
-                    f"device utilisation and the achieved Fmax against the scene's pixel clock "
-                    f"and the {BUDGET_NS:g} ns budget. Exit status 1 if it does not fit or its "
-                    f"Fmax is below {BUDGET_MHZ:g} MHz.")
-    synth.add_argument("scene", nargs="?", default=None, metavar="SCENE",
-                       help="scene file (TOML, see docs/scene.md) whose pixel clock the Fmax is "
-                            "compared with; the built-in default scene when omitted")
-    # A plain string, not choices=, so that a wrong name gets this command's one-line error.
-    synth.add_argument("--target", required=True, metavar="|".join(TARGETS),
-                       help="the FPGA")
-    synth.add_argument("--freq", default=None, metavar="MHZ",
-                       help="frequency requested from nextpnr (default: " + ", ".join(
-                           f"{t.default_freq_mhz:g} for {name}" for name, t in TARGETS.items())
-                       + ")")
-    synth.add_argument("--out", default=None, metavar="DIR",
-                       help="output directory (default: build/synth/TARGET)")
-    add_hardware_arguments(synth)
-    synth.set_defaults(run=cmd_synth)
-    return synth

@@ -1,17 +1,19 @@
-// The Verilator harness of sim/verilator_backend.py: replays a host program on the verilated
-// processor and writes its packed `out` of every cycle as raw little-endian uint64 words.
+// The Verilator harness of sim/simulation/verilator_backend.py: replays a host program on the
+// verilated processor and writes its packed `out` of every cycle as raw little-endian uint64
+// words.
 //
 //   Vcpproc PROGRAM OUTPUT [TRACE FIRST LAST HALF_PERIOD_PS]
 //
-// PROGRAM is little-endian uint64: n_writes, run_cycle, cycles, then n_writes triples
-// (cycle, address, data) in cycle order. OUTPUT receives cycles x words uint64, words being
+// PROGRAM is little-endian uint64: n_writes, n_runs, cycles, then n_writes triples
+// (cycle, address, data) in cycle order, then n_runs pairs (cycle, level) of the run input's
+// changes in cycle order (run is low before the first). OUTPUT receives cycles x words uint64, words being
 // ceil(width(out) / 64). With a trace build, TRACE receives the waveform of cycles FIRST to LAST.
 //
-// The semantics are those of sim/amaranth_backend.py: at cycle t the inputs are set, `out` is
-// sampled, then the clock rises. The model has no reset input: the Verilog wrapper ties rst
-// low, since Amaranth's simulator starts from the registers' init values without a reset pulse,
-// and the Verilog declares those values as initializers, which Verilator applies before the
-// first eval().
+// The semantics are those of sim/simulation/amaranth_backend.py: at cycle t the inputs are
+// set, `out` is sampled, then the clock rises. The model has no reset input: the Verilog
+// wrapper ties rst low, since Amaranth's simulator starts from the registers' init values
+// without a reset pulse, and the Verilog declares those values as initializers, which
+// Verilator applies before the first eval().
 
 #include <cerrno>
 #include <cstdint>
@@ -69,7 +71,7 @@ std::vector<std::uint64_t> read_program(const char* path) {
     if (!f) fail("cannot open", path);
     std::uint64_t header[3];
     if (std::fread(header, sizeof header, 1, f) != 1) fail("short program", path);
-    std::vector<std::uint64_t> program(3 + 3 * header[0]);
+    std::vector<std::uint64_t> program(3 + 3 * header[0] + 2 * header[1]);
     std::memcpy(program.data(), header, sizeof header);
     std::size_t rest = program.size() - 3;
     if (std::fread(program.data() + 3, sizeof(std::uint64_t), rest, f) != rest) {
@@ -88,8 +90,9 @@ int main(int argc, char** argv) {
         return 2;
     }
     const std::vector<std::uint64_t> program = read_program(argv[1]);
-    const std::uint64_t n_writes = program[0], run_cycle = program[1], cycles = program[2];
+    const std::uint64_t n_writes = program[0], n_runs = program[1], cycles = program[2];
     const std::uint64_t* writes = program.data() + 3;
+    const std::uint64_t* runs = writes + 3 * n_writes;
 
     std::FILE* out = std::fopen(argv[2], "wb");
     if (!out) fail("cannot create", argv[2]);
@@ -126,7 +129,7 @@ int main(int argc, char** argv) {
 
     std::vector<std::uint64_t> buffer(CHUNK * Out::count);
     std::size_t filled = 0;
-    std::uint64_t w = 0;
+    std::uint64_t w = 0, r = 0;
     for (std::uint64_t t = 0; t < cycles; ++t) {
         // Several writes in one cycle: the last one wins, as in the Amaranth backend.
         bool write = false;
@@ -136,7 +139,7 @@ int main(int argc, char** argv) {
             write = true;
         }
         top->reg_we = write;
-        top->run = t >= run_cycle;
+        for (; r < n_runs && runs[2 * r] == t; ++r) top->run = runs[2 * r + 1] != 0;
         top->clk = 0;
         top->eval();
         Out::store(top->out, &buffer[filled * Out::count]);

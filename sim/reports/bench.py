@@ -5,8 +5,6 @@ runs, so that a busy moment of the machine does not count against the design.
 """
 
 import argparse
-import os
-import platform
 import subprocess
 import sys
 import tempfile
@@ -17,6 +15,8 @@ from golden.fixed import trace_fixed
 from golden.formats import Formats
 from golden.reference import trace_float
 from golden.scene import default_scene
+
+from .machine import machine
 
 
 def best_time(fn, repeat=5):
@@ -67,9 +67,9 @@ def _scene(width, height, mode=None):
 def bench_backends():
     """Cycles per second of both backends on the same design."""
     from hdl.processor import Processor
-    from .amaranth_backend import run_amaranth
-    from .host import program_for
-    from .verilator_backend import run_verilator
+    from ..host import program_for
+    from ..simulation.amaranth_backend import run_amaranth
+    from ..simulation.verilator_backend import run_verilator
     processor = Processor()
     small = program_for(processor, [_scene(64, 48)] * 2)
     full = program_for(processor, [_scene(640, 480, "640x480@60")])
@@ -107,8 +107,8 @@ be shared.
 def _cpproc_sim(out):
     """Seconds for ``cpproc sim`` of the default scene as a separate process, start to exit."""
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "sim.cli", "sim", "--out", str(out)], check=True,
-                   capture_output=True, cwd=Path(__file__).resolve().parent.parent)
+    subprocess.run([sys.executable, "-m", "sim.app.cli", "sim", "--out", str(out)], check=True,
+                   capture_output=True, cwd=Path(__file__).resolve().parents[2])
     return time.perf_counter() - start
 
 
@@ -117,7 +117,7 @@ def bench_command():
     included, its cache entry moved aside for the run) and warm (the build cached)."""
     import shutil
     from hdl.processor import Processor
-    from .verilator_backend import BUILD_ROOT, build_key
+    from ..simulation.verilator_backend import BUILD_ROOT, build_key
     entry = BUILD_ROOT / build_key(Processor())
     with tempfile.TemporaryDirectory() as tmp:
         aside = Path(tmp) / "aside"
@@ -139,8 +139,7 @@ def bench_command():
 def bench_end_to_end():
     """``cpproc sim`` without the build: simulation and capture, then the comparison."""
     from hdl.processor import Processor
-    from . import verilator_backend
-    from .run import simulate
+    from ..simulation import simulate, verilator_backend
     processor = Processor()
     rows = []
     for (width, height, mode), target in (((640, 480, "640x480@60"), 0.2),
@@ -182,9 +181,9 @@ def bench_fly(frames=60):
     per second, start to exit, the animation included."""
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "sim.cli", "fly", "--frames", str(frames),
+        subprocess.run([sys.executable, "-m", "sim.app.cli", "fly", "--frames", str(frames),
                         "--out", str(Path(tmp) / "fly.gif")], check=True, capture_output=True,
-                       cwd=Path(__file__).resolve().parent.parent)
+                       cwd=Path(__file__).resolve().parents[2])
         seconds = time.perf_counter() - start
     return [(f"cpproc fly --frames {frames}, 640x480, every frame checked", f"{seconds:.1f} s",
              "", ""),
@@ -197,21 +196,8 @@ BENCHMARKS = [("Golden models", bench_golden), ("Simulator backends", bench_back
               ("cpproc fly as a user runs it", bench_fly)]
 
 
-def machine():
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
-            f"{platform.system()} {platform.release()}")
-
-
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m sim.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m sim.reports.bench", description=__doc__)
     parser.add_argument("--out", default="docs/benchmarks.md", help="Markdown file to write")
     args = parser.parse_args(argv)
     lines = ["# Benchmarks", "", f"Written by `make bench` on {time.strftime('%Y-%m-%d')}.",

@@ -20,6 +20,7 @@ def run_amaranth(processor, program, vcd=None, vcd_window=None):
     the whole run when it is None.
     """
     writes = {t: (addr, value) for t, addr, value in program.writes}
+    run = program.run_levels()
     raw = []
 
     async def host(ctx):
@@ -30,7 +31,7 @@ def run_amaranth(processor, program, vcd=None, vcd_window=None):
                 ctx.set(processor.reg_addr, write[0])
                 ctx.set(processor.reg_data, write[1])
             ctx.set(processor.reg_we, write is not None)
-            ctx.set(processor.run, t >= program.run_cycle)
+            ctx.set(processor.run, int(run[t]))
             raw.append(ctx.get(out))
             await ctx.tick()
 

@@ -5,66 +5,56 @@ from dataclasses import dataclass
 import numpy as np
 
 from golden.fixed import PIXEL_FIELDS, trace_fixed_raw
+from golden.frames import SYNC_FIELDS, sync_signals
+
+from .stream import Stream
 
 
-__all__ = ["SYNC_FIELDS", "PIXEL_FIELDS", "Expected", "expected_stream", "Comparison",
-           "compare", "frames_from_stream"]
-
-SYNC_FIELDS = ("de", "hsync", "vsync", "frame_start")
+__all__ = ["Expected", "expected_stream", "Comparison", "compare", "frames_from_stream"]
 
 
 @dataclass
 class Expected:
     """What the processor must output: ``sync``, each sync field on every cycle; ``pixels``,
     each pixel field of every frame, (frames, height, width); ``cycles``, the output cycle of
-    each of those pixels, (frames, height, width); ``first_pixel``, the cycle at which pixel
-    (0, 0) of frame 0 leaves the pipeline; ``timing``, the video timing."""
+    each of those pixels, (frames, height, width); ``timing``, the video timing."""
     sync: dict
     pixels: dict
     cycles: np.ndarray
-    first_pixel: int
     timing: object
 
     def position(self, cycle):
-        """(frame, row, col) of the raster position the output shows at ``cycle``, all -1
-        before the first pixel."""
-        s = cycle - self.first_pixel
-        if s < 0:
+        """(frame, row, col) of the pixel the output shows at ``cycle``; all -1 when it shows
+        none of the frames checked."""
+        first = self.cycles[:, 0, 0]
+        frame = int(np.searchsorted(first, cycle, side="right")) - 1
+        if frame < 0 or cycle > self.cycles[frame, -1, -1]:
             return -1, -1, -1
-        frame, pos = divmod(s, self.timing.frame_cycles)
-        return (frame, *divmod(pos, self.timing.h_total))
+        return (frame, *divmod(int(cycle - first[frame]), self.timing.h_total))
 
 
 def expected_stream(program, formats, latency, progress=None):
-    """:class:`Expected` for ``program`` on a processor of ``latency`` cycles: the sync signals
-    of the raster on every cycle, and the golden model's frames. ``progress.step()`` is called
-    after each frame."""
+    """:class:`Expected` for ``program`` on a processor of ``latency`` cycles: the raster's
+    sync signals on every cycle, and the golden model's frames, each drawn with the register
+    set in force in it (``golden.frames``). ``progress(done, total)`` is called after each
+    frame."""
     timing = program.timing
-    first_pixel = program.first_frame_cycle + latency
-    s = np.arange(program.cycles, dtype=np.int64) - first_pixel
-    running = s >= 0
-    row, col = np.divmod(np.where(running, s, 0) % timing.frame_cycles, timing.h_total)
-    sync = {
-        "de": running & (row < timing.height) & (col < timing.width),
-        "hsync": running & (col >= timing.hsync[0]) & (col < timing.hsync[1]),
-        "vsync": running & (row >= timing.vsync[0]) & (row < timing.vsync[1]),
-        "frame_start": running & (row == 0) & (col == 0),
-    }
+    starts = np.array(program.frame_starts(), dtype=np.int64)
+    sync = sync_signals(timing, starts + latency, program.cycles)
     rows, cols = np.arange(timing.height), np.arange(timing.width)
-    frames = np.arange(len(program.frames))
-    cycles = (first_pixel + frames[:, None, None] * timing.frame_cycles +
-              rows[None, :, None] * timing.h_total + cols[None, None, :])
+    cycles = (starts[:, None, None] + latency + rows[None, :, None] * timing.h_total +
+              cols[None, None, :])
     # A frame the run ends before it is drawn in full is not checked.
     complete = cycles[:, -1, -1] < program.cycles
     shape = (int(complete.sum()), timing.height, timing.width)
     pixels = {name: np.empty(shape, dtype=np.int64) for name in PIXEL_FIELDS}
-    for n, regs in enumerate(program.frames[:shape[0]]):
+    for n, regs in enumerate(program.frames()[:shape[0]]):
         raw = trace_fixed_raw(regs, formats, rows, cols)
         for name in PIXEL_FIELDS:
             pixels[name][n] = raw[name]
         if progress is not None:
-            progress.step()
-    return Expected(sync, pixels, cycles[complete], first_pixel, timing)
+            progress(n + 1, shape[0])
+    return Expected(sync, pixels, cycles[complete], timing)
 
 
 @dataclass
@@ -81,8 +71,8 @@ class Comparison:
 
 
 def _rows(got, cycles):
-    """The pixel fields of ``got`` at ``cycles``: a ``sim.stream.Stream`` unpacks only those."""
-    if hasattr(got, "rows"):
+    """The pixel fields of ``got`` at ``cycles``: a :class:`Stream` unpacks only those."""
+    if isinstance(got, Stream):
         return got.rows(cycles)
     return {name: np.asarray(got[name])[cycles] for name in PIXEL_FIELDS}
 

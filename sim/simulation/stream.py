@@ -4,6 +4,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from golden.frames import SYNC_FIELDS
+from golden.qformat import from_unsigned
+
 
 __all__ = ["words_per_cycle", "pack_ints", "Stream", "unpack"]
 
@@ -35,7 +38,7 @@ def _bits(words, offset, width):
 
 class Stream(Mapping):
     """The fields of the processor's output layout over an (N, words) uint64 array: a mapping
-    of int64 arrays ``de, hsync, vsync, frame_start, hit, oor, surface, lam, x, y, z``, each
+    of int64 arrays, ``golden.frames.SYNC_FIELDS`` and ``golden.fixed.PIXEL_FIELDS``, each
     unpacked when first asked for. ``rows(cycles)`` is the stream of some cycles only: a
     comparison needs the pixel fields at the active pixels alone."""
 
@@ -44,7 +47,7 @@ class Stream(Mapping):
         self._layout = layout
         tag = layout["tag"]
         self._fields = {name: (tag.offset + tag.shape[name].offset, 1, False)
-                        for name in ("de", "hsync", "vsync", "frame_start")}
+                        for name in SYNC_FIELDS}
         for name in ("hit", "oor", "surface", "lam"):
             self._fields[name] = (layout[name].offset, layout[name].width, False)
         p = layout["p"]
@@ -55,8 +58,7 @@ class Stream(Mapping):
 
     def _unpack(self, name, words):
         offset, width, signed = self._fields[name]
-        raw = _bits(words, offset, width)
-        return raw - ((raw >> (width - 1)) & 1) * (1 << width) if signed else raw
+        return from_unsigned(_bits(words, offset, width), width, signed)
 
     def __getitem__(self, name):
         if name not in self._cache:

@@ -8,10 +8,10 @@ from pathlib import Path
 
 from golden.accuracy import REACH_HORIZON, REACH_LAMBDA, measure, random_scenes, sweep_scenes
 from golden.bound import RULE_FOOTPRINT, RULE_PX
-from golden.fixed import trace_fixed
+from golden.fixed import frame_registers, trace_fixed
 from golden.formats import Formats
 from golden.reference import trace_float
-from golden.scene import SceneError, load_scene
+from golden.scene import BUDGET_NS, SceneError, load_scene
 
 from .render import render, save_png
 
@@ -125,8 +125,18 @@ def add_hardware_arguments(parser):
                              "horizontal planes, G = V_y (default 0)")
 
 
+def _refuse_undrawable(processor, scene):
+    """Refuse a scene the processor cannot draw, as the simulator would."""
+    from ..host import check_timing, register_values
+    check_timing(processor, scene.timing)
+    register_values(processor.register_map, frame_registers(scene, processor.formats),
+                    scene.timing)
+
+
 def cmd_sim(args):
-    from .run import simulate, summary, write_outputs
+    from ..simulation import simulate
+    from .outputs import summary, write_outputs
+    from .progress import Progress
     scene = load_scene(args.scene)
     if args.frames < 1:
         raise CommandError(f"--frames {args.frames}: must be at least 1")
@@ -147,10 +157,10 @@ def cmd_sim(args):
         window = (first, last)
     processor = hardware_from_arguments(args, scene)
     result = simulate(processor, [scene] * args.frames, backend=args.backend,
-                      vcd=args.vcd, vcd_window=window)
+                      vcd=args.vcd, vcd_window=window, progress=Progress("golden model"))
     written = write_outputs(result, scene, args.out)
     if args.backend == "verilator":
-        from .verilator_backend import verilator_build
+        from ..simulation.verilator_backend import verilator_build
         shutil.copyfile(verilator_build(processor).verilog, Path(args.out) / "cpproc.v")
         written.append("cpproc.v (the Verilog simulated)")
     print(summary(result.report))
@@ -165,9 +175,7 @@ def cmd_verilog(args):
                            f"and _, not starting with a digit)")
     scene = load_scene(args.scene)
     processor = hardware_from_arguments(args, scene)
-    # Refuse a scene this configuration cannot draw, as the simulator would.
-    from .host import program_for
-    program_for(processor, [scene])
+    _refuse_undrawable(processor, scene)
     text = verilog.convert(processor, name=args.top)
     _output_path(args.out).write_text(text)
     print(f"wrote {args.out}: top module {args.top}, latency {processor.latency} cycles")
@@ -175,19 +183,74 @@ def cmd_verilog(args):
 
 
 def cmd_fly(args):
+    from ..simulation import simulate
     from .fly import flight_path, write_animation
-    from .run import simulate, summary
+    from .outputs import summary
+    from .progress import Progress
     if args.frames < 2:
         raise CommandError(f"--frames {args.frames}: a fly-through needs at least 2 frames")
     if not args.out.lower().endswith(".gif"):
         raise CommandError(f"--out {args.out!r}: must name a .gif file")
     scene = load_scene(args.scene)
     scenes = flight_path(scene, args.frames)
-    result = simulate(hardware_from_arguments(args, scene), scenes, backend=args.backend)
+    result = simulate(hardware_from_arguments(args, scene), scenes, backend=args.backend,
+                      progress=Progress("golden model"))
     print(summary(result.report))
     write_animation(result.frames, scenes, _output_path(args.out))
     print(f"wrote {args.out}: {len(result.frames)} frames")
     return 0 if result.report["mismatches"] == 0 else 1
+
+
+def cmd_synth(args):
+    from ..fpga.synth import BUDGET_MHZ, SynthError, megahertz, summary, synthesize, target_named
+    try:
+        target = target_named(args.target)
+    except ValueError as e:
+        raise CommandError(f"--target: {e}") from None
+    try:
+        freq = target.default_freq_mhz if args.freq is None else megahertz(args.freq)
+    except ValueError as e:
+        raise CommandError(f"--freq: {e}") from None
+    scene = load_scene(args.scene)
+    processor = hardware_from_arguments(args, scene)
+    _refuse_undrawable(processor, scene)
+    out = args.out if args.out is not None else str(Path("build", "synth", args.target))
+    try:
+        report = synthesize(processor, args.target, freq, out,
+                            pixel_clock_mhz=scene.timing.pixel_clock_mhz)
+    except OSError as e:
+        raise CommandError(f"--out {out!r}: {e.strerror}") from None
+    except SynthError as e:
+        raise CommandError(str(e)) from None
+    print(summary(report))
+    print(f"\nwrote {out}/report.json, summary.md")
+    fast = report["fmax_mhz"] is not None and report["fmax_mhz"] >= BUDGET_MHZ
+    return 0 if report["fits"] and fast else 1
+
+
+def _add_synth_command(commands):
+    from ..fpga.synth import BUDGET_MHZ, TARGETS
+    synth = commands.add_parser(
+        "synth", help="synthesize, place and route the processor for an FPGA",
+        description=f"Synthesize the processor with yosys and place and route it with nextpnr "
+                    f"for an FPGA; write DIR/report.json and summary.md with the cells, the "
+                    f"device utilisation and the achieved Fmax against the scene's pixel clock "
+                    f"and the {BUDGET_NS:g} ns budget. Exit status 1 if it does not fit or its "
+                    f"Fmax is below {BUDGET_MHZ:g} MHz.")
+    synth.add_argument("scene", nargs="?", default=None, metavar="SCENE",
+                       help="scene file (TOML, see docs/scene.md) whose pixel clock the Fmax is "
+                            "compared with; the built-in default scene when omitted")
+    # A plain string, not choices=, so that a wrong name gets this command's one-line error.
+    synth.add_argument("--target", required=True, metavar="|".join(TARGETS),
+                       help="the FPGA")
+    synth.add_argument("--freq", default=None, metavar="MHZ",
+                       help="frequency requested from nextpnr (default: " + ", ".join(
+                           f"{t.default_freq_mhz:g} for {name}" for name, t in TARGETS.items())
+                       + ")")
+    synth.add_argument("--out", default=None, metavar="DIR",
+                       help="output directory (default: build/synth/TARGET)")
+    add_hardware_arguments(synth)
+    synth.set_defaults(run=cmd_synth)
 
 
 def build_parser():
@@ -231,7 +294,7 @@ def build_parser():
                                           "DIR/frame.npz, frame.png, diff.png and report.json. "
                                           "Exit status 1 on any mismatch.")
     _scene_argument(sim)
-    from .run import BACKENDS, DEFAULT_BACKEND
+    from ..simulation import BACKENDS, DEFAULT_BACKEND
     sim.add_argument("--backend", choices=sorted(BACKENDS), default=DEFAULT_BACKEND,
                      help=f"simulator (default: {DEFAULT_BACKEND})")
     sim.add_argument("--out", default="build/sim", metavar="DIR",
@@ -269,8 +332,7 @@ def build_parser():
     add_hardware_arguments(verilog)
     verilog.set_defaults(run=cmd_verilog)
 
-    from .synth import add_synth_command
-    add_synth_command(commands, add_hardware_arguments)
+    _add_synth_command(commands)
     return parser
 
 

@@ -1,7 +1,7 @@
 """``make synth``: every target, every specialized form and a sweep of the formats, placed and
 routed, written to docs/synthesis.md, docs/widths.md and docs/widths.png.
 
-Run as ``python -m sim.sweep``; two flows run at a time, one per core.
+Run as ``python -m sim.fpga.sweep``; two flows run at a time, one per core.
 """
 
 import argparse
@@ -17,7 +17,7 @@ from golden.formats import Formats
 from golden.scene import default_scene
 from hdl.processor import Processor
 
-from .bench import machine
+from ..reports.machine import machine
 from .synth import BUDGET_MHZ, TARGETS, synthesize
 
 
@@ -76,7 +76,7 @@ def _row(report):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m sim.sweep", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m sim.fpga.sweep", description=__doc__)
     parser.add_argument("--out", default="build/synth", help="build directory")
     parser.add_argument("--docs", default="docs", help="where the Markdown and plot go")
     parser.add_argument("--jobs", type=int, default=2)

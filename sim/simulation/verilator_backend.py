@@ -6,7 +6,7 @@ hashes what the hardware is made from: the processor's parameters, the sources o
 golden/, the Amaranth and Verilator versions, the harness and the build flags. A cached build is
 found without generating the Verilog; scenes and frame registers reach the hardware through the
 host program only, so they never cause a rebuild. The harness replays the program with the
-semantics of :func:`sim.amaranth_backend.run_amaranth` and writes the packed ``out`` of every
+semantics of :func:`sim.simulation.amaranth_backend.run_amaranth` and writes the packed ``out`` of every
 cycle to a file that numpy reads back.
 """
 
@@ -36,7 +36,7 @@ from .stream import words_per_cycle
 __all__ = ["BUILD_ROOT", "HARNESS", "VerilatorBuild", "verilator_command", "build_key",
            "verilator_build", "run_verilator"]
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 BUILD_ROOT = ROOT / "build" / "verilator"
 #: The packages the hardware is elaborated from.
 HARDWARE_SOURCES = ("hdl", "golden")
@@ -222,8 +222,9 @@ def verilator_build(processor, trace=None, family=None):
 
 def _program_words(program):
     writes = sorted(program.writes, key=lambda write: write[0])
-    header = [len(writes), program.run_cycle, program.cycles]
-    return np.array(header + [x for write in writes for x in write], dtype="<u8")
+    header = [len(writes), len(program.run), program.cycles]
+    return np.array(header + [x for write in writes for x in write] +
+                    [x for change in program.run for x in change], dtype="<u8")
 
 
 def run_verilator(processor, program, vcd=None, vcd_window=None, family=None):

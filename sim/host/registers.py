@@ -1,0 +1,90 @@
+"""The host's register values: what it writes for a scene on a given processor."""
+
+from golden.qformat import to_unsigned
+from golden.scene import SceneError
+from hdl.raster import MIN_H_TOTAL
+
+
+__all__ = ["check_timing", "register_values", "register_writes"]
+
+
+def check_timing(processor, timing):
+    """Raise ``SceneError`` unless ``processor`` can draw frames of ``timing``: lines of at
+    least ``hdl.raster.MIN_H_TOTAL`` cycles, totals its counters hold, and blanking after the
+    last active pixel for the pipeline to drain before the registers of the next frame take
+    over."""
+    if timing.h_total < MIN_H_TOTAL:
+        raise SceneError(f"timing: h_total = {timing.h_total}: the raster needs lines of at "
+                         f"least {MIN_H_TOTAL} cycles")
+    bits = processor.register_map.counter_bits
+    limit = (1 << bits) - 1
+    if timing.h_total > limit or timing.v_total > limit:
+        raise SceneError(f"timing: h_total = {timing.h_total}, v_total = {timing.v_total}; "
+                         f"the raster's {bits}-bit counters hold totals of at most {limit}")
+    drain = (timing.v_total - timing.height) * timing.h_total + (timing.h_total - timing.width)
+    if drain < processor.latency:
+        raise SceneError(f"timing: {drain} blanking cycles follow the last active pixel, "
+                         f"fewer than the pipeline latency of {processor.latency} cycles; the "
+                         f"registers of the next frame would reach pixels still in the "
+                         f"pipeline; add blanking lines (v_total)")
+
+
+def register_values(register_map, regs, timing):
+    """Every register's value, by name, for golden ``FrameRegisters`` ``regs`` and a
+    ``golden.scene.Timing``. The constants of the specialized forms are exact integer products
+    of the quantized registers, so every form computes the same sums. Surface units beyond the
+    scene's are disabled: F = 0 never hits.
+
+    Raises
+    ------
+    SceneError
+        If the scene has more surfaces than the processor has units, a sphere where its unit
+        draws planes or the other way round, or a tilted plane for a horizontal unit.
+    """
+    kinds = register_map.surface_kinds
+    if len(regs.kinds) > len(kinds):
+        raise SceneError(f"surface: the scene has {len(regs.kinds)} surfaces, but this "
+                         f"processor has {len(kinds)} surface units")
+    a = regs.a
+    u3, v0, w0, pitch = regs.view
+    values = {f"a{i}": v for i, v in enumerate(a)}
+    values.update(u3=u3, v0=v0, w0=w0, pitch=pitch)
+    for i in range(3):
+        values[f"col0_{i}"] = a[3 * i] * u3
+        values[f"base{i}"] = a[3 * i] * u3 + a[3 * i + 1] * v0 + a[3 * i + 2] * w0
+        values[f"drow{i}"] = a[3 * i + 1] * pitch
+        values[f"dcol{i}"] = a[3 * i + 2] * pitch
+    values.update({f"eye{i}": v for i, v in enumerate(regs.eye)})
+    one = 1 << register_map.formats.coef_frac
+    for k, kind in enumerate(kinds):
+        drawn = k < len(regs.kinds)
+        if drawn and (regs.kinds[k] == "sphere") != (kind == "sphere"):
+            raise SceneError(f"surface[{k}]: surface unit {k} of this processor draws "
+                             f"{'spheres' if kind == 'sphere' else 'planes'}, but the scene's "
+                             f"surface[{k}] is a {regs.kinds[k]}; list the spheres first, one "
+                             f"for each sphere unit")
+        normal = regs.normals[k] if drawn else (0, 0, 0)
+        if kind == "horizontal" and drawn and tuple(normal) != (0, one, 0):
+            raise SceneError(f"surface[{k}]: surface unit {k} of this processor draws only "
+                             f"horizontal planes, normal (0, 1, 0); list the horizontal "
+                             f"surfaces first, one for each horizontal unit")
+        name = "w" if kind == "sphere" else "n"
+        values.update({f"{name}{k}_{i}": v for i, v in enumerate(normal)})
+        values[f"f{k}"] = regs.offsets[k] if drawn else 0
+        values[f"k{k}"] = regs.ks[k] if drawn else 0
+        values[f"d0_{k}"] = regs.d0s[k] if drawn else 0
+    values["lam_min"] = regs.lam_min
+    values.update(width=timing.width, height=timing.height, h_total=timing.h_total,
+                  v_total=timing.v_total, hsync_start=timing.hsync[0],
+                  hsync_stop=timing.hsync[1], vsync_start=timing.vsync[0],
+                  vsync_stop=timing.vsync[1])
+    return {name: values[name] for name, _ in register_map.fields}
+
+
+def register_writes(register_map, values, previous=None):
+    """The writes [(address, data)] that load ``values`` (``register_values``' answer) into the
+    shadow bank: every register, or with ``previous``, the values the bank already holds,
+    only those that differ. The commit is not among them."""
+    return [(addr, to_unsigned(values[name], shape.width))
+            for addr, (name, shape) in enumerate(register_map.fields)
+            if previous is None or previous[name] != values[name]]

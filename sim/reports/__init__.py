@@ -1,0 +1,2 @@
+"""The generated documents: the benchmarks (docs/benchmarks.md) and the sphere study
+(docs/sphere.md)."""

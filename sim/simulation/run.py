@@ -1,0 +1,90 @@
+"""Run frames on a simulator backend and compare them with the golden model."""
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+from golden.fixed import decode
+from golden.scene import BUDGET_NS
+
+from ..host import program_for
+from .compare import compare, expected_stream, frames_from_stream
+from .stream import unpack
+
+
+__all__ = ["BACKENDS", "DEFAULT_BACKEND", "SimResult", "simulate", "simulate_program"]
+
+
+def _amaranth(processor, program, **kwargs):
+    from .amaranth_backend import run_amaranth
+    return run_amaranth(processor, program, **kwargs)
+
+
+def _verilator(processor, program, **kwargs):
+    from .verilator_backend import run_verilator
+    return run_verilator(processor, program, **kwargs)
+
+
+#: Backend name -> function(processor, program, vcd=, vcd_window=) -> (words, seconds).
+BACKENDS = {"amaranth": _amaranth, "verilator": _verilator}
+DEFAULT_BACKEND = "verilator"
+
+
+@dataclass
+class SimResult:
+    report: dict
+    comparison: object
+    frames: list          # decoded golden.frame.Frame per frame the hardware completed
+    stream: dict          # unpacked output fields per cycle
+
+
+def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None,
+             progress=None):
+    """Draw ``scenes`` (one frame each, ``sim.host.program_for``) on ``backend`` and compare
+    with the golden model: :func:`simulate_program` of that program."""
+    return simulate_program(processor, program_for(processor, scenes), backend, vcd,
+                            vcd_window, progress)
+
+
+def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_window=None,
+                     progress=None):
+    """Replay the host's ``program`` on ``backend`` and compare with the golden model.
+
+    The golden model computes its frames while the backend runs, in a thread of its own: the
+    Verilator backend waits on its harness, a process of its own, so the two share no core.
+    ``progress(done, total)`` is called as the golden model finishes each frame."""
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        running = pool.submit(BACKENDS[backend], processor, program, vcd=vcd,
+                              vcd_window=vcd_window)
+        start = time.perf_counter()
+        expected = expected_stream(program, processor.formats, processor.latency,
+                                   progress=progress)
+        golden_seconds = time.perf_counter() - start
+        words, seconds = running.result()
+    start = time.perf_counter()
+    stream = unpack(words, processor.out.shape())
+    comparison = compare(stream, program, processor.formats, processor.latency,
+                         expected=expected)
+    compare_seconds = time.perf_counter() - start
+    frames = [decode(raw, processor.formats)
+              for raw in frames_from_stream(stream, program.timing)]
+    timing = program.timing
+    report = {
+        "backend": backend,
+        "frames": len(expected.cycles),
+        "width": timing.width,
+        "height": timing.height,
+        "pixels_checked": comparison.pixels_checked,
+        "mismatches": comparison.mismatches,
+        "cycles": program.cycles,
+        "latency_cycles": processor.latency,
+        "latency_ns": processor.latency * timing.period_ns,
+        "clock_period_ns": timing.period_ns,
+        "budget_ns": BUDGET_NS,
+        "sim_seconds": seconds,
+        "cycles_per_second": program.cycles / seconds if seconds > 0 else None,
+        "golden_seconds": golden_seconds,
+        "compare_seconds": compare_seconds,
+        "first_mismatches": comparison.first,
+    }
+    return SimResult(report, comparison, frames, stream)

@@ -1,0 +1,223 @@
+"""The register commit protocol under a host that writes at random times: no frame is drawn
+with a half-written set, and no committed set is lost unless a newer one replaced it within
+the same frame. Also reset in mid-frame, ``run`` dropping and returning, and unknown writes,
+at the top level."""
+
+import numpy as np
+import pytest
+from amaranth.hdl import ClockDomain, Module
+from amaranth.sim import Simulator
+
+from golden.fixed import frame_registers, trace_fixed_raw
+from golden.frames import COMMIT_LEAD
+from golden.qformat import to_unsigned
+from hdl.processor import Processor
+from sim.host import Program, program_for, register_values, register_writes
+from sim.simulation import compare, frames_from_stream, simulate_program, unpack
+from sim.simulation.stream import pack_ints
+from tests.conftest import small_scene
+
+
+GROUND = dict(kind="horizontal", height_m=0.0)
+RIDGE = dict(kind="plane", normal=[0.0, 1.0, 0.6], d_m=120.0)
+
+#: Small frames: 16x12 in 24x16 cycles, blanking enough for the pipeline to drain.
+SIZE = dict(width=16, height=12, h_blank=8, v_blank=4)
+
+
+def _pool():
+    """Register sets that differ in a few registers or in many: the eye only, the attitude,
+    the surfaces."""
+    return [small_scene(**SIZE),
+            small_scene(**SIZE, position_m=[0.0, 40.0, 0.0]),
+            small_scene(**SIZE, position_m=[30.0, 120.0, -20.0]),
+            small_scene(**SIZE, pitch_deg=-9.0, roll_deg=20.0),
+            small_scene(**SIZE, pitch_deg=-4.0, yaw_deg=70.0, surfaces=[GROUND, RIDGE]),
+            small_scene(**SIZE, pitch_deg=-12.0, yaw_deg=-140.0, roll_deg=-35.0,
+                        surfaces=[RIDGE]),
+            small_scene(**SIZE, pitch_deg=-6.0, position_m=[5.0, 60.0, 9.0],
+                        surfaces=[GROUND, RIDGE])]
+
+
+def random_program(processor, rng, frames):
+    """A host that writes the registers of randomly chosen sets, one register at a time at
+    random cycles (in the swap's cycle too), with unknown and repeated writes among them,
+    commits each set after its last write (sometimes twice, sometimes with nothing written
+    since), and lets ``run`` drop now and then. Returns the Program and the pool's sets."""
+    scenes = _pool()
+    timing = scenes[0].timing
+    regmap = processor.register_map
+    pool = [frame_registers(scene, processor.formats) for scene in scenes]
+    values = [register_values(regmap, regs, timing) for regs in pool]
+    commit = regmap.commit_address
+    frame = timing.frame_cycles
+    cycles = frames * frame + 40 * frame // 10
+    writes, commits, sets = [], [], []
+    t, shadow = 0, None
+    while t < cycles:
+        choice = int(rng.integers(len(pool))) if shadow is not None else 0
+        batch = register_writes(regmap, values[choice], shadow)
+        # Repeats of registers that already hold their value, and writes nowhere.
+        for _ in range(int(rng.integers(0, 4))):
+            addr = int(rng.integers(len(regmap.fields)))
+            name, shape = regmap.fields[addr]
+            batch.insert(int(rng.integers(len(batch) + 1)),
+                         (addr, to_unsigned(values[choice][name], shape.width)))
+        if rng.random() < 0.2:
+            batch.insert(int(rng.integers(len(batch) + 1)),
+                         (commit + 1 + int(rng.integers(4)), int(rng.integers(1 << 20))))
+        # Most sets in a burst, some spread over several frames.
+        spread = 3 if rng.random() < 0.7 else 3 * frame // max(1, len(batch))
+        for addr, data in batch:
+            writes.append((t, addr, data))
+            t += 1 + int(rng.integers(spread))
+        shadow = values[choice]
+        for _ in range(1 + (rng.random() < 0.15)):
+            writes.append((t, commit, 0))
+            commits.append(t)
+            sets.append(pool[choice])
+            t += 1 + int(rng.integers(4))
+        t += int(rng.integers(frame // 2 if rng.random() < 0.6 else 2 * frame))
+    writes = [w for w in writes if w[0] < cycles]
+    commits = [c for c in commits if c < cycles]
+    # Run from just after the first commit, high for half a frame to six frames at a time,
+    # then low for one cycle to two frames.
+    run, t = [], commits[0] + 1
+    while t < cycles:
+        run.append((t, 1))
+        t += int(rng.integers(frame // 2, 6 * frame))
+        run.append((t, 0))
+        t += int(rng.integers(1, 2 * frame))
+    return Program(tuple(writes), tuple(run), cycles, tuple(commits),
+                   tuple(sets[:len(commits)]), timing), pool
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_random_host_timing_never_tears_a_frame(seed):
+    processor = Processor()
+    rng = np.random.default_rng(seed)
+    program, pool = random_program(processor, rng, frames=120)
+    result = simulate_program(processor, program, backend="verilator")
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"][:3]
+
+    # The same property from the hardware's output alone: every frame drawn is the golden
+    # frame of exactly one set of the pool, and it is the set of the last commit made
+    # COMMIT_LEAD cycles or more before the frame reached the raster, so that a set is skipped
+    # only when a newer one was committed before the same frame.
+    rows, cols = np.arange(program.timing.height), np.arange(program.timing.width)
+    golden = [trace_fixed_raw(regs, processor.formats, rows, cols) for regs in pool]
+    drawn = frames_from_stream(result.stream, program.timing)
+    assert len(drawn) >= 100
+    starts = np.flatnonzero(result.stream["frame_start"]) - processor.latency
+    kinds = [pool.index(regs) for regs in program.sets]
+    shown = []
+    for frame, start in zip(drawn, starts):
+        same = [i for i, raw in enumerate(golden)
+                if all(np.array_equal(frame[name], raw[name]) for name in raw)]
+        assert len(same) == 1, same
+        last = max(n for n, t in enumerate(program.commits) if t <= start - COMMIT_LEAD)
+        assert same[0] == kinds[last]
+        shown.append(same[0])
+    assert len(set(shown)) == len(pool)
+    # Some frames end with run low, and some sets are replaced before they are shown.
+    assert len(program.run) > 10 and len(set(kinds)) == len(pool)
+
+
+def _sequence(processor, program, reset_at=()):
+    """Replay ``program`` in Amaranth's simulator with reset high in the cycles ``reset_at``;
+    returns the packed outputs and, per cycle, ``pending`` and ``unknown_writes``."""
+    m = Module()
+    m.domains.sync = domain = ClockDomain()
+    m.submodules.processor = processor
+    writes = {t: (addr, value) for t, addr, value in program.writes}
+    run = program.run_levels()
+    got = []
+
+    async def host(ctx):
+        for t in range(program.cycles):
+            write = writes.get(t)
+            if write is not None:
+                ctx.set(processor.reg_addr, write[0])
+                ctx.set(processor.reg_data, write[1])
+            ctx.set(processor.reg_we, write is not None)
+            ctx.set(processor.run, int(run[t]))
+            ctx.set(domain.rst, t in reset_at)
+            got.append((ctx.get(processor.out.as_value()), ctx.get(processor.pending),
+                        ctx.get(processor.unknown_writes)))
+            await ctx.tick()
+
+    sim = Simulator(m)
+    sim.add_clock(1e-6)
+    sim.add_testbench(host)
+    sim.run()
+    return got
+
+
+def test_reset_in_mid_frame_starts_over():
+    """Reset in the middle of frame 1 clears every bank and stops the raster: the output is
+    blank until the host writes, commits and runs again, and then it is the fresh run's."""
+    processor = Processor()
+    scenes = [small_scene(**SIZE), small_scene(**SIZE, pitch_deg=-9.0, roll_deg=20.0)]
+    before = program_for(processor, scenes)
+    after = program_for(processor, scenes[::-1])
+    reset = before.frame_starts()[1] + 100
+    # The fresh run's host begins the cycle after the reset.
+    shift = reset + 1
+    joined = Program(
+        tuple(w for w in before.writes if w[0] <= reset) +
+        tuple((t + shift, a, d) for t, a, d in after.writes),
+        tuple((t, v) for t, v in before.run if t <= reset) + ((reset, 0),) +
+        tuple((t + shift, v) for t, v in after.run),
+        shift + after.cycles, (), (), before.timing)
+    got = [out for out, _, _ in _sequence(processor, joined, reset_at={reset})]
+    first = [out for out, _, _ in _sequence(processor, before)]
+    # Up to the reset, the first run's output; from the cycle after it, the fresh run's: every
+    # sync signal on every cycle, every pixel field on every active pixel.
+    assert got[:reset + 1] == first[:reset + 1]
+    layout = processor.out.shape()
+    tail = unpack(pack_ints(got[shift:], layout), layout)
+    assert compare(tail, after, processor.formats, processor.latency).ok
+    assert len(frames_from_stream(tail, after.timing)) == 2
+
+
+def test_run_dropping_and_unknown_writes_at_the_top_level():
+    """``run`` low for one frame end stops the raster there; the frame after the restart shows
+    the set committed meanwhile. Writes to unknown addresses change nothing and are counted."""
+    processor = Processor()
+    scenes = [small_scene(**SIZE), small_scene(**SIZE, pitch_deg=-9.0, roll_deg=20.0)]
+    base = program_for(processor, scenes[:1])
+    regmap = processor.register_map
+    frame = base.timing.frame_cycles
+    start = base.frame_starts()[0]
+    # Run drops in frame 0 and returns in the middle of where frame 1 would be.
+    run = base.run[:1] + ((start + 10, 0), (start + frame + 50, 1))
+    second = register_values(regmap, frame_registers(scenes[1], processor.formats),
+                             base.timing)
+    first = register_values(regmap, base.sets[0], base.timing)
+    late = start + frame + 5
+    batch = register_writes(regmap, second, first)
+    writes = list(base.writes)
+    writes += [(late + i, addr, data) for i, (addr, data) in enumerate(batch)]
+    writes += [(late + len(batch), regmap.commit_address + 2, 77),
+               (late + len(batch) + 1, regmap.commit_address, 0),
+               (late + len(batch) + 2, (1 << regmap.addr_bits) - 1, 5)]
+    commits = (base.commits[0], late + len(batch) + 1)
+    restart = start + frame + 50 + 3
+    program = Program(tuple(writes), run + ((restart + frame - 1, 0),), restart + frame,
+                      commits, (base.sets[0], frame_registers(scenes[1], processor.formats)),
+                      base.timing)
+    # Hand count: frame 0 at `start`; stopped at its end; restarted 3 cycles after run rose.
+    assert program.frame_starts() == [start, restart]
+    result = simulate_program(processor, program, backend="amaranth")
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"][:3]
+    assert len(result.frames) == 2
+    got = _sequence(processor, program)
+    assert (1 << regmap.addr_bits) - 1 != regmap.commit_address
+    assert got[-1][2] == 2
+    # pending: from each commit's landing to the swap before the next frame.
+    pending = [t for t, (_, p, _) in enumerate(got) if p]
+    assert pending == [*range(commits[0] + 2, start), *range(commits[1] + 2, restart)]
+    # The raster stood still between the frames: no sync at all.
+    stream = result.stream
+    idle = slice(start + frame + processor.latency, restart + processor.latency)
+    assert not any(stream[name][idle].any() for name in ("de", "hsync", "vsync"))
