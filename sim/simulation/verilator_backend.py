@@ -34,7 +34,7 @@ from .stream import words_per_cycle
 
 
 __all__ = ["BUILD_ROOT", "HARNESS", "VerilatorBuild", "verilator_command", "build_key",
-           "verilator_build", "run_verilator"]
+           "cached_build", "verilator_build", "run_verilator"]
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD_ROOT = ROOT / "build" / "verilator"
@@ -165,46 +165,34 @@ def _check_fst_headers():
                            f"a .vcd")
 
 
-def verilator_build(processor, trace=None, family=None):
-    """The compiled harness for ``processor``, built unless it is in the cache.
+def cached_build(root, key, files, arguments, executable):
+    """Compile ``files`` ({name: text}) with ``verilator-cli`` and ``arguments`` into
+    ``root/key/executable``, unless it is there already; returns (path, whether this call
+    built it).
 
-    ``trace`` is None, or the Verilator option (``--trace``, ``--trace-fst``) of a waveform
-    build, which is cached under a key of its own. Concurrent callers (pytest-xdist workers)
-    take a lock per key and build into a private directory renamed into place when complete, so
-    none sees a partial build.
+    Concurrent callers (pytest-xdist workers) take a lock per key and build into a private
+    directory renamed into place when complete, so none sees a partial build.
 
     Raises
     ------
     RuntimeError
-        If Verilator or the C++ compiler fails (the message holds the end of the build log), or
-        an FST build lacks the LZ4 headers.
+        If Verilator or the C++ compiler fails; the message holds the end of the build log.
     """
-    flags = _flags(trace)
-    key = build_key(processor, trace, family)
-    final = BUILD_ROOT / key
-    executable = final / f"V{TOP}"
-    if executable.exists():
-        return VerilatorBuild(executable, built=False)
-    if trace == TRACES[".fst"]:
-        _check_fst_headers()
-    BUILD_ROOT.mkdir(parents=True, exist_ok=True)
-    with open(BUILD_ROOT / f"{key}.lock", "w") as lock:
+    final = Path(root) / key
+    path = final / executable
+    if path.exists():
+        return path, False
+    final.parent.mkdir(parents=True, exist_ok=True)
+    with open(final.with_name(f"{key}.lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if executable.exists():
-            return VerilatorBuild(executable, built=False)
-        from amaranth.back import verilog
-        text = verilog.convert(processor, name=TOP,
-                               platform=None if family is None else Family(family))
-        work = Path(tempfile.mkdtemp(prefix=f"{key}.", dir=BUILD_ROOT))
+        if path.exists():
+            return path, False
+        work = Path(tempfile.mkdtemp(prefix=f"{key}.", dir=final.parent))
         try:
-            (work / f"{TOP}.v").write_text(text)
-            (work / f"{SIM_TOP}.v").write_text(_wrapper(text))
-            shutil.copyfile(HARNESS, work / HARNESS.name)
-            models = MODELS.get(family, ())
-            for model in models:
-                shutil.copyfile(model, work / model.name)
-            command = [verilator_command(), *flags, "-Mdir", "obj_dir", "-o", f"../V{TOP}",
-                       f"{SIM_TOP}.v", f"{TOP}.v", *(m.name for m in models), HARNESS.name]
+            for name, text in files.items():
+                (work / name).write_text(text)
+            command = [verilator_command(), *arguments, "-Mdir", "obj_dir", "-o",
+                       f"../{executable}", *files]
             with open(work / "build.log", "w") as log:
                 result = subprocess.run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
             if result.returncode != 0:
@@ -217,7 +205,35 @@ def verilator_build(processor, trace=None, family=None):
             os.rename(work, final)
         finally:
             shutil.rmtree(work, ignore_errors=True)
-    return VerilatorBuild(executable, built=True)
+    return path, True
+
+
+def verilator_build(processor, trace=None, family=None):
+    """The compiled harness for ``processor``, built unless it is in the cache.
+
+    ``trace`` is None, or the Verilator option (``--trace``, ``--trace-fst``) of a waveform
+    build, which is cached under a key of its own.
+
+    Raises
+    ------
+    RuntimeError
+        If Verilator or the C++ compiler fails (the message holds the end of the build log), or
+        an FST build lacks the LZ4 headers.
+    """
+    key = build_key(processor, trace, family)
+    executable = BUILD_ROOT / key / f"V{TOP}"
+    if executable.exists():
+        return VerilatorBuild(executable, built=False)
+    if trace == TRACES[".fst"]:
+        _check_fst_headers()
+    from amaranth.back import verilog
+    text = verilog.convert(processor, name=TOP,
+                           platform=None if family is None else Family(family))
+    files = {f"{SIM_TOP}.v": _wrapper(text), f"{TOP}.v": text}
+    files.update({model.name: model.read_text() for model in MODELS.get(family, ())})
+    files[HARNESS.name] = HARNESS.read_text()
+    path, built = cached_build(BUILD_ROOT, key, files, _flags(trace), f"V{TOP}")
+    return VerilatorBuild(path, built=built)
 
 
 def _program_words(program):
