@@ -26,7 +26,7 @@ class DivideStep(wiring.Component):
     fits : Out(1)
     """
 
-    def __init__(self, d_bits):
+    def __init__(self, *, d_bits):
         super().__init__({
             "rem": In(unsigned(d_bits)),
             "bit": In(1),
@@ -83,7 +83,7 @@ class Divider(wiring.Component):
     meets, overflow : Out(1)
     """
 
-    def __init__(self, f_bits, g_bits, q_bits, shift):
+    def __init__(self, *, f_bits, g_bits, q_bits, shift):
         for name, value in (("f_bits", f_bits), ("g_bits", g_bits), ("q_bits", q_bits)):
             if not isinstance(value, int) or value < 2:
                 raise ValueError(f"divider {name} must be an integer of at least 2, "
@@ -104,9 +104,10 @@ class Divider(wiring.Component):
         """The divider of eq. 15: F in ``Formats.offset``, lambda in ``Formats.lam``, and G in
         ``Formats.g`` for a plane or ``Formats.sphere_g`` for a sphere."""
         if kind == "sphere":
-            return cls(formats.offset.width, formats.sphere_g.width, formats.lam.width,
-                       formats.sphere_div_shift)
-        return cls(formats.offset.width, formats.g.width, formats.lam.width, formats.div_shift)
+            return cls(f_bits=formats.offset.width, g_bits=formats.sphere_g.width,
+                       q_bits=formats.lam.width, shift=formats.sphere_div_shift)
+        return cls(f_bits=formats.offset.width, g_bits=formats.g.width, q_bits=formats.lam.width,
+                   shift=formats.div_shift)
 
     @property
     def latency(self):
@@ -149,7 +150,7 @@ class Divider(wiring.Component):
 
         # Stages 1 .. bits: one quotient bit each, most significant first.
         for i in range(1, bits + 1):
-            m.submodules[f"step{i}"] = step = DivideStep(d_bits)
+            m.submodules[f"step{i}"] = step = DivideStep(d_bits=d_bits)
             m.d.comb += [step.rem.eq(rem), step.bit.eq(low[-1]), step.divisor.eq(div)]
             fits = step.fits
             n_rem = Signal(unsigned(d_bits), name=f"s{i}_rem")

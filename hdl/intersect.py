@@ -34,8 +34,9 @@ class Intersect(wiring.Component):
 
     def __init__(self, formats):
         self._formats = formats
-        self._dots = [DotProduct(1, shape_of(formats.lam), shape_of(formats.vg),
-                                 shape_of(formats.point), formats.p_shift,
+        self._dots = [DotProduct(terms=1, a_shape=shape_of(formats.lam),
+                                 b_shape=shape_of(formats.vg), y_shape=shape_of(formats.point),
+                                 shift=formats.p_shift,
                                  bias_shape=signed(formats.pos.width + formats.p_shift))
                       for _ in range(3)]
         super().__init__({

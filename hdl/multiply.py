@@ -8,10 +8,12 @@ about 140 MHz (nextpnr's delay for an unregistered MULT18X18D) against about 500
 block with its own registers.
 """
 
-from amaranth.hdl import Cat, ClockSignal, Const, Instance, Signal, signed, unsigned
+from amaranth.hdl import Cat, ClockSignal, Const, Instance, Module, Signal, signed, unsigned
+from amaranth.lib import wiring
+from amaranth.lib.wiring import In, Out
 
 
-__all__ = ["CHUNK_BITS", "LATENCY", "partial_products", "registered_partial_products"]
+__all__ = ["CHUNK_BITS", "PartialProducts"]
 
 #: The low pieces of an operand are unsigned and this wide, so that with the sign bit of an
 #: 18-bit signed multiplier they fit one MULT18X18D or SB_MAC16.
@@ -32,10 +34,6 @@ def _pieces(value):
     top = value[shift:]
     pieces.append((top.as_signed() if value.shape().signed else top, shift))
     return pieces
-
-
-#: Cycles from the operands to the registered partial products.
-LATENCY = 2
 
 
 def _mult18x18d(m, a, b, product, name):
@@ -60,43 +58,82 @@ def _mult18x18d(m, a, b, product, name):
     m.d.comb += product.eq(p[:len(product)])
 
 
-def registered_partial_products(m, a, b, name, width, platform=None):
-    """Register the operands beside the multipliers, then every partial product of ``a·b``,
-    each small enough for one hardware multiplier, and return them as terms whose sum modulo
-    2**``width`` is the product: ``LATENCY`` cycles, with no wide fan-out or long route in
-    front of the multipliers and the wide additions left for the caller's adder tree instead
-    of behind them. On ECP5 both registers are the multiplier block's own (see the module's
-    docstring).
+class PartialProducts(wiring.Component):
+    """The product ``a·b`` as registered partial products, each small enough for one hardware
+    multiplier, for the caller's adder tree to sum: ``terms`` are Values whose sum modulo
+    2**``width`` is the product of the operands ``latency`` cycles before.
 
-    Every term is ``width`` bits wide at most, instead of letting the shifts grow it: the
-    caller keeps sums modulo 2**``width``, which hold the exact result when it fits, and the
-    simulators' arithmetic stays within 64 bits. The registers have no reset: a product of
-    data from before a reset is never used."""
-    ecp5 = getattr(platform, "family", None) == "ecp5"
-    if not ecp5:
-        a_near = Signal.like(a, name=f"{name}_a", reset_less=True)
-        b_near = Signal.like(b, name=f"{name}_b", reset_less=True)
-        m.d.sync += [a_near.eq(a), b_near.eq(b)]
-        a, b = a_near, b_near
-    terms = []
-    for i, (pa, sa) in enumerate(_pieces(a)):
-        for j, (pb, sb) in enumerate(_pieces(b)):
-            product = pa * pb
-            partial = Signal(product.shape(), name=f"{name}_pp{i}{j}", reset_less=True)
-            if ecp5:
-                _mult18x18d(m, pa, pb, partial, f"{name}_pp{i}{j}")
-            else:
-                m.d.sync += partial.eq(product)
-            shift = sa + sb
+    The operands are registered beside the multipliers, then every partial product, so that
+    no wide fan-out or long route is in front of the multipliers and the wide additions come
+    after them, in the caller's tree. On ECP5 both registers are the multiplier block's own
+    (see the module's docstring). Every term is ``width`` bits wide at most, instead of letting
+    the shifts grow it: the caller keeps sums modulo 2**``width``, which hold the exact
+    result when it fits, and the simulators' arithmetic stays within 64 bits. The registers
+    have no reset: a product of data from before a reset is never used.
+
+    Parameters
+    ----------
+    a_shape, b_shape : shapes
+    width : int
+
+    Members
+    -------
+    a : In(a_shape)
+    b : In(b_shape)
+    p{i}_{j} : Out
+        The partial product of piece i of ``a`` and piece j of ``b``.
+    """
+
+    def __init__(self, *, a_shape, b_shape, width):
+        self._width = width
+        self._pieces = [(i, j, pa * pb, sa + sb)
+                        for i, (pa, sa) in enumerate(_pieces(Signal(a_shape)))
+                        for j, (pb, sb) in enumerate(_pieces(Signal(b_shape)))]
+        super().__init__({
+            "a": In(a_shape),
+            "b": In(b_shape),
+            **{f"p{i}_{j}": Out(product.shape()) for i, j, product, _ in self._pieces},
+        })
+
+    @property
+    def latency(self):
+        return 2
+
+    @property
+    def count(self):
+        """The number of partial products, one hardware multiplier each."""
+        return len(self._pieces)
+
+    @property
+    def terms(self):
+        width = self._width
+        terms = []
+        for i, j, _, shift in self._pieces:
+            partial = getattr(self, f"p{i}_{j}")
             if shift + len(partial) <= width:
                 terms.append(partial.shift_left(shift))
             elif shift < width:
                 # Only the low bits count modulo 2**width.
                 terms.append(Cat(Const(0, shift), partial[:width - shift]))
-    return terms
+        return terms
 
-
-def partial_products(a_shape, b_shape):
-    """How many partial products ``registered_partial_products`` makes of operands of these
-    shapes."""
-    return len(_pieces(Signal(a_shape))) * len(_pieces(Signal(b_shape)))
+    def elaborate(self, platform):
+        m = Module()
+        a, b = self.a, self.b
+        ecp5 = getattr(platform, "family", None) == "ecp5"
+        if not ecp5:
+            a_near = Signal.like(a, name="a_near", reset_less=True)
+            b_near = Signal.like(b, name="b_near", reset_less=True)
+            m.d.sync += [a_near.eq(a), b_near.eq(b)]
+            a, b = a_near, b_near
+        pieces_a, pieces_b = _pieces(a), _pieces(b)
+        for i, j, _, _ in self._pieces:
+            (pa, _), (pb, _) = pieces_a[i], pieces_b[j]
+            name = f"p{i}_{j}"
+            if ecp5:
+                _mult18x18d(m, pa, pb, getattr(self, name), name)
+            else:
+                partial = Signal.like(getattr(self, name), name=f"{name}_q", reset_less=True)
+                m.d.sync += partial.eq(pa * pb)
+                m.d.comb += getattr(self, name).eq(partial)
+        return m

@@ -51,7 +51,7 @@ class NearestHit(wiring.Component):
         The nearest's index where some surface is met, else 0.
     """
 
-    def __init__(self, surfaces, q_bits):
+    def __init__(self, *, surfaces, q_bits):
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surfaces must be a positive integer, "
                              f"not {surfaces!r}")

@@ -104,7 +104,7 @@ class Processor(wiring.Component):
         self._view = ViewUnit(self._map)
         self._surface_units = [SphereUnit(formats) if kind == "sphere"
                                else SurfaceUnit(formats, kind) for kind in kinds]
-        self._nearest = NearestHit(surfaces, formats.lam.width)
+        self._nearest = NearestHit(surfaces=surfaces, q_bits=formats.lam.width)
         self._intersect = Intersect(formats)
         super().__init__({
             "reg_addr": In(self._map.addr_bits),
@@ -162,7 +162,7 @@ class Processor(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         m.submodules.regs = regs = RegisterFile(self._map)
-        m.submodules.raster = raster = Raster(self._map.counter_bits)
+        m.submodules.raster = raster = Raster(counter_bits=self._map.counter_bits)
         active = regs.active
         m.d.comb += [
             regs.addr.eq(self.reg_addr),

@@ -48,7 +48,7 @@ class Raster(wiring.Component):
     frame_end : Out(1)
     """
 
-    def __init__(self, counter_bits):
+    def __init__(self, *, counter_bits):
         self._bits = counter_bits
         timing = {name: In(counter_bits) for name in (
             "width", "height", "h_total", "v_total",

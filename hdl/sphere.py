@@ -52,12 +52,14 @@ class SphereUnit(wiring.Component):
 
     def __init__(self, formats):
         self._formats = fm = formats
-        self._dot = DotProduct(3, shape_of(fm.u), shape_of(fm.vg), shape_of(fm.s), fm.s_shift)
-        self._norm = DotProduct(3, shape_of(fm.vg), shape_of(fm.vg), signed(fm.v2.width + 1),
-                                fm.v2_shift)
-        self._s2 = DotProduct(1, shape_of(fm.s), shape_of(fm.s), signed(2 * fm.s.width), 0)
-        self._kv2 = DotProduct(1, shape_of(fm.k), unsigned(fm.v2.width),
-                               unsigned(fm.k.width + fm.v2.width), 0)
+        self._dot = DotProduct(terms=3, a_shape=shape_of(fm.u), b_shape=shape_of(fm.vg),
+                               y_shape=shape_of(fm.s), shift=fm.s_shift)
+        self._norm = DotProduct(terms=3, a_shape=shape_of(fm.vg), b_shape=shape_of(fm.vg),
+                                y_shape=signed(fm.v2.width + 1), shift=fm.v2_shift)
+        self._s2 = DotProduct(terms=1, a_shape=shape_of(fm.s), b_shape=shape_of(fm.s),
+                              y_shape=signed(2 * fm.s.width), shift=0)
+        self._kv2 = DotProduct(terms=1, a_shape=shape_of(fm.k), b_shape=unsigned(fm.v2.width),
+                               y_shape=unsigned(fm.k.width + fm.v2.width), shift=0)
         self._sqrt = SquareRoot(x_bits=fm.disc.width - 1)
         self._div = Divider.for_formats(fm, "sphere")
         super().__init__({

@@ -7,7 +7,7 @@ __all__ = ["RootStep", "SquareRoot"]
 
 
 class RootStep(wiring.Component):
-    """Stage ``i`` of the restoring square root, combinational: the next two bits of the
+    """Stage ``i`` (``RootStep(i=i)``) of the restoring square root, combinational: the next two bits of the
     radicand join the partial remainder, and 4·root + 1 is subtracted where it fits.
 
     With ``trial = 4·rem + pair``: ``fits = trial >= 4·root + 1``,
@@ -26,7 +26,7 @@ class RootStep(wiring.Component):
     root_out : Out(unsigned(i + 1))
     """
 
-    def __init__(self, i):
+    def __init__(self, *, i):
         super().__init__({
             "rem": In(unsigned(i + 1)),
             "root": In(unsigned(max(i, 1))),
@@ -97,7 +97,7 @@ class SquareRoot(wiring.Component):
         rem = Const(0, 1)
         root = Const(0, 1)
         for i in range(n):
-            m.submodules[f"step{i}"] = step = RootStep(i)
+            m.submodules[f"step{i}"] = step = RootStep(i=i)
             m.d.comb += [step.rem.eq(rem), step.root.eq(root), step.pair.eq(low[-2:])]
             n_rem = Signal(unsigned(i + 2), name=f"s{i}_rem")
             n_root = Signal(unsigned(i + 1), name=f"s{i}_root")

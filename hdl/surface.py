@@ -57,8 +57,9 @@ class SurfaceUnit(wiring.Component):
         self._formats = formats
         self._kind = kind
         # A horizontal unit elaborates no dot product, but waits as long as a plane's.
-        self._dot = DotProduct(3, shape_of(formats.coef), shape_of(formats.vg),
-                               shape_of(formats.g), formats.g_shift)
+        self._dot = DotProduct(terms=3, a_shape=shape_of(formats.coef),
+                               b_shape=shape_of(formats.vg), y_shape=shape_of(formats.g),
+                               shift=formats.g_shift)
         self._div = Divider.for_formats(formats)
         ports = {"normal": In(data.ArrayLayout(shape_of(formats.coef), 3))} \
             if kind == "plane" else {}

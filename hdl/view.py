@@ -32,8 +32,6 @@ class ViewVector(wiring.Component):
     vv : Out(ArrayLayout(Formats.view, 3))
     """
 
-    latency = 1
-
     def __init__(self, formats):
         view = shape_of(formats.view)
         super().__init__({
@@ -42,6 +40,10 @@ class ViewVector(wiring.Component):
             "u3": In(view), "v0": In(view), "w0": In(view), "pitch": In(view),
             "vv": Out(data.ArrayLayout(view, 3)),
         })
+
+    @property
+    def latency(self):
+        return 1
 
     def elaborate(self, platform):
         m = Module()
@@ -92,8 +94,9 @@ class ViewUnit(wiring.Component):
             terms = 3 if register_map.rotation == "canonical" else 2
             bias = None if terms == 3 else register_map.exact_sum_shape(terms=1)
             self._view = ViewVector(fm)
-            self._dots = [DotProduct(terms, shape_of(fm.coef), shape_of(fm.view),
-                                     shape_of(fm.vg), fm.vg_shift, bias) for _ in range(3)]
+            self._dots = [DotProduct(terms=terms, a_shape=shape_of(fm.coef),
+                                     b_shape=shape_of(fm.view), y_shape=shape_of(fm.vg),
+                                     shift=fm.vg_shift, bias_shape=bias) for _ in range(3)]
             self._parts = [self._view, self._dots[0]]
         super().__init__({
             "first_col": In(1),

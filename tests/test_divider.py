@@ -20,7 +20,8 @@ SMALL = (6, 6, 4, 2)
 def rtl_divide(widths, fs, gs):
     """Push every (F, G) through the divider, one per clock; returns (q, meets, overflow)
     arrays."""
-    dut = Divider(*widths)
+    f_bits, g_bits, q_bits, shift = widths
+    dut = Divider(f_bits=f_bits, g_bits=g_bits, q_bits=q_bits, shift=shift)
     got = []
 
     async def testbench(ctx):
@@ -166,13 +167,13 @@ def test_latency_follows_formats():
     # The magnitude stage, the overflow stage, and one stage per quotient bit.
     assert Divider.for_formats(F).latency == 2 + F.lam.width
     assert Divider.for_formats(F, "sphere").latency == 2 + F.lam.width
-    assert Divider(6, 6, 4, 2).latency == 6
+    assert Divider(f_bits=6, g_bits=6, q_bits=4, shift=2).latency == 6
 
 
 def test_refuses_bad_parameters():
     with pytest.raises(ValueError, match=r"^divider q_bits must be an integer of at least 2, "
                                          r"not 1$"):
-        Divider(8, 8, 1, 0)
+        Divider(f_bits=8, g_bits=8, q_bits=1, shift=0)
     with pytest.raises(ValueError, match=r"^divider shift must be a non-negative integer, "
                                          r"not -1$"):
-        Divider(8, 8, 4, -1)
+        Divider(f_bits=8, g_bits=8, q_bits=4, shift=-1)

@@ -39,7 +39,8 @@ def definition(f, g, q_bits, shift):
 def verilated_divide(widths, f, g, skew=0):
     """The divider in Verilator, one (F, G) per clock, its outputs sampled ``skew`` cycles
     after its latency."""
-    dut = Divider(*widths)
+    f_bits, g_bits, q_bits, shift = widths
+    dut = Divider(f_bits=f_bits, g_bits=g_bits, q_bits=q_bits, shift=shift)
     out = VerilatedUnit(dut).run({"f": f, "g": g}, dut.latency + skew)
     return out["q"].astype(np.int64), out["meets"].astype(bool), out["overflow"].astype(bool)
 

@@ -93,14 +93,15 @@ class _Harness(Elaboratable):
 class DividerSpec(_Harness):
     """The whole divider against floor(|F|·2**shift / |G|), its signs and its overflow."""
 
-    def __init__(self, f_bits, g_bits, q_bits, shift, skew=0):
+    def __init__(self, skew=0, **widths):
         super().__init__()
-        self.args = f_bits, g_bits, q_bits, shift
+        self.widths = widths        # Divider's keyword arguments
         self.skew = skew            # > 0 checks against the wrong cycle: the proof must fail
 
     def check(self, m):
-        f_bits, g_bits, q_bits, shift = self.args
-        m.submodules.dut = dut = Divider(f_bits, g_bits, q_bits, shift)
+        m.submodules.dut = dut = Divider(**self.widths)
+        f_bits, g_bits, q_bits, shift = (self.widths[name]
+                                         for name in ("f_bits", "g_bits", "q_bits", "shift"))
         f, g = AnySeq(signed(f_bits)), AnySeq(signed(g_bits))
         m.d.comb += [dut.f.eq(f), dut.g.eq(g)]
         depth = dut.latency + self.skew
@@ -141,7 +142,7 @@ class StepSpec(_Harness):
 
     def check(self, m):
         for d_bits in self.d_bits:
-            m.submodules[f"div{d_bits}"] = step = DivideStep(d_bits)
+            m.submodules[f"div{d_bits}"] = step = DivideStep(d_bits=d_bits)
             rem, div, bit = AnySeq(d_bits), AnySeq(d_bits), AnySeq(1)
             m.d.comb += [step.rem.eq(rem), step.divisor.eq(div), step.bit.eq(bit),
                          Assert(step.rem_out < div),
@@ -149,7 +150,7 @@ class StepSpec(_Harness):
             if self.invariant:
                 m.d.comb += Assume(rem < div)
         for i in range(SquareRoot(x_bits=self.x_bits).root_bits):
-            m.submodules[f"root{i}"] = step = RootStep(i)
+            m.submodules[f"root{i}"] = step = RootStep(i=i)
             rem, root, pair = AnySeq(i + 1), AnySeq(max(i, 1)), AnySeq(2)
             fits = step.root_out[0]
             m.d.comb += [step.rem.eq(rem), step.root.eq(root), step.pair.eq(pair),
@@ -163,15 +164,19 @@ class StepSpec(_Harness):
                 m.d.comb += Assume(root == 0)
 
 
+SMALL_DIVIDER = dict(f_bits=8, g_bits=6, q_bits=8, shift=3)
+
+
 def test_divider_end_to_end_at_8_bits(tmp_path):
-    passed, log = prove(DividerSpec(8, 6, 8, 3), tmp_path, depth=Divider(8, 6, 8, 3).latency + 2)
+    passed, log = prove(DividerSpec(**SMALL_DIVIDER), tmp_path,
+                        depth=Divider(**SMALL_DIVIDER).latency + 2)
     assert passed, log
 
 
 def test_divider_proof_catches_a_wrong_latency(tmp_path):
     # The same check one cycle late must fail: the proof is not vacuous.
-    passed, _ = prove(DividerSpec(8, 6, 8, 3, skew=1), tmp_path,
-                      depth=Divider(8, 6, 8, 3).latency + 3)
+    passed, _ = prove(DividerSpec(skew=1, **SMALL_DIVIDER), tmp_path,
+                      depth=Divider(**SMALL_DIVIDER).latency + 3)
     assert not passed
 
 

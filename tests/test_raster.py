@@ -12,7 +12,7 @@ TIMING = Timing(5, 3, 8, 5, 25.0, (6, 7), (3, 4))
 def _run(run):
     """(col, row, de, hsync, vsync, frame_start, frame_end) of the raster in every cycle of
     ``run``, the level of its input."""
-    dut = Raster(6)
+    dut = Raster(counter_bits=6)
     got = []
 
     async def testbench(ctx):

@@ -56,7 +56,8 @@ def test_view_unit_matches_golden(rotation):
 
 def test_dot_product_matches_golden_rotation():
     """The dot product at the extremes of its operands, against golden.fixed.rotate."""
-    dut = DotProduct(3, shape_of(F.coef), shape_of(F.view), shape_of(F.vg), F.vg_shift)
+    dut = DotProduct(terms=3, a_shape=shape_of(F.coef), b_shape=shape_of(F.view),
+                     y_shape=shape_of(F.vg), shift=F.vg_shift)
     lo, hi = F.view.min_int, F.view.max_int
     one = 1 << F.coef_frac
     rng = np.random.default_rng(4)
