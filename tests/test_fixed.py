@@ -25,23 +25,26 @@ def test_view_vector_steps():
 
 
 def test_rotate_truncates_towards_minus_infinity():
-    one = 1 << F.coef_frac
-    s = F.vg_shift
-    # The identity: V_g = floor(V_v·one / 2**vg_shift).
+    # By hand for the default formats: A is SQ(2.22), so 1.0 is 2**22 = 4194304; V_v SQ(4.27),
+    # 5.0 m is 5·2**27 = 671088640; V_g = floor(A·V_v / 2**27) has 22 fraction bits. With the
+    # identity, V_g = floor(v·2**22 / 2**27) = floor(v / 32), floored towards minus infinity.
+    assert (F.coef_frac, F.view_frac, F.vg_frac) == (22, 27, 22)
+    one = 4194304
     a = (one, 0, 0, 0, one, 0, 0, 0, one)
-    vv = np.array([5 << F.view_frac, -1, (1 << s) * 3 - 1])
-    out = rotate(F, a, vv)
-    # one·v >> (coef_frac + view_frac - vg_frac) = floor(v·2**(vg_frac - view_frac))
-    expected = [(5 << F.view_frac) * one >> F.vg_shift, -1 * one >> F.vg_shift,
-                ((1 << s) * 3 - 1) * one >> F.vg_shift]
-    assert out.tolist() == expected
-    assert expected[1] == -1                     # -1 of the finer grid floors to -1, not 0
-    # A half-turn about Y: (x, y, z) -> (-x, y, -z), exact.
+    vv = np.array([[671088640, -1, 402653183],           # 5.0 m, -1 LSB, 3.0 m - 1 LSB
+                   [31, -32, -33]])
+    assert rotate(F, a, vv).tolist() == [
+        [20971520,      # 671088640 / 32 = 5·2**22: 5.0 m, exact
+         -1,            # floor(-1/32) = -1, not 0
+         12582911],     # floor(402653183 / 32) = floor(12582911.97): 3.0 m - 1 LSB
+        [0,             # floor(31/32)
+         -1,            # -32/32, exact
+         -2]]           # floor(-33/32) = floor(-1.03)
+    # A half-turn about Y: (x, y, z) -> (-x, y, -z). 1, 2 and 3 m are exact: 2**27·k / 32 =
+    # 4194304·k. One LSB of V_v is 1/32 of V_g's: -1/32 floors to -1, +1/32 to 0.
     a = (-one, 0, 0, 0, one, 0, 0, 0, -one)
-    v = 1 << F.view_frac
-    out = rotate(F, a, np.array([v, 2 * v, 3 * v]))
-    unit = 1 << F.vg_frac
-    assert out.tolist() == [-unit, 2 * unit, -3 * unit]
+    vv = np.array([[134217728, 268435456, 402653184], [1, 1, 1]])
+    assert rotate(F, a, vv).tolist() == [[-4194304, 8388608, -12582912], [-1, 0, -1]]
 
 
 def test_dot_normal():

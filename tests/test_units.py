@@ -58,7 +58,7 @@ def test_surface_unit_matches_golden(kind):
 @pytest.mark.parametrize("surfaces", [1, 2, 3, 4, 5])
 def test_nearest_matches_golden(surfaces):
     rng = np.random.default_rng(50 + surfaces)
-    dut = NearestHit(surfaces, F.lam.width)
+    dut = NearestHit(surfaces=surfaces, q_bits=F.lam.width)
     count = 200
     qs = rng.integers(0, 1 << F.lam.width, (surfaces, count))
     qs[:, :40] = rng.choice([0, 77, 78], (surfaces, 40))          # ties, and zero quotients
