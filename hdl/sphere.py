@@ -103,12 +103,14 @@ class SphereUnit(wiring.Component):
         s = Signal(dot.y.shape(), name="s")
         m.d.sync += [disc.eq(s2.o - kv2.o.shift_right(fm.kv2_shift)), s.eq(s_delay.o)]
 
-        # The square root of disc where the ray points below the horizon, 0 elsewhere; s and
-        # the flags wait for it.
+        # The square root of disc; s and the flags wait for it. Where the ray does not point
+        # below the horizon (not toward) the root is of disc's low bits and unused, G being 0:
+        # no multiplexer in front of the root, which was the critical path on ECP5-85k
+        # (9.4 ns, 7.3 of it routing).
         toward = Signal(name="toward")
         m.d.comb += toward.eq((s > 0) & (disc >= 0))
         m.submodules.sqrt = sqrt = self._sqrt
-        m.d.comb += sqrt.x.eq(Mux(toward, disc, 0))
+        m.d.comb += sqrt.x.eq(disc)
         certain = Signal(name="certain_now")
         m.d.comb += certain.eq(disc >= s.shift_left(fm.e_shift) + self.d0)
         flags = data.StructLayout({"s": s.shape(), "toward": 1, "certain": 1})
