@@ -85,25 +85,6 @@ def bench_backends():
     ]
 
 
-NOTES = """\
-Where the Verilator backend misses 5 million cycles a second: Verilator evaluates the whole
-design on every cycle, its dividers, square roots, delay lines, adder trees and the partial
-products of every multiplication. `perf record` of the harness on the 640x480 frame
-(2026-12-13, a record, not rerun by this command): 84% of the time in the model's one
-sequential block, the flip-flops' updates; 7% in `eval_step`, 5% in Verilator's per-eval
-locking and message queue; the harness's capture and the program's writes under 1%. So the
-remaining factor is the model's own evaluation, not the harness. Tried on the same frame, and
-not kept: `--threads 2`, 2.6 times slower (0.82-0.85 M cycles/s against 2.1-2.3 M);
-`-march=native` for the C++, no change (2.20-2.27 M); the delay lines as circular buffers in a
-memory instead of shift registers, no change beyond the noise (2.12-2.26 M either way). Kept:
-the divider's and the square root's stages carry only the bits that can still matter, 1.94 ->
-2.1-2.2 M. The adder trees that took Fmax to 148.5 MHz added about 3000 flip-flops and cost no
-measurable speed: 1.45-1.88 M cycles/s before them and 1.47-1.81 M after, three runs each on
-the same idle machine. Timings are the best of several runs on a machine whose two cores may
-be shared.
-"""
-
-
 def _cpproc_sim(out):
     """Seconds for ``cpproc sim`` of the default scene as a separate process, start to exit."""
     start = time.perf_counter()
@@ -208,7 +189,8 @@ def main(argv=None):
                   "|---|---|---|---|"]
         lines += [f"| {' | '.join(row)} |" for row in bench()]
         lines.append("")
-    lines.append(NOTES)
+    lines.append("Why the Verilator backend misses its target, and what was tried: "
+                 "docs/ARCHITECTURE.md, *Simulation speed*.")
     text = "\n".join(lines)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(text)
