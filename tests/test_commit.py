@@ -5,15 +5,13 @@ at the top level."""
 
 import numpy as np
 import pytest
-from amaranth.hdl import ClockDomain, Module
-from amaranth.sim import Simulator
-
 from golden.fixed import frame_registers, trace_fixed_raw
 from golden.frames import COMMIT_LEAD
 from golden.qformat import to_unsigned
 from hdl.processor import Processor
 from sim.host import Program, program_for, register_values, register_writes
 from sim.simulation import compare, frames_from_stream, simulate_program, unpack
+from sim.simulation.amaranth_backend import replay
 from sim.simulation.stream import pack_ints
 from tests.conftest import small_scene
 
@@ -125,32 +123,11 @@ def test_random_host_timing_never_tears_a_frame(seed):
 
 def _sequence(processor, program, reset_at=()):
     """Replay ``program`` in Amaranth's simulator with reset high in the cycles ``reset_at``;
-    returns the packed outputs and, per cycle, ``pending`` and ``unknown_writes``."""
-    m = Module()
-    m.domains.sync = domain = ClockDomain()
-    m.submodules.processor = processor
-    writes = {t: (addr, value) for t, addr, value in program.writes}
-    run = program.run_levels()
-    got = []
-
-    async def host(ctx):
-        for t in range(program.cycles):
-            write = writes.get(t)
-            if write is not None:
-                ctx.set(processor.reg_addr, write[0])
-                ctx.set(processor.reg_data, write[1])
-            ctx.set(processor.reg_we, write is not None)
-            ctx.set(processor.run, int(run[t]))
-            ctx.set(domain.rst, t in reset_at)
-            got.append((ctx.get(processor.out.as_value()), ctx.get(processor.pending),
-                        ctx.get(processor.unknown_writes)))
-            await ctx.tick()
-
-    sim = Simulator(m)
-    sim.add_clock(1e-6)
-    sim.add_testbench(host)
-    sim.run()
-    return got
+    returns, per cycle, the packed output, ``pending`` and ``unknown_writes``."""
+    out = processor.out.as_value()
+    return replay(processor, program, lambda ctx: (ctx.get(out), ctx.get(processor.pending),
+                                                   ctx.get(processor.unknown_writes)),
+                  reset_at=reset_at)[0]
 
 
 def test_reset_in_mid_frame_starts_over():

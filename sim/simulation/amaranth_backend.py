@@ -3,28 +3,36 @@
 import time
 from pathlib import Path
 
+from amaranth.hdl import ClockDomain, Module
 from amaranth.sim import Simulator
 
 from .stream import pack_ints
 from .vcd import trim_vcd
 
 
-__all__ = ["run_amaranth"]
+__all__ = ["replay", "run_amaranth"]
 
 
-def run_amaranth(processor, program, vcd=None, vcd_window=None):
-    """Replay ``program`` on ``processor``; returns the packed output words, (cycles, words)
-    uint64, and the simulation's wall time in seconds.
+def replay(processor, program, sample, reset_at=(), vcd=None, vcd_window=None):
+    """Replay ``program`` on ``processor``: in every cycle the host's inputs are set, then
+    ``sample(ctx)`` is called, then the clock rises. With ``reset_at`` (cycles), the ``sync``
+    domain's reset is high in those cycles. Returns the samples, one per cycle, and the
+    simulation's wall time in seconds.
 
     With ``vcd`` (a path), writes a waveform of the cycles in ``vcd_window`` = (first, last),
     the whole run when it is None.
     """
     writes = {t: (addr, value) for t, addr, value in program.writes}
     run = program.run_levels()
-    raw = []
+    top, reset = processor, None
+    if reset_at:
+        top = Module()
+        top.domains.sync = domain = ClockDomain()
+        top.submodules.processor = processor
+        reset = domain.rst
+    samples = []
 
     async def host(ctx):
-        out = processor.out.as_value()
         for t in range(program.cycles):
             write = writes.get(t)
             if write is not None:
@@ -32,11 +40,13 @@ def run_amaranth(processor, program, vcd=None, vcd_window=None):
                 ctx.set(processor.reg_data, write[1])
             ctx.set(processor.reg_we, write is not None)
             ctx.set(processor.run, int(run[t]))
-            raw.append(ctx.get(out))
+            if reset is not None:
+                ctx.set(reset, t in reset_at)
+            samples.append(sample(ctx))
             await ctx.tick()
 
     period = program.timing.period_ns * 1e-9
-    sim = Simulator(processor)
+    sim = Simulator(top)
     sim.add_clock(period)
     sim.add_testbench(host)
     start = time.perf_counter()
@@ -52,5 +62,13 @@ def run_amaranth(processor, program, vcd=None, vcd_window=None):
         first, last = vcd_window if vcd_window is not None else (0, program.cycles)
         trim_vcd(whole, vcd, first * period, last * period)
         whole.unlink()
-    elapsed = time.perf_counter() - start
+    return samples, time.perf_counter() - start
+
+
+def run_amaranth(processor, program, vcd=None, vcd_window=None):
+    """Replay ``program`` on ``processor``; returns the packed output words, (cycles, words)
+    uint64, and the simulation's wall time in seconds (see :func:`replay`)."""
+    out = processor.out.as_value()
+    raw, elapsed = replay(processor, program, lambda ctx: ctx.get(out), vcd=vcd,
+                          vcd_window=vcd_window)
     return pack_ints(raw, processor.out.shape()), elapsed
