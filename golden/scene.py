@@ -18,13 +18,24 @@ from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M, Formats
 __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry",
            "sphere_power", "Scene", "MODES",
            "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M",
-           "BUDGET_NS", "SCREEN_LIMIT_PX", "load_scene", "parse_scene", "default_scene", "attitude_matrix"]
+           "BUDGET_NS", "SCREEN_LIMIT_PX", "SURFACE_LIMIT", "PIXEL_CLOCK_LIMIT_MHZ",
+           "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "default_scene",
+           "attitude_matrix"]
 
 
 #: The paper's real-time budget: one pixel in at most 50 ns.
 BUDGET_NS = 50.0
 #: The largest screen side; the hardware's raster counters bound their totals separately.
 SCREEN_LIMIT_PX = 4096
+#: The most surfaces a scene lists. The hardware draws each with a surface unit of its own: the
+#: limit keeps the processor built for any scene to a size that elaborates in seconds.
+SURFACE_LIMIT = 16
+#: The fastest pixel clock, 1 ns a pixel: far beyond the FPGAs the processor is built for, and
+#: clear of the clocks whose half period the waveforms' picosecond timescale rounds to nothing.
+PIXEL_CLOCK_LIMIT_MHZ = 1000.0
+#: The largest scene file read; a scene is a few kilobytes of TOML, and the limit keeps a wrong
+#: path (a device, a big binary) from being read whole into memory.
+SCENE_FILE_LIMIT_BYTES = 1 << 20
 
 
 class SceneError(ValueError):
@@ -336,6 +347,9 @@ def parse_scene(document, source="<scene>"):
     if not isinstance(surfaces, list) or not surfaces:
         raise SceneError(f"surface = {_fmt(surfaces)}: at least one [[surface]] table is "
                          f"required")
+    if len(surfaces) > SURFACE_LIMIT:
+        raise SceneError(f"surface: {len(surfaces)} [[surface]] tables: a scene has at most "
+                         f"{SURFACE_LIMIT}, each drawn by a surface unit of its own")
     surfaces = tuple(_parse_surface(_Fields(s, f"surface[{i}]")) for i, s in enumerate(surfaces))
     top.done(sections)
 
@@ -379,6 +393,10 @@ def _parse_timing(fields, width, height):
                                         f"{2 * SCREEN_LIMIT_PX}, or give timing.mode",
                              height + 1, 2 * SCREEN_LIMIT_PX)
     clock = fields.number("pixel_clock_mhz", "must be a finite number of MHz")
+    if clock > PIXEL_CLOCK_LIMIT_MHZ:
+        raise SceneError(f"timing.pixel_clock_mhz = {clock!r}: must be at most "
+                         f"{PIXEL_CLOCK_LIMIT_MHZ:g} MHz, a period of at least "
+                         f"{1000.0 / PIXEL_CLOCK_LIMIT_MHZ:g} ns")
     if clock <= 0 or 1000.0 / clock > BUDGET_NS:
         period = f"{1000.0 / clock:.4g} ns" if clock > 0 else "no period"
         raise SceneError(f"timing.pixel_clock_mhz = {clock!r}: gives {period} per pixel; "
@@ -452,7 +470,11 @@ def load_scene(path):
         return default_scene()
     try:
         with open(path, "rb") as f:
-            document = tomllib.load(f)
+            data = f.read(SCENE_FILE_LIMIT_BYTES + 1)
+        if len(data) > SCENE_FILE_LIMIT_BYTES:
+            raise SceneError(f"{path}: larger than {SCENE_FILE_LIMIT_BYTES} bytes: a scene "
+                             f"file is a few kilobytes of TOML")
+        document = tomllib.loads(data.decode())
     except OSError as e:
         raise SceneError(f"{path}: cannot read the scene file: {e.strerror}") from None
     except UnicodeDecodeError as e:
@@ -460,6 +482,9 @@ def load_scene(path):
                          f"{e.start}); a scene file is TOML, which is UTF-8") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(f"{path}: not valid TOML: {e}") from None
+    if not document:
+        raise SceneError(f"{path}: an empty scene, no fields: a scene has aircraft, eye, "
+                         f"screen, surface and timing")
     try:
         return parse_scene(document, str(path))
     except SceneError as e:

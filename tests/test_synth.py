@@ -159,8 +159,8 @@ def test_command_refuses_a_bad_frequency(freq, tmp_path):
 
 def test_command_refuses_no_surface_units(tmp_path):
     args = synth_args(["--target", "ecp5-85k", "--surfaces", "0", "--out", str(tmp_path)])
-    with pytest.raises(CommandError, match=r"^the number of surface units must be "
-                                           r"a positive integer, not 0$"):
+    with pytest.raises(CommandError, match=r"^--surfaces 0: must be a number of surface "
+                                           r"units, 1 to 16$"):
         args.run(args)
 
 

@@ -1,9 +1,11 @@
 """The ``cpproc`` command."""
 
 import argparse
+import os
 import re
 import shutil
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from golden.accuracy import REACH_HORIZON, REACH_LAMBDA, measure, random_scenes, sweep_scenes
@@ -11,13 +13,31 @@ from golden.bound import RULE_FOOTPRINT, RULE_PX
 from golden.fixed import frame_registers, trace_fixed
 from golden.formats import Formats
 from golden.reference import trace_float
-from golden.scene import BUDGET_NS, SceneError, load_scene
+from golden.scene import BUDGET_NS, SURFACE_LIMIT, SceneError, load_scene
 
 from .render import render, save_png
 
 
+#: The most cycles one run of ``sim`` or ``fly`` simulates: the run keeps every cycle's output in
+#: memory, a few hundred bytes a cycle, and the Amaranth backend takes hours over this many.
+RUN_CYCLES_LIMIT = 1 << 25
+#: The most scenes ``accuracy --random`` measures: each takes a few hundredths of a second.
+RANDOM_SCENES_LIMIT = 10000
+#: The highest ``synth --freq``: far beyond what the FPGA targets reach, so a larger value is a
+#: mistake (Hz or kHz for MHz), not a request.
+FREQ_LIMIT_MHZ = 1000.0
+
+
 class CommandError(Exception):
     """A user-facing error: printed as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, as the commands' own are; ``--help`` shows
+    the usage."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def _scene_argument(parser):
@@ -26,25 +46,82 @@ def _scene_argument(parser):
                              "when omitted")
 
 
+def _load_scene(args):
+    if args.scene == "":
+        raise CommandError("SCENE '': must name a scene file, or be left out for the default "
+                           "scene")
+    return load_scene(args.scene)
+
+
+def _named(path, *suffixes, fold_case=False):
+    """Whether ``path`` names a file: a name, then one of ``suffixes``."""
+    name = Path(path).name
+    name = name.lower() if fold_case else name
+    return not path.endswith(("/", os.sep)) and any(
+        name.endswith(suffix) and len(name) > len(suffix) for suffix in suffixes)
+
+
+def _refuse_unwritable(option, path, directory=False):
+    """Refuse, before any work, an output ``path`` that cannot be written: a directory where a
+    file is wanted or the other way round, a path through a file, or no permission."""
+    path = Path(path)
+    if path.exists():
+        if path.is_dir() != directory:
+            raise CommandError(f"{option} {str(path)!r}: is a "
+                               f"{'file' if directory else 'directory'}; must name a "
+                               f"{'directory' if directory else 'file'}")
+        existing = path
+    else:
+        # The nearest ancestor that exists: the directories below it are created.
+        existing = next(parent for parent in path.parents if parent.exists())
+        if not existing.is_dir():
+            raise CommandError(f"{option} {str(path)!r}: {str(existing)!r} is a file, not a "
+                               f"directory")
+    if not os.access(existing, os.W_OK):
+        raise CommandError(f"{option} {str(path)!r}: {str(existing)!r} is not writable")
+
+
 def _output_path(path):
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     return path
 
 
+@contextmanager
+def _writing(option, path):
+    """Name the option whose ``path`` could not be written after all (a full disk, a file
+    system that refuses it)."""
+    try:
+        yield
+    except OSError as e:
+        within = f"{e.filename}: " if e.filename not in (None, path, str(Path(path))) else ""
+        raise CommandError(f"{option} {path!r}: {within}{e.strerror or e}") from None
+
+
 def cmd_golden(args):
-    if not args.out.endswith(".npz"):
+    if not _named(args.out, ".npz"):
         raise CommandError(f"--out {args.out!r}: must name a .npz file")
-    if args.png and not args.png.lower().endswith(".png"):
-        raise CommandError(f"--png {args.png!r}: must name a .png file")
-    scene = load_scene(args.scene)
+    _refuse_unwritable("--out", args.out)
+    if args.png is not None:
+        if not _named(args.png, ".png", fold_case=True):
+            raise CommandError(f"--png {args.png!r}: must name a .png file")
+        _refuse_unwritable("--png", args.png)
+    scene = _load_scene(args)
     formats = Formats()
     frame = trace_float(scene) if args.model == "float" else trace_fixed(scene, formats)
-    frame.save(_output_path(args.out))
+    with _writing("--out", args.out):
+        frame.save(_output_path(args.out))
+    if args.png is not None:
+        try:
+            with _writing("--png", args.png):
+                save_png(render(frame, scene.eye_position()), _output_path(args.png))
+        except CommandError:
+            # All or nothing: not the arrays without the picture asked for beside them.
+            Path(args.out).unlink()
+            raise
     print(f"wrote {args.out}: {args.model} model, {frame.hit.sum()} of {frame.hit.size} "
           f"pixels hit")
-    if args.png:
-        save_png(render(frame, scene.eye_position()), _output_path(args.png))
+    if args.png is not None:
         print(f"wrote {args.png}")
     return 0
 
@@ -72,10 +149,13 @@ def format_accuracy(rows):
 
 
 def cmd_accuracy(args):
-    if args.random < 0:
-        raise CommandError(f"--random {args.random}: must be a number of scenes, 0 or more")
+    if not 0 <= args.random <= RANDOM_SCENES_LIMIT:
+        raise CommandError(f"--random {args.random}: must be a number of scenes, 0 to "
+                           f"{RANDOM_SCENES_LIMIT}")
+    if args.seed < 0:
+        raise CommandError(f"--seed {args.seed}: must be an integer, 0 or more")
     formats = Formats()
-    rows = [measure(load_scene(args.scene), formats)]
+    rows = [measure(_load_scene(args), formats)]
     if args.random:
         randoms = [measure(s, formats) for s in random_scenes(args.random, args.seed)]
         worst = max(randoms, key=lambda a: a.max_px)
@@ -100,9 +180,21 @@ def hardware_from_arguments(args, scene):
     """The processor that the command-line options configure; the number of surface units and
     of sphere units, when not given, are the scene's (at least two units)."""
     from hdl.processor import Processor
+    if args.surfaces is not None and not 1 <= args.surfaces <= SURFACE_LIMIT:
+        raise CommandError(f"--surfaces {args.surfaces}: must be a number of surface units, "
+                           f"1 to {SURFACE_LIMIT}")
     surfaces = args.surfaces if args.surfaces is not None else max(2, len(scene.surfaces))
+    # Without --spheres, the scene's spheres, as many as there are units: a scene with more
+    # surfaces than units is refused with the scene's message.
     spheres = args.spheres if args.spheres is not None else \
-        sum(not s.is_plane for s in scene.surfaces)
+        min(sum(not s.is_plane for s in scene.surfaces), surfaces)
+    if not 0 <= spheres <= surfaces:
+        raise CommandError(f"--spheres {spheres}: must be a number of sphere units in "
+                           f"[0, {surfaces}], no more than the surface units")
+    if not 0 <= args.horizontal <= surfaces - spheres:
+        raise CommandError(f"--horizontal {args.horizontal}: must be a number of units in "
+                           f"[0, {surfaces - spheres}], the {surfaces} surface units less the "
+                           f"{spheres} sphere units")
     try:
         return Processor(Formats(), surfaces=surfaces, rotation=args.rotation,
                          horizontal=args.horizontal, spheres=spheres)
@@ -133,20 +225,36 @@ def _refuse_undrawable(processor, scene):
                     scene.timing)
 
 
+def _refuse_long_run(frames, timing):
+    """Refuse more ``frames`` of ``timing`` than a run of :data:`RUN_CYCLES_LIMIT` holds."""
+    most = max(2, RUN_CYCLES_LIMIT // timing.frame_cycles)
+    if frames > most:
+        raise CommandError(f"--frames {frames}: at most {most} frames of {timing.h_total}x"
+                           f"{timing.v_total} cycles; a run simulates at most "
+                           f"{RUN_CYCLES_LIMIT} cycles, keeping the output of each in memory")
+
+
 def cmd_sim(args):
-    from ..simulation import simulate
+    from ..host import program_for
+    from ..simulation import simulate_program
     from .outputs import summary, write_outputs
     from .progress import Progress
-    scene = load_scene(args.scene)
     if args.frames < 1:
         raise CommandError(f"--frames {args.frames}: must be at least 1")
+    if args.out == "":
+        raise CommandError("--out '': must name a directory")
+    _refuse_unwritable("--out", args.out, directory=True)
     window = None
     if args.vcd is not None:
         suffixes = (".vcd", ".fst") if args.backend == "verilator" else (".vcd",)
-        if not args.vcd.endswith(suffixes):
+        if not _named(args.vcd, *suffixes):
             raise CommandError(f"--vcd {args.vcd!r}: the {args.backend} backend writes "
                                f"{' or '.join(suffixes)} files")
-    if args.vcd_window:
+        _refuse_unwritable("--vcd", args.vcd)
+    if args.vcd_window is not None:
+        if args.vcd is None:
+            raise CommandError(f"--vcd-window {args.vcd_window!r}: only with --vcd FILE, the "
+                               f"waveform it cuts")
         try:
             first, last = (int(x) for x in args.vcd_window.split(":"))
         except ValueError:
@@ -155,14 +263,21 @@ def cmd_sim(args):
             raise CommandError(f"--vcd-window {args.vcd_window!r}: must be FIRST:LAST cycles "
                                f"with 0 <= FIRST < LAST")
         window = (first, last)
+    scene = _load_scene(args)
+    _refuse_long_run(args.frames, scene.timing)
     processor = hardware_from_arguments(args, scene)
-    result = simulate(processor, [scene] * args.frames, backend=args.backend,
-                      vcd=args.vcd, vcd_window=window, progress=Progress("golden model"))
-    written = write_outputs(result, scene, args.out)
-    if args.backend == "verilator":
-        from ..simulation.verilator_backend import verilator_build
-        shutil.copyfile(verilator_build(processor).verilog, Path(args.out) / "cpproc.v")
-        written.append("cpproc.v (the Verilog simulated)")
+    program = program_for(processor, [scene] * args.frames)
+    if window is not None and window[1] > program.cycles:
+        raise CommandError(f"--vcd-window {args.vcd_window!r}: must be FIRST:LAST cycles with "
+                           f"0 <= FIRST < LAST <= {program.cycles}, the cycles of this run")
+    result = simulate_program(processor, program, args.backend, vcd=args.vcd,
+                              vcd_window=window, progress=Progress("golden model"))
+    with _writing("--out", args.out):
+        written = write_outputs(result, scene, args.out)
+        if args.backend == "verilator":
+            from ..simulation.verilator_backend import verilator_build
+            shutil.copyfile(verilator_build(processor).verilog, Path(args.out) / "cpproc.v")
+            written.append("cpproc.v (the Verilog simulated)")
     print(summary(result.report))
     print(f"wrote {args.out}/: {', '.join(written)}")
     return 0 if result.report["mismatches"] == 0 else 1
@@ -173,11 +288,15 @@ def cmd_verilog(args):
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", args.top):
         raise CommandError(f"--top {args.top!r}: must be a Verilog identifier (letters, digits "
                            f"and _, not starting with a digit)")
-    scene = load_scene(args.scene)
+    if not _named(args.out, ".v", fold_case=True):
+        raise CommandError(f"--out {args.out!r}: must name a .v file")
+    _refuse_unwritable("--out", args.out)
+    scene = _load_scene(args)
     processor = hardware_from_arguments(args, scene)
     _refuse_undrawable(processor, scene)
     text = verilog.convert(processor, name=args.top)
-    _output_path(args.out).write_text(text)
+    with _writing("--out", args.out):
+        _output_path(args.out).write_text(text)
     print(f"wrote {args.out}: top module {args.top}, latency {processor.latency} cycles")
     return 0
 
@@ -189,14 +308,17 @@ def cmd_fly(args):
     from .progress import Progress
     if args.frames < 2:
         raise CommandError(f"--frames {args.frames}: a fly-through needs at least 2 frames")
-    if not args.out.lower().endswith(".gif"):
+    if not _named(args.out, ".gif", fold_case=True):
         raise CommandError(f"--out {args.out!r}: must name a .gif file")
-    scene = load_scene(args.scene)
+    _refuse_unwritable("--out", args.out)
+    scene = _load_scene(args)
+    _refuse_long_run(args.frames, scene.timing)
     scenes = flight_path(scene, args.frames)
     result = simulate(hardware_from_arguments(args, scene), scenes, backend=args.backend,
                       progress=Progress("golden model"))
     print(summary(result.report))
-    write_animation(result.frames, scenes, _output_path(args.out))
+    with _writing("--out", args.out):
+        write_animation(result.frames, scenes, _output_path(args.out))
     print(f"wrote {args.out}: {len(result.frames)} frames")
     return 0 if result.report["mismatches"] == 0 else 1
 
@@ -211,10 +333,16 @@ def cmd_synth(args):
         freq = target.default_freq_mhz if args.freq is None else megahertz(args.freq)
     except ValueError as e:
         raise CommandError(f"--freq: {e}") from None
-    scene = load_scene(args.scene)
+    if freq > FREQ_LIMIT_MHZ:
+        raise CommandError(f"--freq: the requested frequency must be at most "
+                           f"{FREQ_LIMIT_MHZ:g} MHz, not {args.freq!r}")
+    out = args.out if args.out is not None else str(Path("build", "synth", args.target))
+    if out == "":
+        raise CommandError("--out '': must name a directory")
+    _refuse_unwritable("--out", out, directory=True)
+    scene = _load_scene(args)
     processor = hardware_from_arguments(args, scene)
     _refuse_undrawable(processor, scene)
-    out = args.out if args.out is not None else str(Path("build", "synth", args.target))
     try:
         report = synthesize(processor, args.target, freq, out,
                             pixel_clock_mhz=scene.timing.pixel_clock_mhz)
@@ -254,7 +382,7 @@ def _add_synth_command(commands):
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="cpproc", description="A cycle-accurate model of a real-time ray-casting special "
                                    "processor for flight-simulator visual systems.")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -333,19 +461,25 @@ def build_parser():
     verilog.set_defaults(run=cmd_verilog)
 
     _add_synth_command(commands)
+    for command in commands.choices.values():
+        command.set_defaults(command_parser=command)
     return parser
 
 
 def main(argv=None):
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        # Named by the command's parser, as its other errors are, not by the top level's.
+        args.command_parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
         return args.run(args)
     except (SceneError, CommandError) as e:
         print(f"cpproc {args.command}: error: {e}", file=sys.stderr)
         return 2
     except OSError as e:
-        print(f"cpproc {args.command}: error: {e.filename}: {e.strerror}", file=sys.stderr)
+        where = f"{e.filename}: " if e.filename is not None else ""
+        print(f"cpproc {args.command}: error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
 
 
