@@ -6,6 +6,7 @@ what is allowed. The geometry conventions live here, in one place, and both the 
 and the fixed-point model read them from the same :class:`Scene`.
 """
 
+import copy
 import math
 import tomllib
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry
            "sphere_power", "Scene", "MODES",
            "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M",
            "BUDGET_NS", "SCREEN_LIMIT_PX", "SURFACE_LIMIT", "PIXEL_CLOCK_LIMIT_MHZ",
-           "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "default_scene",
+           "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "default_scene", "resized",
            "attitude_matrix"]
 
 
@@ -493,3 +494,17 @@ def load_scene(path):
 
 def default_scene():
     return parse_scene(tomllib.loads(DEFAULT_SCENE_TOML), "<default>")
+
+
+def resized(document, width, height, mode=None, h_blank=16, v_blank=4):
+    """A copy of the scene ``document`` (a dict, as from TOML) on a ``width`` x ``height``
+    screen with the same field of view, its pixel pitch scaled by the old width over the new;
+    with the named timing ``mode``, or else ``h_blank`` columns and ``v_blank`` lines of
+    blanking at 25 MHz."""
+    document = copy.deepcopy(document)
+    screen = document["screen"]
+    screen["pixel_pitch_m"] *= screen["width_px"] / width
+    screen.update(width_px=width, height_px=height)
+    document["timing"] = dict(mode=mode) if mode else dict(
+        h_total=width + h_blank, v_total=height + v_blank, pixel_clock_mhz=25.0)
+    return document

@@ -5,7 +5,7 @@ import tomllib
 import pytest
 from hypothesis import settings
 
-from golden.scene import DEFAULT_SCENE_TOML, parse_scene
+from golden.scene import DEFAULT_SCENE_TOML, parse_scene, resized
 
 
 # Hypothesis: CI (the CI variable set, as .ci/run's machines do) draws the same examples on
@@ -33,11 +33,8 @@ def default_doc():
 def small_scene(width=64, height=48, h_blank=16, v_blank=4, surfaces=None, **aircraft):
     """A small test frame of the default geometry: the screen shrunk, its pitch scaled up so the
     field of view stays the default one, and an explicit timing."""
-    doc = tomllib.loads(DEFAULT_SCENE_TOML)
-    doc["screen"].update(width_px=width, height_px=height,
-                         pixel_pitch_m=doc["screen"]["pixel_pitch_m"] * 640 / width)
-    doc["timing"] = dict(h_total=width + h_blank, v_total=height + v_blank,
-                         pixel_clock_mhz=25.0)
+    doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), width, height, h_blank=h_blank,
+                  v_blank=v_blank)
     doc["aircraft"].update(aircraft)
     if surfaces is not None:
         doc["surface"] = surfaces

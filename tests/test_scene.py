@@ -6,7 +6,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from golden.scene import (MODES, SceneError, attitude_matrix, default_scene, load_scene,
-                          parse_scene)
+                          parse_scene, resized)
 
 
 def test_default_scene():
@@ -215,3 +215,13 @@ def test_eye_inside_on_or_too_near_a_sphere_is_refused(default_doc, height, alti
         parse_scene(default_doc)
     default_doc["aircraft"]["position_m"] = [0.0, 0.5, 0.0]
     parse_scene(default_doc)
+
+
+def test_resized_keeps_the_field_of_view(default_doc):
+    small = parse_scene(resized(default_doc, 64, 48, h_blank=8, v_blank=2))
+    full = parse_scene(default_doc)
+    # The screen's width in metres is the default's 640 pixels' (hand: 640·pitch = 64·pitch').
+    assert small.width_px * small.pixel_pitch_m == pytest.approx(640 * full.pixel_pitch_m)
+    assert (small.timing.h_total, small.timing.v_total) == (72, 50)
+    assert default_doc["screen"]["width_px"] == 640        # the document is not edited
+    assert parse_scene(resized(default_doc, 1920, 1080, "1920x1080@60")).timing.h_total == 2200

@@ -1,13 +1,12 @@
 """The example scenes of scenes/: each loads, and the hardware draws it bit for bit, shrunk on
 Amaranth's simulator and at full size on Verilator, with the configuration `cpproc sim` picks."""
 
-import copy
 import tomllib
 from pathlib import Path
 
 import pytest
 
-from golden.scene import parse_scene
+from golden.scene import parse_scene, resized
 from sim.app.cli import build_parser, hardware_from_arguments
 from sim.simulation import simulate
 
@@ -17,12 +16,8 @@ SCENES = sorted((Path(__file__).parent.parent / "scenes").glob("*.toml"))
 
 def _shrunk(path, width=48, height=36):
     """The scene at a small size with the same field of view and a timing of its own."""
-    doc = copy.deepcopy(tomllib.loads(path.read_text()))
-    screen = doc["screen"]
-    screen["pixel_pitch_m"] *= screen["width_px"] / width
-    screen.update(width_px=width, height_px=height)
-    doc["timing"] = dict(h_total=width + 16, v_total=height + 4, pixel_clock_mhz=25.0)
-    return parse_scene(doc, f"{path.name} shrunk")
+    return parse_scene(resized(tomllib.loads(path.read_text()), width, height),
+                       f"{path.name} shrunk")
 
 
 def _processor(scene):

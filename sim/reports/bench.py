@@ -55,12 +55,8 @@ def _scene(width, height, mode=None):
     """The default scene's geometry on another raster: the pitch scaled so the field of view
     stays the same; a named mode, or a small frame with a little blanking."""
     import tomllib
-    from golden.scene import DEFAULT_SCENE_TOML, parse_scene
-    doc = tomllib.loads(DEFAULT_SCENE_TOML)
-    doc["screen"].update(width_px=width, height_px=height,
-                         pixel_pitch_m=doc["screen"]["pixel_pitch_m"] * 640 / width)
-    doc["timing"] = dict(mode=mode) if mode else dict(h_total=width + 16, v_total=height + 4,
-                                                      pixel_clock_mhz=25.0)
+    from golden.scene import DEFAULT_SCENE_TOML, parse_scene, resized
+    doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), width, height, mode)
     return parse_scene(doc, f"<{width}x{height}>")
 
 

@@ -23,7 +23,7 @@ from golden.formats import Formats
 from golden.frame import Frame
 from golden.iteration import closed_form_sphere, contraction, horizon_distance, iterate_sphere
 from golden.reference import trace_float
-from golden.scene import DEFAULT_SCENE_TOML, attitude_matrix, parse_scene
+from golden.scene import DEFAULT_SCENE_TOML, attitude_matrix, parse_scene, resized
 from golden.screen import footprint_errors, screen_errors
 
 
@@ -72,9 +72,7 @@ def sphere_scene(case, radius_m=EARTH_RADIUS_M, width=640, height=480, horizon_r
     keeps the field of view (the pitch scaled) and gets an explicit timing."""
     doc = tomllib.loads(DEFAULT_SCENE_TOML)
     if (width, height) != (640, 480):
-        doc["screen"].update(width_px=width, height_px=height,
-                             pixel_pitch_m=doc["screen"]["pixel_pitch_m"] * 640 / width)
-        doc["timing"] = dict(h_total=width + 16, v_total=height + 4, pixel_clock_mhz=25.0)
+        doc = resized(doc, width, height)
     doc["surface"] = [dict(kind="sphere", radius_m=radius_m)]
     # Looking towards the tangent point (along +X from -X), the local horizontal is tilted up
     # by the angle theta the eye is round the sphere; looking away, down.
@@ -184,9 +182,9 @@ def iteration_table(cases=TANGENT_CASES, iterations=ITERATIONS, radius_m=EARTH_R
         rows = [("screen: reach", r.screen, _fraction), ("old: reach", r.old, _fraction),
                 ("hit pixels left without a point", r.lost, "{:,}".format),
                 ("sky pixels given a point", r.sky, "{:,}".format)]
-        for i, (measure, values, fmt) in enumerate(rows):
+        for i, (label, values, fmt) in enumerate(rows):
             lead = f"| {eye} | {hits} |" if i == 0 else "| | |"
-            lines.append(f"{lead} {measure} | " + " | ".join(fmt(values[n]) for n in names)
+            lines.append(f"{lead} {label} | " + " | ".join(fmt(values[n]) for n in names)
                          + " |")
     return "\n".join(lines)
 
