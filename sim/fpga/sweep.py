@@ -17,7 +17,7 @@ from golden.formats import Formats
 from golden.scene import default_scene
 from hdl.processor import Processor
 
-from ..reports.machine import machine
+from ..machine import machine
 from .synth import BUDGET_MHZ, TARGETS, synthesize
 
 

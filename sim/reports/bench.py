@@ -16,7 +16,7 @@ from golden.formats import Formats
 from golden.reference import trace_float
 from golden.scene import default_scene
 
-from .machine import machine
+from ..machine import machine
 
 
 def best_time(fn, repeat=5):
