@@ -358,7 +358,7 @@ def parse_scene(document, source="<scene>"):
                   timing, surfaces, source)
     _check_view_vectors(scene)
     check_pitch(scene, Formats())
-    _check_eye_above_spheres(scene)
+    _check_eye_off_the_surfaces(scene)
     return scene
 
 
@@ -448,14 +448,22 @@ def _check_view_vectors(scene):
                          f"{VIEW_NORM_LIMIT_M:g} m for the view-vector format")
 
 
-#: The eye must be at least this high above a sphere, in metres.
+#: The eye must be at least this far from every surface, in metres: on it, every ray that
+#: meets it does so at the eye, a point no format can place within the accuracy rule.
 MIN_ALTITUDE_M = 0.5
 
 
-def _check_eye_above_spheres(scene):
+def _check_eye_off_the_surfaces(scene):
     eye = scene.eye_position()
     for i, surface in enumerate(scene.surfaces):
         if surface.is_plane:
+            distance = abs(float(np.dot(surface.normal, eye)) - surface.d_m)
+            if distance < MIN_ALTITUDE_M:
+                field = "height_m" if surface.kind == "horizontal" else "d_m"
+                raise SceneError(f"surface[{i}].{field} = {surface.d_m!r}: the eye, at "
+                                 f"{[round(float(c), 3) for c in eye]!r} m, is "
+                                 f"{distance:.4g} m from this plane; it must be at least "
+                                 f"{MIN_ALTITUDE_M:g} m from it")
             continue
         altitude = surface.sphere_geometry(eye).altitude
         if altitude < MIN_ALTITUDE_M:

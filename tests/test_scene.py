@@ -182,7 +182,7 @@ def test_normals_of_any_magnitude_are_normalized(default_doc):
     for normal, expected in (([1e200, 0.0, 0.0], (1.0, 0.0, 0.0)),
                              ([0.0, 1e-10, 0.0], (0.0, 1.0, 0.0)),
                              ([3.0, 0.0, -4.0], (0.6, 0.0, -0.8))):
-        default_doc["surface"] = [dict(kind="plane", normal=normal, d_m=1.0)]
+        default_doc["surface"] = [dict(kind="plane", normal=normal, d_m=100.0)]
         assert parse_scene(default_doc).surfaces[0].normal == pytest.approx(expected)
 
 
@@ -225,3 +225,16 @@ def test_resized_keeps_the_field_of_view(default_doc):
     assert (small.timing.h_total, small.timing.v_total) == (72, 50)
     assert default_doc["screen"]["width_px"] == 640        # the document is not edited
     assert parse_scene(resized(default_doc, 1920, 1080, "1920x1080@60")).timing.h_total == 2200
+
+
+@pytest.mark.parametrize("surface, field", [
+    ({"kind": "horizontal", "height_m": 299.8}, "surface[0].height_m = 299.8"),
+    ({"kind": "plane", "normal": [0.0, 0.0, 1.0], "d_m": 0.3}, "surface[0].d_m = 0.3")])
+def test_eye_on_a_plane_is_refused(default_doc, surface, field):
+    # The default eye is at 300 m (and 0 offset along Z, hand-checked in the default scene):
+    # 0.2 m and 0.3 m from these planes.
+    default_doc["eye"]["offset_m"] = [0.0, 0.0, 0.0]
+    default_doc["surface"] = [surface]
+    with pytest.raises(SceneError, match=re.escape(field) + r": the eye, at .* m from this "
+                                         r"plane; it must be at least 0\.5 m from it$"):
+        parse_scene(default_doc)

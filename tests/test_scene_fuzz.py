@@ -26,8 +26,12 @@ FIELDS = [("aircraft", "position_m"), ("aircraft", "yaw_deg"), ("aircraft", "pit
           ("screen", "height_px"), ("screen", "pixel_pitch_m"), ("screen", "center_m")]
 # The checks an edited field takes part in besides its own, named by the field they report:
 # the eye behind the screen (center_m), the longest view vector and the finest pitch
-# (pixel_pitch_m), the blanking (h_total, v_total).
-ALSO_NAMED = {"eye.offset_m": {"screen.center_m", "screen.pixel_pitch_m"},
+# (pixel_pitch_m), the blanking (h_total, v_total), the eye off the ground (height_m).
+ALSO_NAMED = {"aircraft.position_m": {"surface[0].height_m"},
+              "eye.offset_m": {"screen.center_m", "screen.pixel_pitch_m", "surface[0].height_m"},
+              "aircraft.pitch_deg": {"surface[0].height_m"},
+              "aircraft.roll_deg": {"surface[0].height_m"},
+              "aircraft.yaw_deg": {"surface[0].height_m"},
               "screen.center_m": {"screen.pixel_pitch_m"},
               "screen.width_px": {"timing.h_total", "screen.pixel_pitch_m"},
               "screen.height_px": {"timing.v_total", "screen.pixel_pitch_m"}}
@@ -99,7 +103,7 @@ def test_any_edit_loads_or_is_refused(edits):
         # edited field takes part in.
         edited = {f"{section}.{key}" for (section, key), _ in edits}
         named = set().union(edited, *(ALSO_NAMED.get(field, set()) for field in edited))
-        field = re.match(r"^(\w+\.\w+)(?: = | is missing: )", str(e))
+        field = re.match(r"^(\w+(?:\[\d+\])?\.\w+)(?: = | is missing: )", str(e))
         assert field is not None and field[1] in named, (str(e), sorted(named))
         return
     # Outside the try: whatever either model raises on a loaded scene fails the test, the
