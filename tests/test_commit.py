@@ -6,7 +6,7 @@ at the top level."""
 import numpy as np
 import pytest
 from golden.fixed import frame_registers, trace_fixed_raw
-from golden.frames import COMMIT_LEAD
+from golden.frames import COMMIT_LEAD, SYNC_FIELDS
 from golden.qformat import to_unsigned
 from hdl.processor import Processor
 from sim.host import Program, program_for, register_values, register_writes
@@ -197,4 +197,4 @@ def test_run_dropping_and_unknown_writes_at_the_top_level():
     # The raster stood still between the frames: no sync at all.
     stream = result.stream
     idle = slice(start + frame + processor.latency, restart + processor.latency)
-    assert not any(stream[name][idle].any() for name in ("de", "hsync", "vsync"))
+    assert not any(stream[name][idle].any() for name in SYNC_FIELDS)

@@ -8,6 +8,7 @@ import pytest
 
 from golden.fixed import frame_registers, trace_fixed_raw
 from golden.formats import Formats
+from golden.frames import SYNC_FIELDS
 from golden.scene import SceneError, parse_scene
 from hdl.processor import Processor
 from sim.simulation.compare import compare
@@ -127,7 +128,7 @@ def test_comparison_catches_an_off_by_one_latency(processor):
     result = simulate(processor, [scene])
     wrong = compare(result.stream, program, processor.formats, processor.latency + 1)
     assert wrong.mismatches > 0
-    assert wrong.first[0]["field"] in ("de", "hsync", "vsync", "frame_start")
+    assert wrong.first[0]["field"] in SYNC_FIELDS
 
 
 def test_comparison_catches_a_wrong_bit(processor):

@@ -1,7 +1,7 @@
 import numpy as np
 from amaranth.sim import Simulator
 
-from golden.frames import START_CYCLES, frame_starts, sync_signals
+from golden.frames import START_CYCLES, SYNC_FIELDS, frame_starts, sync_signals
 from golden.scene import Timing
 from hdl.raster import Raster
 
@@ -67,6 +67,6 @@ def test_run_dropping_stops_at_the_frame_end_and_restarts():
     assert all(state[:2] == (0, 0) for state in got[85:103] + got[143:])
     # The sync signals, cycle for cycle, as golden.frames gives them.
     sync = sync_signals(TIMING, frame_starts(TIMING, run), len(run))
-    for i, name in enumerate(("de", "hsync", "vsync", "frame_start")):
+    for i, name in enumerate(SYNC_FIELDS):
         assert [state[2 + i] for state in got] == list(sync[name].astype(int)), name
     assert START_CYCLES == 3
