@@ -12,12 +12,14 @@ pixel and no sync pulse, until ``run`` is high once more.
 
 **The register sets.** The host writes registers into a shadow bank, then commits: a write
 to ``RegisterMap.commit_address``. A commit copies the whole shadow bank, every write before
-it included, into a pending bank. At each frame's start the pending bank, if a commit has
-filled it since the last start, becomes the active bank that draws the frame. So a frame shows
-exactly one committed set, never a half-written one, and the set it shows is the last one
-committed ``COMMIT_LEAD`` or more cycles before the frame's pixel (0, 0) reaches the raster:
-several commits in one frame leave only the last; a commit with nothing written since the
-previous one commits the same set again; writes after a commit wait for the next commit.
+it included, into a pending bank. At each swap (the last cycle of every frame, and the cycle
+before the first frame after ``run`` rises) the pending bank, if a commit has filled it since
+the last swap, becomes the active bank that draws the next frame. So a frame shows exactly one
+committed set, never a half-written one, and the set it shows is the last one committed
+``COMMIT_LEAD`` or more cycles before the frame's pixel (0, 0) reaches the raster: several
+commits in one frame leave only the last; a commit with nothing written since the previous one
+commits the same set again; writes after a commit wait for the next commit. Reset empties all
+three banks.
 """
 
 import bisect
@@ -25,12 +27,23 @@ import bisect
 import numpy as np
 
 
-__all__ = ["SYNC_FIELDS", "START_CYCLES", "COMMIT_LEAD", "frame_starts", "sync_signals",
-           "frame_sets"]
+__all__ = ["SYNC_FIELDS", "TIMING_REGISTERS", "timing_registers", "START_CYCLES", "COMMIT_LEAD",
+           "frame_starts", "sync_signals", "frame_sets"]
 
 #: The raster's signals that travel with every pixel: an active pixel, the horizontal and
 #: vertical sync pulses, and the first pixel of a frame.
 SYNC_FIELDS = ("de", "hsync", "vsync", "frame_start")
+
+#: The registers that give the raster its video timing, in address order.
+TIMING_REGISTERS = ("width", "height", "h_total", "v_total",
+                    "hsync_start", "hsync_stop", "vsync_start", "vsync_stop")
+
+
+def timing_registers(timing):
+    """{name: value} of ``TIMING_REGISTERS`` for a ``golden.scene.Timing``."""
+    return dict(zip(TIMING_REGISTERS, (timing.width, timing.height, timing.h_total,
+                                       timing.v_total, *timing.hsync, *timing.vsync)))
+
 
 #: Cycles from the first cycle ``run`` is high to pixel (0, 0) at the raster.
 START_CYCLES = 3

@@ -18,7 +18,7 @@ from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M, Formats
 
 __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry",
            "sphere_power", "Scene", "MODES",
-           "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M",
+           "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M", "PLANE_CLEARANCE_M",
            "BUDGET_NS", "SCREEN_LIMIT_PX", "SURFACE_LIMIT", "PIXEL_CLOCK_LIMIT_MHZ",
            "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "default_scene", "resized",
            "attitude_matrix"]
@@ -448,9 +448,12 @@ def _check_view_vectors(scene):
                          f"{VIEW_NORM_LIMIT_M:g} m for the view-vector format")
 
 
-#: The eye must be at least this far from every surface, in metres: on it, every ray that
-#: meets it does so at the eye, a point no format can place within the accuracy rule.
+#: The eye must be at least this high above a sphere, in metres.
 MIN_ALTITUDE_M = 0.5
+#: The eye must be at least this far from a plane, in metres: on it, every ray meets the plane
+#: at the eye, and F = n·r_h - d rounds to 0, which no divider answers. A plane nearer than
+#: that, but not so near, is drawn out of range where lambda is below lambda_min.
+PLANE_CLEARANCE_M = 1e-3
 
 
 def _check_eye_off_the_surfaces(scene):
@@ -458,12 +461,12 @@ def _check_eye_off_the_surfaces(scene):
     for i, surface in enumerate(scene.surfaces):
         if surface.is_plane:
             distance = abs(float(np.dot(surface.normal, eye)) - surface.d_m)
-            if distance < MIN_ALTITUDE_M:
+            if distance < PLANE_CLEARANCE_M:
                 field = "height_m" if surface.kind == "horizontal" else "d_m"
                 raise SceneError(f"surface[{i}].{field} = {surface.d_m!r}: the eye, at "
                                  f"{[round(float(c), 3) for c in eye]!r} m, is "
                                  f"{distance:.4g} m from this plane; it must be at least "
-                                 f"{MIN_ALTITUDE_M:g} m from it")
+                                 f"{PLANE_CLEARANCE_M:g} m from it")
             continue
         altitude = surface.sphere_geometry(eye).altitude
         if altitude < MIN_ALTITUDE_M:

@@ -47,7 +47,7 @@ class Processor(wiring.Component):
     Every pixel leaves ``latency`` cycles after the raster reaches it, with its sync signals
     delayed alike; the pipeline never stalls. The register bank swaps at each frame boundary, so
     the timing must leave the pipeline at least ``latency`` cycles of blanking after the last
-    active pixel to drain (``sim.host.check_timing``).
+    active pixel to drain; the host checks it.
 
     Parameters
     ----------

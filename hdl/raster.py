@@ -2,7 +2,7 @@ from amaranth.hdl import Module, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
-from golden.frames import SYNC_FIELDS
+from golden.frames import SYNC_FIELDS, TIMING_REGISTERS
 
 
 __all__ = ["RasterTag", "Raster", "MIN_H_TOTAL"]
@@ -41,7 +41,7 @@ class Raster(wiring.Component):
     -------
     run : In(1)
     width, height, h_total, v_total, hsync_start, hsync_stop, vsync_start, vsync_stop :
-        In(counter_bits), the timing.
+        In(counter_bits), the timing (``golden.frames.TIMING_REGISTERS``).
     col, row : Out(counter_bits)
     first_col, first_row : Out(1)
     tag : Out(RasterTag)
@@ -50,9 +50,7 @@ class Raster(wiring.Component):
 
     def __init__(self, *, counter_bits):
         self._bits = counter_bits
-        timing = {name: In(counter_bits) for name in (
-            "width", "height", "h_total", "v_total",
-            "hsync_start", "hsync_stop", "vsync_start", "vsync_stop")}
+        timing = {name: In(counter_bits) for name in TIMING_REGISTERS}
         super().__init__({
             "run": In(1),
             **timing,
@@ -71,9 +69,9 @@ class Raster(wiring.Component):
         last_row = Signal()
         # The counters' last positions, registered: no subtraction between the frame registers
         # and the counters' comparators. They follow a new timing one cycle late, at pixel
-        # (0, 0) of its frame, where every timing ``Processor.check_timing`` accepts (and the
-        # zeros of reset) compare the same, false: h_total >= 3, and h_total = 3 with
-        # v_total = 1 leaves too little blanking to drain the pipeline.
+        # (0, 0) of its frame, where every timing the host may load (and the zeros of reset)
+        # compare the same, false: h_total >= MIN_H_TOTAL, and h_total = 3 with v_total = 1
+        # leaves too little blanking to drain the pipeline.
         h_last, h_ahead, v_last = (Signal(self._bits, name=name)
                                    for name in ("h_last", "h_ahead", "v_last"))
         m.d.sync += [h_last.eq(self.h_total - 1), h_ahead.eq(self.h_total - 3),

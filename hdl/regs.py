@@ -12,6 +12,8 @@ from amaranth.hdl import Module, Signal, signed, unsigned
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
+from golden.frames import TIMING_REGISTERS
+
 from .shapes import shape_of
 
 
@@ -40,8 +42,7 @@ class RegisterMap:
     counter_bits: int
     rotation: str = "canonical"
 
-    TIMING = ("width", "height", "h_total", "v_total",
-              "hsync_start", "hsync_stop", "vsync_start", "vsync_stop")
+    TIMING = TIMING_REGISTERS
 
     @property
     def surfaces(self):

@@ -445,3 +445,12 @@ def test_output_refused_by_the_file_system_names_the_option(capsys, monkeypatch,
                         "sim.app.cli.save_png", full)
     assert _refused(capsys, ["golden", "small.toml", "--out", "f.npz", "--png", "f.png"]) == \
         f"{option} '{path}': {os.strerror(errno.ENOSPC)}"
+
+
+def test_fewer_units_than_the_scene_has_surfaces(capsys, tmp_path):
+    scene = tmp_path / "three.toml"
+    scene.write_text(SMALL_SCENE + _SURFACE * 2)
+    assert _refused(capsys, ["verilog", str(scene), "--out", "f.v", "--surfaces", "2"]) == (
+        "--surfaces 2: the scene has 3 surfaces, each drawn by a unit of its own; give at "
+        "least 3, or leave it out")
+

@@ -6,7 +6,7 @@ at the top level."""
 import numpy as np
 import pytest
 from golden.fixed import frame_registers, trace_fixed_raw
-from golden.frames import COMMIT_LEAD, SYNC_FIELDS
+from golden.frames import COMMIT_LEAD, SYNC_FIELDS, frame_sets
 from golden.qformat import to_unsigned
 from hdl.processor import Processor
 from sim.host import Program, program_for, register_values, register_writes
@@ -37,38 +37,73 @@ def _pool():
                         surfaces=[GROUND, RIDGE])]
 
 
+def _random_run(rng, frame, rise, cycles):
+    """``run``'s changes from cycle ``rise`` on, and the frame starts they give, worked out by
+    hand frame by frame: runs of 1 to 6 frames, each ending with ``run`` low at its last cycle;
+    low for that cycle only, a third of the time (high again in the idle cycle right after the
+    stop), or else from somewhere in the last frame until up to two frames after it. Also the
+    number of restarts right after a stop."""
+    run, starts, restarts = [], [], 0
+    while rise < cycles:
+        run.append((rise, 1))
+        start = rise + 3                    # START_CYCLES, counted by hand in test_raster
+        n = int(rng.integers(1, 7))
+        starts += [start + k * frame for k in range(n)]
+        last = start + n * frame - 1
+        if rng.random() < 0.3:
+            run.append((last, 0))
+            rise, restarts = last + 1, restarts + 1
+        else:
+            run.append((int(rng.integers(last - frame + 1, last + 1)), 0))
+            rise = last + 1 + int(rng.integers(2 * frame))
+    return run, [start for start in starts if start < cycles], restarts
+
+
 def random_program(processor, rng, frames):
     """A host that writes the registers of randomly chosen sets, one register at a time at
-    random cycles (in the swap's cycle too), with unknown and repeated writes among them,
-    commits each set after its last write (sometimes twice, sometimes with nothing written
-    since), and lets ``run`` drop now and then. Returns the Program and the pool's sets."""
+    random cycles (in the swap's cycle too), with unknown and repeated writes among them, and
+    commits each set after its last write: sometimes twice, sometimes with nothing written
+    since, and often in one of the three cycles before a frame's start, the edge of
+    ``COMMIT_LEAD``. ``run`` drops now and then (``_random_run``). Returns the Program, the
+    pool's sets, the frame starts worked out by hand and the restarts right after a stop."""
     scenes = _pool()
     timing = scenes[0].timing
     regmap = processor.register_map
     pool = [frame_registers(scene, processor.formats) for scene in scenes]
     values = [register_values(regmap, regs, timing) for regs in pool]
     commit = regmap.commit_address
+    unknown = range(commit + 1, 1 << regmap.addr_bits)
     frame = timing.frame_cycles
-    cycles = frames * frame + 40 * frame // 10
+    cycles = (frames + 4) * frame
+    # The first set in a burst from cycle 0 (every register and the commit), run after it.
+    first = len(regmap.fields) + 1
+    run, starts, restarts = _random_run(rng, frame, first + 5, cycles)
     writes, commits, sets = [], [], []
     t, shadow = 0, None
     while t < cycles:
         choice = int(rng.integers(len(pool))) if shadow is not None else 0
         batch = register_writes(regmap, values[choice], shadow)
-        # Repeats of registers that already hold their value, and writes nowhere.
-        for _ in range(int(rng.integers(0, 4))):
-            addr = int(rng.integers(len(regmap.fields)))
-            name, shape = regmap.fields[addr]
-            batch.insert(int(rng.integers(len(batch) + 1)),
-                         (addr, to_unsigned(values[choice][name], shape.width)))
-        if rng.random() < 0.2:
-            batch.insert(int(rng.integers(len(batch) + 1)),
-                         (commit + 1 + int(rng.integers(4)), int(rng.integers(1 << 20))))
+        if shadow is not None:
+            # Repeats of registers that already hold their value, and writes nowhere.
+            for _ in range(int(rng.integers(0, 4))):
+                addr = int(rng.integers(len(regmap.fields)))
+                name, shape = regmap.fields[addr]
+                batch.insert(int(rng.integers(len(batch) + 1)),
+                             (addr, to_unsigned(values[choice][name], shape.width)))
+            if unknown and rng.random() < 0.2:
+                batch.insert(int(rng.integers(len(batch) + 1)),
+                             (int(rng.choice(unknown)), int(rng.integers(1 << 20))))
         # Most sets in a burst, some spread over several frames.
-        spread = 3 if rng.random() < 0.7 else 3 * frame // max(1, len(batch))
+        spread = 1 if shadow is None else \
+            3 if rng.random() < 0.7 else 3 * frame // max(1, len(batch))
         for addr, data in batch:
             writes.append((t, addr, data))
             t += 1 + int(rng.integers(spread))
+        if shadow is not None and rng.random() < 0.4:
+            # At the edge: 1, 2 or 3 cycles before the next frame's start.
+            ahead = [start for start in starts if start - 3 >= t]
+            if ahead:
+                t = ahead[0] - int(rng.integers(1, 4))
         shadow = values[choice]
         for _ in range(1 + (rng.random() < 0.15)):
             writes.append((t, commit, 0))
@@ -76,25 +111,27 @@ def random_program(processor, rng, frames):
             sets.append(pool[choice])
             t += 1 + int(rng.integers(4))
         t += int(rng.integers(frame // 2 if rng.random() < 0.6 else 2 * frame))
-    writes = [w for w in writes if w[0] < cycles]
-    commits = [c for c in commits if c < cycles]
-    # Run from just after the first commit, high for half a frame to six frames at a time,
-    # then low for one cycle to two frames.
-    run, t = [], commits[0] + 1
-    while t < cycles:
-        run.append((t, 1))
-        t += int(rng.integers(frame // 2, 6 * frame))
-        run.append((t, 0))
-        t += int(rng.integers(1, 2 * frame))
-    return Program(tuple(writes), tuple(run), cycles, tuple(commits),
-                   tuple(sets[:len(commits)]), timing), pool
+    keep = [n for n, c in enumerate(commits) if c < cycles]
+    program = Program(tuple(w for w in writes if w[0] < cycles), tuple(run), cycles,
+                      tuple(commits[n] for n in keep), tuple(sets[n] for n in keep), timing)
+    return program, pool, starts, restarts
 
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_random_host_timing_never_tears_a_frame(seed):
     processor = Processor()
     rng = np.random.default_rng(seed)
-    program, pool = random_program(processor, rng, frames=120)
+    program, pool, starts, restarts = random_program(processor, rng, frames=120)
+    assert program.frame_starts() == starts
+    # The edges are there: commits 1, 2 and 3 cycles before a start, restarts in the cycle
+    # after a stop, and sets committed but never shown, a newer one committed before the frame.
+    commits = set(program.commits)
+    for lead in (1, 2, 3):
+        assert sum(start - lead in commits for start in starts) >= 5, lead
+    assert restarts >= 3
+    shown = set(frame_sets(program.commits, starts))
+    assert any(n not in shown for n in range(max(shown)))
+
     result = simulate_program(processor, program, backend="verilator")
     assert result.report["mismatches"] == 0, result.report["first_mismatches"][:3]
 
@@ -106,19 +143,17 @@ def test_random_host_timing_never_tears_a_frame(seed):
     golden = [trace_fixed_raw(regs, processor.formats, rows, cols) for regs in pool]
     drawn = frames_from_stream(result.stream, program.timing)
     assert len(drawn) >= 100
-    starts = np.flatnonzero(result.stream["frame_start"]) - processor.latency
+    drawn_starts = np.flatnonzero(result.stream["frame_start"]) - processor.latency
     kinds = [pool.index(regs) for regs in program.sets]
-    shown = []
-    for frame, start in zip(drawn, starts):
+    seen = set()
+    for frame, start in zip(drawn, drawn_starts):
         same = [i for i, raw in enumerate(golden)
                 if all(np.array_equal(frame[name], raw[name]) for name in raw)]
         assert len(same) == 1, same
         last = max(n for n, t in enumerate(program.commits) if t <= start - COMMIT_LEAD)
         assert same[0] == kinds[last]
-        shown.append(same[0])
-    assert len(set(shown)) == len(pool)
-    # Some frames end with run low, and some sets are replaced before they are shown.
-    assert len(program.run) > 10 and len(set(kinds)) == len(pool)
+        seen.add(same[0])
+    assert len(seen) == len(pool)
 
 
 def _sequence(processor, program, reset_at=()):
@@ -131,11 +166,13 @@ def _sequence(processor, program, reset_at=()):
 
 
 def test_reset_in_mid_frame_starts_over():
-    """Reset in the middle of frame 1 clears every bank and stops the raster: the output is
-    blank until the host writes, commits and runs again, and then it is the fresh run's."""
+    """Reset in the middle of frame 1, with frame 2's set committed and pending, clears the
+    pending set and stops the raster: the output is blank until the host writes, commits and
+    runs again, and then it is the fresh run's. (``test_regs`` checks that reset empties the
+    banks.)"""
     processor = Processor()
     scenes = [small_scene(**SIZE), small_scene(**SIZE, pitch_deg=-9.0, roll_deg=20.0)]
-    before = program_for(processor, scenes)
+    before = program_for(processor, scenes + scenes[:1])
     after = program_for(processor, scenes[::-1])
     reset = before.frame_starts()[1] + 100
     # The fresh run's host begins the cycle after the reset.
@@ -146,11 +183,12 @@ def test_reset_in_mid_frame_starts_over():
         tuple((t, v) for t, v in before.run if t <= reset) + ((reset, 0),) +
         tuple((t + shift, v) for t, v in after.run),
         shift + after.cycles, (), (), before.timing)
-    got = [out for out, _, _ in _sequence(processor, joined, reset_at={reset})]
-    first = [out for out, _, _ in _sequence(processor, before)]
-    # Up to the reset, the first run's output; from the cycle after it, the fresh run's: every
-    # sync signal on every cycle, every pixel field on every active pixel.
-    assert got[:reset + 1] == first[:reset + 1]
+    sequence = _sequence(processor, joined, reset_at={reset})
+    assert before.commits[2] < reset
+    assert [pending for _, pending, _ in sequence[reset:reset + 2]] == [1, 0]
+    got = [out for out, _, _ in sequence]
+    # From the cycle after the reset, the fresh run's output: every sync signal on every cycle,
+    # every pixel field on every active pixel.
     layout = processor.out.shape()
     tail = unpack(pack_ints(got[shift:], layout), layout)
     assert compare(tail, after, processor.formats, processor.latency).ok

@@ -3,7 +3,6 @@ import re
 import pytest
 
 from golden.fixed import frame_registers
-from golden.frames import COMMIT_LEAD
 from golden.scene import SceneError, Timing
 from hdl.processor import Processor
 from sim.host import check_timing, program_for, register_values, register_writes
@@ -37,13 +36,19 @@ def test_writes_carry_bit_patterns_and_only_what_changed():
 
 
 def test_program_commits_every_frame_in_time():
-    scenes = [small_scene(pitch_deg=-5.0), small_scene(pitch_deg=-6.0), small_scene()]
+    # By hand: 33 registers written in cycles 0-32 and committed in 33; run rises in 34, so
+    # frame 0 starts in 37 (START_CYCLES), and the frames of 80x52 cycles follow every 4160.
+    # Each later scene moves the aircraft along one axis, so only eye0, then eye2, differ:
+    # one write at the start of the frame before, and the commit in the next cycle.
+    scenes = [small_scene(), small_scene(position_m=[40.0, 300.0, 0.0]),
+              small_scene(position_m=[40.0, 300.0, 25.0])]
     program = program_for(PROCESSOR, scenes)
-    commit = PROCESSOR.register_map.commit_address
-    assert [t for t, addr, _ in program.writes if addr == commit] == list(program.commits)
-    starts = program.frame_starts()
-    assert len(starts) == 3
-    for n, start in enumerate(starts):
-        # Frame n's set is the last one committed in time for it.
-        assert max(t for t in program.commits if t <= start - COMMIT_LEAD) == program.commits[n]
+    regmap = PROCESSOR.register_map
+    assert len(regmap.fields) == 33
+    assert program.frame_starts() == [37, 4197, 8357]
+    assert program.commits == (33, 38, 4198)
+    assert [(t, addr) for t, addr, _ in program.writes[33:]] == [
+        (33, regmap.commit_address), (37, regmap.addresses["eye0"]), (38, regmap.commit_address),
+        (4197, regmap.addresses["eye2"]), (4198, regmap.commit_address)]
+    assert program.run == ((34, 1), (8357 + 4160 - 1, 0))
     assert program.frames() == list(program.sets)

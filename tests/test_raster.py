@@ -1,7 +1,7 @@
 import numpy as np
 from amaranth.sim import Simulator
 
-from golden.frames import START_CYCLES, SYNC_FIELDS, frame_starts, sync_signals
+from golden.frames import START_CYCLES, SYNC_FIELDS, frame_starts, sync_signals, timing_registers
 from golden.scene import Timing
 from hdl.raster import Raster
 
@@ -16,10 +16,7 @@ def _run(run):
     got = []
 
     async def testbench(ctx):
-        for name, value in dict(width=TIMING.width, height=TIMING.height,
-                                h_total=TIMING.h_total, v_total=TIMING.v_total,
-                                hsync_start=TIMING.hsync[0], hsync_stop=TIMING.hsync[1],
-                                vsync_start=TIMING.vsync[0], vsync_stop=TIMING.vsync[1]).items():
+        for name, value in timing_registers(TIMING).items():
             ctx.set(getattr(dut, name), value)
         for level in run:
             ctx.set(dut.run, int(level))

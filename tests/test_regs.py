@@ -1,3 +1,4 @@
+from amaranth.hdl import ClockDomain, Module
 from amaranth.sim import Simulator
 
 from golden.formats import Formats
@@ -59,6 +60,7 @@ def test_commit_protocol():
         state("the last of two commits")
         await cycle(commit)                                     # nothing written since
         await cycle()
+        state("an empty commit landed")
         await cycle(swap=1)
         state("an empty commit")
         seen.append(("unknown", ctx.get(dut.unknown_writes)))
@@ -75,6 +77,7 @@ def test_commit_protocol():
         ("commit in the swap's cycle waits", 123, -5, 1),
         ("next swap", 456, -5, 0),
         ("the last of two commits", 8, -5, 0),
+        ("an empty commit landed", 8, -5, 1),
         ("an empty commit", 8, -5, 0),
         ("unknown", 1),
     ]
@@ -96,3 +99,44 @@ def test_unknown_write_counter_saturates():
     sim.add_testbench(testbench)
     sim.run()
     assert result == [0xFFFF]
+
+
+def test_reset_empties_every_bank():
+    m = Module()
+    m.domains.sync = domain = ClockDomain()
+    m.submodules.dut = dut = RegisterFile(MAP)
+    a0, commit = MAP.addresses["a0"], MAP.commit_address
+    seen = []
+
+    async def testbench(ctx):
+        async def cycle(addr=None, value=0, swap=0, rst=0):
+            ctx.set(dut.addr, 0 if addr is None else addr)
+            ctx.set(dut.data, value)
+            ctx.set(dut.we, addr is not None)
+            ctx.set(dut.swap, swap)
+            ctx.set(domain.rst, rst)
+            await ctx.tick()
+
+        # a0 = 5 active, a0 = 6 pending, a0 = 7 in the shadow bank; then reset.
+        for value in (5, 6):
+            await cycle(a0, value)
+            await cycle(commit)
+            await cycle()
+            if value == 5:
+                await cycle(swap=1)
+        await cycle(a0, 7)
+        await cycle()
+        seen.append((ctx.get(dut.active.a0), ctx.get(dut.pending)))
+        await cycle(rst=1)
+        seen.append((ctx.get(dut.active.a0), ctx.get(dut.pending)))
+        # A commit with nothing written now commits the shadow bank, which reset emptied.
+        await cycle(commit)
+        await cycle()
+        await cycle(swap=1)
+        seen.append((ctx.get(dut.active.a0), ctx.get(dut.pending)))
+
+    sim = Simulator(m)
+    sim.add_clock(1e-6)
+    sim.add_testbench(testbench)
+    sim.run()
+    assert seen == [(5, 1), (0, 0), (0, 0)]

@@ -228,13 +228,13 @@ def test_resized_keeps_the_field_of_view(default_doc):
 
 
 @pytest.mark.parametrize("surface, field", [
-    ({"kind": "horizontal", "height_m": 299.8}, "surface[0].height_m = 299.8"),
-    ({"kind": "plane", "normal": [0.0, 0.0, 1.0], "d_m": 0.3}, "surface[0].d_m = 0.3")])
+    ({"kind": "horizontal", "height_m": 299.9995}, "surface[0].height_m = 299.9995"),
+    ({"kind": "plane", "normal": [0.0, 0.0, 1.0], "d_m": 0.0}, "surface[0].d_m = 0.0")])
 def test_eye_on_a_plane_is_refused(default_doc, surface, field):
-    # The default eye is at 300 m (and 0 offset along Z, hand-checked in the default scene):
-    # 0.2 m and 0.3 m from these planes.
+    # With no offset the eye is the aircraft's position, (0, 300, 0): 0.5 mm and 0 m from these
+    # planes.
     default_doc["eye"]["offset_m"] = [0.0, 0.0, 0.0]
     default_doc["surface"] = [surface]
     with pytest.raises(SceneError, match=re.escape(field) + r": the eye, at .* m from this "
-                                         r"plane; it must be at least 0\.5 m from it$"):
+                                         r"plane; it must be at least 0\.001 m from it$"):
         parse_scene(default_doc)

@@ -110,8 +110,7 @@ def test_any_edit_loads_or_is_refused(edits):
     # SceneError of a check the loader forgot included. measure traces both models.
     accuracy = measure(scene, F)
     # The accuracy rule (golden.bound) on every fixed hit, judged on the exact geometry. Not the
-    # reach: an eye within half an LSB of a plane rounds F to 0, and the fixed model then sees
-    # sky where the float reference has ground at lambda ~ 0.
+    # reach: an eye millimetres from a plane sees it nearer than lambda_min, out of range.
     assert accuracy.max_px <= RULE_PX and accuracy.max_surface <= RULE_FOOTPRINT, accuracy
     # What the loader's limits promise (golden.formats): every active pixel's V_v and V_g, and
     # so G and P, within their formats, where the hardware's registers would wrap and the int64

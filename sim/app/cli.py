@@ -183,6 +183,10 @@ def hardware_from_arguments(args, scene):
     if args.surfaces is not None and not 1 <= args.surfaces <= SURFACE_LIMIT:
         raise CommandError(f"--surfaces {args.surfaces}: must be a number of surface units, "
                            f"1 to {SURFACE_LIMIT}")
+    if args.surfaces is not None and args.surfaces < len(scene.surfaces):
+        raise CommandError(f"--surfaces {args.surfaces}: the scene has {len(scene.surfaces)} "
+                           f"surfaces, each drawn by a unit of its own; give at least "
+                           f"{len(scene.surfaces)}, or leave it out")
     surfaces = args.surfaces if args.surfaces is not None else max(2, len(scene.surfaces))
     # Without --spheres, the scene's spheres, as many as there are units: a scene with more
     # surfaces than units is refused with the scene's message.

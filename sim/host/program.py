@@ -45,6 +45,16 @@ class Program:
     sets: tuple
     timing: object
 
+    def __post_init__(self):
+        cycles = [t for t, _, _ in self.writes]
+        if cycles != sorted(set(cycles)):
+            raise ValueError("writes must be in cycle order, at most one a cycle")
+        changes = [t for t, _ in self.run]
+        if changes != sorted(set(changes)):
+            raise ValueError("run's changes must be in cycle order, at most one a cycle")
+        if len(self.commits) != len(self.sets):
+            raise ValueError(f"{len(self.commits)} commits but {len(self.sets)} sets")
+
     def run_levels(self):
         """The level of ``run`` in every cycle, a bool array."""
         levels = np.zeros(self.cycles, dtype=bool)

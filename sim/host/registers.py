@@ -1,5 +1,6 @@
 """The host's register values: what it writes for a scene on a given processor."""
 
+from golden.frames import timing_registers
 from golden.qformat import to_unsigned
 from golden.scene import SceneError
 from hdl.raster import MIN_H_TOTAL
@@ -74,10 +75,7 @@ def register_values(register_map, regs, timing):
         values[f"k{k}"] = regs.ks[k] if drawn else 0
         values[f"d0_{k}"] = regs.d0s[k] if drawn else 0
     values["lam_min"] = regs.lam_min
-    values.update(width=timing.width, height=timing.height, h_total=timing.h_total,
-                  v_total=timing.v_total, hsync_start=timing.hsync[0],
-                  hsync_stop=timing.hsync[1], vsync_start=timing.vsync[0],
-                  vsync_stop=timing.vsync[1])
+    values.update(timing_registers(timing))
     return {name: values[name] for name, _ in register_map.fields}
 
 

@@ -16,21 +16,23 @@ __all__ = ["Expected", "expected_stream", "Comparison", "compare", "frames_from_
 @dataclass
 class Expected:
     """What the processor must output: ``sync``, each sync field on every cycle; ``pixels``,
-    each pixel field of every frame, (frames, height, width); ``cycles``, the output cycle of
-    each of those pixels, (frames, height, width); ``timing``, the video timing."""
+    each pixel field of every frame checked, (frames, height, width); ``cycles``, the output
+    cycle of each of those pixels, (frames, height, width); ``starts``, the output cycle of
+    pixel (0, 0) of every frame, those the run ends before they are drawn in full included;
+    ``timing``, the video timing."""
     sync: dict
     pixels: dict
     cycles: np.ndarray
+    starts: np.ndarray
     timing: object
 
     def position(self, cycle):
-        """(frame, row, col) of the pixel the output shows at ``cycle``; all -1 when it shows
-        none of the frames checked."""
-        first = self.cycles[:, 0, 0]
-        frame = int(np.searchsorted(first, cycle, side="right")) - 1
-        if frame < 0 or cycle > self.cycles[frame, -1, -1]:
+        """(frame, row, col) of the raster position, blanking included, that the output shows
+        at ``cycle``; all -1 between frames."""
+        frame = int(np.searchsorted(self.starts, cycle, side="right")) - 1
+        if frame < 0 or cycle >= self.starts[frame] + self.timing.frame_cycles:
             return -1, -1, -1
-        return (frame, *divmod(int(cycle - first[frame]), self.timing.h_total))
+        return (frame, *divmod(int(cycle - self.starts[frame]), self.timing.h_total))
 
 
 def expected_stream(program, formats, latency, progress=None):
@@ -54,7 +56,7 @@ def expected_stream(program, formats, latency, progress=None):
             pixels[name][n] = raw[name]
         if progress is not None:
             progress(n + 1, shape[0])
-    return Expected(sync, pixels, cycles[complete], timing)
+    return Expected(sync, pixels, cycles[complete], starts + latency, timing)
 
 
 @dataclass
@@ -105,7 +107,7 @@ def compare(got, program, formats, latency, limit=20, progress=None, expected=No
                           got=int(got[name][t]), expected=int(want)))
     mismatches = sum(at.size for at in differs.values())
     maps = list(bad.reshape(expected.cycles.shape))
-    return Comparison(int(expected.sync["de"].sum()), cycles, mismatches, maps, first)
+    return Comparison(int(expected.cycles.size), cycles, mismatches, maps, first)
 
 
 def frames_from_stream(got, timing):
