@@ -76,3 +76,9 @@ def test_readme_latencies_match():
     text = (DOC.parent.parent / "README.md").read_text()
     assert f"One pixel per clock, {Processor().latency} cycles from the raster" in text
     assert f"with one, the latency is {Processor(spheres=1).latency} cycles" in text
+
+
+def test_pending_bank_size_matches():
+    size = Processor().register_map.layout.size
+    assert re.search(rf"copy of the registers: {size} flip-flops for the canonical form with "
+                     rf"K = 2", DOC.read_text())
