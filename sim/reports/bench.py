@@ -1,3 +1,5 @@
+# amaranth: UnusedElaboratable=no
+# (The processors built only for their build key are never elaborated.)
 """``make bench``: measure speed and write docs/benchmarks.md.
 
 Each benchmark returns rows of (measure, value, target, verdict). Times are the best of several
