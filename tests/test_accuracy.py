@@ -4,7 +4,7 @@ from pathlib import Path
 import pytest
 
 from golden.accuracy import measure, random_scenes, sweep_scenes
-from golden.bound import RULE_FOOTPRINT, RULE_PX
+from golden.bound import RULE_FOOTPRINT, RULE_PX, frame_bounds
 from golden.formats import Formats
 from golden.scene import default_scene
 from sim.app.cli import main
@@ -61,3 +61,11 @@ def test_docs_quote_the_sweep(capsys):
     doc = (Path(__file__).parent.parent / "docs" / "accuracy.md").read_text()
     assert table in doc, "docs/accuracy.md's table is stale; paste `cpproc accuracy " \
                          "--random 50 --sweep` into it"
+
+
+def test_docs_quote_the_default_lam_min():
+    bounds = frame_bounds(default_scene(), Formats())
+    doc = (Path(__file__).parent.parent / "docs" / "accuracy.md").read_text()
+    assert f"For the default scene lam_min is {bounds.lam_min:.2f}: points nearer than " \
+           f"{bounds.lam_min * bounds.view_min_m:.2f} m from the eye\n  (the shortest view " \
+           f"vector is {bounds.view_min_m:g} m)" in doc
