@@ -51,10 +51,11 @@ class FrameBounds:
     view_min_m: float       # the shortest and longest exact view vector of the frame
     view_max_m: float
     surfaces: tuple
+    objects: SurfaceBound = None    # every face of every object, a plane's bound
 
     @property
     def lam_min(self):
-        return max(s.lam_min for s in self.surfaces)
+        return max(s.lam_min for s in self.surfaces + ((self.objects,) if self.objects else ()))
 
 
 def frame_bounds(scene, formats):
@@ -77,15 +78,22 @@ def frame_bounds(scene, formats):
     # under one LSB, per component.
     position = _SQRT3 * 1.5 * fm.pos.lsb
     eps = fm.lam.lsb      # the quotient's truncation
+
+    def bound(c0, c1, d0):
+        return SurfaceBound(c0, c1, d0, _lam_min(c0, c1, pitch, u3, v_min, v_max, direction,
+                                                 position))
+
     surfaces = []
     for surface in scene.surfaces:
         if surface.is_plane:
-            c0, c1, d0 = _plane(fm, vg_max, position, eps)
+            surfaces.append(bound(*_plane(fm, vg_max, position, eps)))
         else:
-            c0, c1, d0 = _sphere(fm, surface, scene.eye_position(), vg_min, vg_max, position, eps)
-        surfaces.append(SurfaceBound(c0, c1, d0, _lam_min(c0, c1, pitch, u3, v_min, v_max,
-                                                          direction, position)))
-    return FrameBounds(direction, position, v_min, v_max, tuple(surfaces))
+            surfaces.append(bound(*_sphere(fm, surface, scene.eye_position(), vg_min, vg_max,
+                                           position, eps)))
+    # An object's reported point is its entry face's plane unit's, and every other face's
+    # quotient bounds it the same way (docs/objects.md).
+    objects = bound(*_plane(fm, vg_max, position, eps)) if scene.objects else None
+    return FrameBounds(direction, position, v_min, v_max, tuple(surfaces), objects)
 
 
 def _plane(fm, vg_max, position, eps):

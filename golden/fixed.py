@@ -15,15 +15,25 @@ bits:
      disc = s^2 - (k·((V_g·V_g) >> v2_shift)) >> kv2_shift; it meets when s > 0 and disc >= 0;
      G = s + isqrt(disc), q = floor(F·2**sphere_div_shift / G); certain when
      disc >= (s << e_shift) + d0 (``golden.bound``).
+   - An object (``golden.objects``), per slab G = (n·V_g) >> g_shift (for a horizontal slab the
+     same bits from V_y) and both faces' quotients from its two offsets F_hi = d_hi - n·r_h and
+     F_lo = d_lo - n·r_h; a face is entered where G·(1, -1)[side] < 0, left where it is > 0.
+     The entry is the largest key (overflow, q) over the entered faces that meet, the lowest
+     face on a tie; the exit the smallest over the left faces that meet. A left face that does
+     not meet, or a parallel one (G = 0) with the eye outside it, blocks the ray. The object
+     meets where some entered face meets, nothing blocks, and entry <= exit; its q, overflow
+     and face are the entry's; always certain.
 4. The nearest: the smallest q among the units that meet, an overflow counting as larger than
-   every quotient, the lowest k on a tie (eq. 3).
+   every quotient; the objects first, so that on a tie an object wins over a surface (a runway
+   on the ground), and among objects or surfaces the lowest index (eq. 3).
 5. The pixel is a *hit* if the nearest neither overflows nor is uncertain and q >= lam_min
    (``golden.bound``); it is *out of range* (``oor``) if some surface is met but the nearest is
    not a hit; otherwise it is sky.
 6. P = r_h + (lambda·V_g) >> p_shift, in range by construction of the formats.
 
 On sky and out of range the hardware drives lambda and P to zero; the surface index is the
-nearest's on a hit and out of range, zero on sky.
+nearest's on a hit and out of range (object j is K + j), zero on sky; the face is the
+object's entry face, zero on a surface and on sky.
 """
 
 import math
@@ -36,13 +46,14 @@ from .frame import Frame
 from .scene import check_pitch
 
 
-__all__ = ["FrameRegisters", "frame_registers", "view_vectors", "rotate", "dot_normal",
-           "divide", "divide_int", "isqrt", "plane_unit", "sphere_unit", "nearest", "intersect",
+__all__ = ["FrameRegisters", "ObjectSlab", "object_slabs", "frame_registers", "view_vectors", "rotate", "dot_normal",
+           "divide", "divide_int", "isqrt", "plane_unit", "sphere_unit", "object_unit",
+           "nearest", "intersect",
            "trace_fixed_raw", "decode", "trace_fixed", "PIXEL_FIELDS"]
 
 
 #: The integer fields of every pixel, as the hardware outputs them.
-PIXEL_FIELDS = ("hit", "oor", "surface", "lam", "x", "y", "z")
+PIXEL_FIELDS = ("hit", "oor", "surface", "face", "lam", "x", "y", "z")
 
 
 @dataclass(frozen=True)
@@ -70,6 +81,8 @@ class FrameRegisters:
         for a plane.
     lam_min : int
         The smallest lambda whose point keeps the accuracy rule, ``Formats.lam``, at least 1.
+    objects : tuple of tuples of ObjectSlab
+        Per object, its slabs in order.
     """
     a: tuple
     eye: tuple
@@ -80,6 +93,36 @@ class FrameRegisters:
     ks: tuple
     d0s: tuple
     lam_min: int
+    objects: tuple = ()
+
+
+@dataclass(frozen=True)
+class ObjectSlab:
+    """One slab of an object, as integers: the normal (``Formats.coef``), the offsets
+    F_hi = d_hi - n·r_h and F_lo = d_lo - n·r_h (``Formats.offset``, 0 for an open face) and
+    whether each face is closed; ``horizontal`` where n = (0, 1, 0) exactly."""
+    normal: tuple
+    f_hi: int
+    f_lo: int
+    hi: bool
+    lo: bool
+    horizontal: bool
+
+
+def object_slabs(obj, eye, formats):
+    """The :class:`ObjectSlab` of each slab of a ``golden.objects.Solid``."""
+    slabs = []
+    for slab in obj.slabs:
+        n = np.asarray(slab.normal)
+        at_eye = float(np.dot(n, eye))
+
+        def offset(d):
+            return 0 if d is None else formats.offset.quantize(d - at_eye)
+
+        slabs.append(ObjectSlab(tuple(int(x) for x in formats.coef.quantize(n)),
+                                offset(slab.d_hi), offset(slab.d_lo), slab.d_hi is not None,
+                                slab.d_lo is not None, slab.horizontal))
+    return tuple(slabs)
 
 
 def frame_registers(scene, formats):
@@ -114,7 +157,8 @@ def frame_registers(scene, formats):
         view=tuple(int(x) for x in formats.view.quantize(scene.view_constants())),
         kinds=tuple(kinds), normals=tuple(normals), offsets=tuple(offsets), ks=tuple(ks),
         d0s=tuple(d0s),
-        lam_min=_lam_min_register(bounds.lam_min, formats))
+        lam_min=_lam_min_register(bounds.lam_min, formats),
+        objects=tuple(object_slabs(obj, eye, formats) for obj in scene.objects))
 
 
 def _lam_min_register(lam_min, formats):
@@ -194,14 +238,48 @@ def sphere_unit(formats, w, k, f, d0, vg):
     return q, meets, overflow, certain
 
 
-def nearest(qs, meets, overflows):
+def object_unit(formats, slabs, vg):
+    """An object's (q, meets, overflow, certain, face) by the slab method; ``slabs`` are its
+    :class:`ObjectSlab`. The keys (overflow, q) order the faces, an overflow beyond every
+    quotient."""
+    vg = np.asarray(vg, dtype=np.int64)
+    shape = vg.shape[:-1]
+    top = 1 << formats.lam.width
+    entry, entry_q = np.full(shape, -1, dtype=np.int64), np.zeros(shape, dtype=np.int64)
+    face = np.zeros(shape, dtype=np.int64)
+    exit_ = np.full(shape, top + 1, dtype=np.int64)
+    blocked = np.zeros(shape, dtype=bool)
+    for j, slab in enumerate(slabs):
+        g = dot_normal(formats, slab.normal, vg)
+        for side, f, closed in ((0, slab.f_hi, slab.hi), (1, slab.f_lo, slab.lo)):
+            if not closed:
+                continue
+            q, meets, overflow = divide(formats, f, g)
+            key = np.where(overflow, top, q)
+            enters, leaves = (g < 0, g > 0) if side == 0 else (g > 0, g < 0)
+            take = enters & meets & (key > entry)
+            entry = np.where(take, key, entry)
+            entry_q = np.where(take, q, entry_q)
+            face = np.where(take, 2 * j + side, face)
+            exit_ = np.where(leaves & meets, np.minimum(exit_, key), exit_)
+            outside = f < 0 if side == 0 else f > 0
+            blocked |= (leaves & ~meets) | ((g == 0) & outside)
+    met = (entry >= 0) & ~blocked & (entry <= exit_)
+    return (np.where(met, entry_q, 0), met, met & (entry == top), np.ones(shape, dtype=bool),
+            np.where(met, face, 0))
+
+
+def nearest(qs, meets, overflows, order=None):
     """Eq. 3 over K units (first axis): (index, any met) of the nearest, an overflow counting
-    as larger than every quotient, the lowest index on a tie."""
+    as larger than every quotient; on a tie the unit earlier in ``order`` (default: the lowest
+    index) wins."""
     keys = np.where(np.asarray(overflows), 1 << 62, np.asarray(qs))
     meets = np.asarray(meets)
-    best_key, best_meets = keys[0], meets[0]
-    best_index = np.zeros(best_key.shape, dtype=np.int16)
-    for k in range(1, len(keys)):
+    order = list(range(len(keys))) if order is None else list(order)
+    first = order[0]
+    best_key, best_meets = keys[first], meets[first]
+    best_index = np.full(best_key.shape, first, dtype=np.int16)
+    for k in order[1:]:
         take = meets[k] & (~best_meets | (keys[k] < best_key))
         best_key = np.where(take, keys[k], best_key)
         best_index = np.where(take, k, best_index).astype(np.int16)
@@ -218,12 +296,16 @@ def intersect(formats, eye, lam, vg):
 def trace_fixed_raw(regs, formats, rows, cols):
     """Every pixel field of the pixels rows x cols, as the hardware drives them (integers)."""
     vg = rotate(formats, regs.a, view_vectors(regs, rows, cols))
-    units = [plane_unit(formats, n, f, vg) if kind == "plane"
-             else sphere_unit(formats, n, k, f, d0, vg)
+    zero = np.zeros(vg.shape[:-1], dtype=np.int64)
+    units = [(*plane_unit(formats, n, f, vg), zero) if kind == "plane"
+             else (*sphere_unit(formats, n, k, f, d0, vg), zero)
              for kind, n, f, k, d0 in zip(regs.kinds, regs.normals, regs.offsets, regs.ks,
                                           regs.d0s)]
-    qs, meets, overflows, certains = (np.stack(x) for x in zip(*units))
-    index, met = nearest(qs, meets, overflows)
+    units += [object_unit(formats, slabs, vg) for slabs in regs.objects]
+    qs, meets, overflows, certains, faces = (np.stack(x) for x in zip(*units))
+    surfaces = len(regs.kinds)
+    index, met = nearest(qs, meets, overflows,
+                         order=[*range(surfaces, len(units)), *range(surfaces)])
 
     def pick(values):
         return np.take_along_axis(values, index[None].astype(np.int64), axis=0)[0]
@@ -234,7 +316,7 @@ def trace_fixed_raw(regs, formats, rows, cols):
     lam = np.where(hit, lam, 0)
     point = np.where(hit[..., None], intersect(formats, regs.eye, lam, vg), 0)
     return {"hit": hit, "oor": oor, "surface": np.where(met, index, 0).astype(np.int16),
-            "lam": lam, "x": point[..., 0], "y": point[..., 1], "z": point[..., 2]}
+            "face": np.where(met, pick(faces), 0), "lam": lam, "x": point[..., 0], "y": point[..., 1], "z": point[..., 2]}
 
 
 def decode(raw, formats):
@@ -247,7 +329,8 @@ def decode(raw, formats):
 
     return Frame(metres(raw["x"], formats.point), metres(raw["y"], formats.point),
                  metres(raw["z"], formats.point), metres(raw["lam"], formats.lam), hit,
-                 np.where(hit | oor, raw["surface"], -1).astype(np.int16), oor)
+                 np.where(hit | oor, raw["surface"], -1).astype(np.int16), oor,
+                 np.where(hit | oor, raw["face"], -1).astype(np.int16))
 
 
 def trace_fixed(scene, formats):

@@ -15,7 +15,9 @@ class Frame:
     ``x``, ``y``, ``z`` are the point P in metres and ``lam`` the ray parameter, NaN on a miss;
     ``hit`` is a bool; ``oor`` is "out of range", a ray that meets a surface where the
     accuracy rule cannot be guaranteed (never set by the float reference); ``surface`` the index
-    into the scene's surfaces, of the nearest surface met on a hit or out of range, -1 on sky.
+    into the scene's surfaces and then its objects (object j is ``len(surfaces) + j``), of the
+    nearest met on a hit or out of range, -1 on sky; ``face`` the face of that object (2·slab +
+    side, ``golden.objects``), 0 on a surface, -1 on sky.
     """
     x: np.ndarray
     y: np.ndarray
@@ -24,12 +26,15 @@ class Frame:
     hit: np.ndarray
     surface: np.ndarray
     oor: np.ndarray = None
+    face: np.ndarray = None
 
-    FIELDS = ("x", "y", "z", "lam", "hit", "surface", "oor")
+    FIELDS = ("x", "y", "z", "lam", "hit", "surface", "oor", "face")
 
     def __post_init__(self):
         if self.oor is None:
             self.oor = np.zeros_like(self.hit, dtype=bool)
+        if self.face is None:
+            self.face = np.where(np.asarray(self.surface) >= 0, 0, -1).astype(np.int16)
 
     @property
     def shape(self):

@@ -9,7 +9,7 @@ import numpy as np
 from .frame import Frame, nearest_hit
 
 
-__all__ = ["trace_float", "plane_lambda", "sphere_lambda"]
+__all__ = ["trace_float", "plane_lambda", "sphere_lambda", "object_lambda"]
 
 
 def plane_lambda(normal, d, eye, view):
@@ -38,6 +38,29 @@ def sphere_lambda(radius, eye, view):
     return np.where(np.isfinite(lam), lam, np.nan)
 
 
+def object_lambda(obj, eye, view):
+    """The slab method on a convex ``golden.objects.Solid``: (lambda, face), lambda the entry,
+    the largest F/G over the faces the ray enters (G < 0), where it is positive and no later
+    than the exit, the smallest over the faces it leaves (G > 0); NaN and face -1 elsewhere.
+    A ray parallel to a face (G = 0) misses where the eye is outside it (F < 0). On a tie of
+    entries the lower face wins."""
+    shape = view.shape[:-1]
+    entry, face = np.zeros(shape), np.full(shape, -1, dtype=np.int16)
+    exit_, blocked = np.full(shape, np.inf), np.zeros(shape, dtype=bool)
+    for index, normal, d in obj.faces():
+        f = d - float(np.dot(normal, eye))
+        g = view @ normal
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = f / g
+        enters = (g < 0) & (lam > entry)
+        entry = np.where(enters, lam, entry)
+        face = np.where(enters, index, face).astype(np.int16)
+        exit_ = np.where(g > 0, np.minimum(exit_, lam), exit_)
+        blocked |= (g == 0) & (f < 0)
+    hit = (face >= 0) & (entry <= exit_) & ~blocked
+    return np.where(hit, entry, np.nan), np.where(hit, face, -1).astype(np.int16)
+
+
 def surface_lambdas(scene, eye, view):
     """lambda per surface, shape (K, height, width), NaN where that surface is not hit."""
     return np.stack([plane_lambda(s.normal, s.d_m, eye, view) if s.is_plane
@@ -49,6 +72,16 @@ def trace_float(scene):
     positive lambda (eq. 3), P = r_h + lambda·V_g (eq. 20)."""
     view = scene.view_vectors() @ scene.attitude().T
     eye = scene.eye_position()
-    lam, surface = nearest_hit(surface_lambdas(scene, eye, view))
+    hits = [object_lambda(obj, eye, view) for obj in scene.objects]
+    # The objects first, so that they win a tie (a runway on the ground).
+    lam, order = nearest_hit(np.stack([lam for lam, _ in hits] +
+                                      list(surface_lambdas(scene, eye, view))))
+    objects, surfaces = len(scene.objects), len(scene.surfaces)
+    on_object = (order >= 0) & (order < objects)
+    surface = np.where(order < 0, -1, np.where(on_object, surfaces + order, order - objects))
+    face = np.where(order < 0, -1, 0)
+    for j, (_, faces) in enumerate(hits):
+        face = np.where(order == j, faces, face)
     point = eye + lam[..., None] * view
-    return Frame(point[..., 0], point[..., 1], point[..., 2], lam, ~np.isnan(lam), surface)
+    return Frame(point[..., 0], point[..., 1], point[..., 2], lam, ~np.isnan(lam),
+                 surface.astype(np.int16), face=face.astype(np.int16))

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M, Formats
+from .objects import (FACET_VERTEX_LIMIT, OBJECT_LIMIT, SLAB_LIMIT, ObjectError, box, facet,
+                      solid)
 
 
 __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry",
@@ -180,6 +182,7 @@ class Scene:
     timing: Timing
     surfaces: tuple
     source: str = "<default>"
+    objects: tuple = ()
 
     def attitude(self):
         """The rotation A = R_Y(yaw)·R_Z(pitch)·R_X(roll) of eq. 17, v-system to g-system."""
@@ -308,8 +311,8 @@ _POSITION = f"must be 3 finite numbers in metres, each within ±{POSITION_LIMIT_
 def parse_scene(document, source="<scene>"):
     """Build a :class:`Scene` from a parsed TOML document (a dict), checking every field."""
     top = _Fields(document, "")
-    sections = ("aircraft", "eye", "screen", "timing", "surface")
-    for key in sections[:-1]:
+    sections = ("aircraft", "eye", "screen", "timing", "surface", "object")
+    for key in sections[:-2]:
         top.raw(key, "the section is required")
 
     aircraft = _Fields(document["aircraft"], "aircraft")
@@ -352,13 +355,21 @@ def parse_scene(document, source="<scene>"):
         raise SceneError(f"surface: {len(surfaces)} [[surface]] tables: a scene has at most "
                          f"{SURFACE_LIMIT}, each drawn by a surface unit of its own")
     surfaces = tuple(_parse_surface(_Fields(s, f"surface[{i}]")) for i, s in enumerate(surfaces))
+    objects = top.raw("object", "") if top.has("object") else []
+    if not isinstance(objects, list):
+        raise SceneError(f"object = {_fmt(objects)}: must be [[object]] tables")
+    if len(objects) > OBJECT_LIMIT:
+        raise SceneError(f"object: {len(objects)} [[object]] tables: a scene has at most "
+                         f"{OBJECT_LIMIT}, each drawn by an object unit of its own")
+    objects = tuple(_parse_object(_Fields(o, f"object[{i}]")) for i, o in enumerate(objects))
     top.done(sections)
 
     scene = Scene(position, yaw, pitch, roll, offset, width, height, pixel_pitch, center,
-                  timing, surfaces, source)
+                  timing, surfaces, source, objects)
     _check_view_vectors(scene)
     check_pitch(scene, Formats())
     _check_eye_off_the_surfaces(scene)
+    _check_eye_outside_the_objects(scene)
     return scene
 
 
@@ -437,6 +448,53 @@ def _parse_surface(fields):
     return Surface(kind, radius_m=radius)
 
 
+def _parse_object(fields):
+    kind = fields.string("kind", ("box", "solid", "facet"))
+    try:
+        if kind == "box":
+            center = fields.vector("center_m", _POSITION, POSITION_LIMIT_M)
+            size = fields.vector("size_m", f"must be 3 extents in metres, each at most "
+                                           f"{POSITION_LIMIT_M:g}", POSITION_LIMIT_M)
+            yaw = fields.number("yaw_deg", "must be a finite number of degrees in [-360, 360]",
+                                -360, 360) if fields.has("yaw_deg") else 0.0
+            fields.done(["kind", "center_m", "size_m", "yaw_deg"])
+            result = box(center, size, yaw)
+        elif kind == "solid":
+            allowed = (f"must be a list of planes [n_x, n_y, n_z, d_m], each the half-space "
+                       f"n·r <= d_m, finite numbers with |d_m|/|n| within "
+                       f"±{POSITION_LIMIT_M:g}")
+            planes = fields.raw("planes", allowed)
+            if not isinstance(planes, list) or any(
+                    not isinstance(p, list) or len(p) != 4
+                    or any(isinstance(x, bool) or not isinstance(x, (int, float))
+                           or not math.isfinite(x) for x in p) for p in planes) \
+                    or len(planes) > 2 * SLAB_LIMIT:
+                raise SceneError(f"{fields.name('planes')} = {_fmt(planes)}: {allowed}, at most "
+                                 f"{2 * SLAB_LIMIT}")
+            fields.done(["kind", "planes"])
+            result = solid([(p[:3], p[3]) for p in planes])
+        else:
+            allowed = (f"must be a list of 3 to {FACET_VERTEX_LIMIT} vertices, each 3 finite "
+                       f"numbers in metres within ±{POSITION_LIMIT_M:g}")
+            vertices = fields.raw("vertices_m", allowed)
+            if not isinstance(vertices, list) or any(
+                    not isinstance(v, list) or len(v) != 3
+                    or any(isinstance(x, bool) or not isinstance(x, (int, float))
+                           or not math.isfinite(x) or abs(x) > POSITION_LIMIT_M for x in v)
+                    for v in vertices):
+                raise SceneError(f"{fields.name('vertices_m')} = {_fmt(vertices)}: {allowed}")
+            fields.done(["kind", "vertices_m"])
+            result = facet(vertices)
+    except ObjectError as e:
+        value = fields.table.get(e.field.split("[")[0])
+        raise SceneError(f"{fields.name(e.field)} = {_fmt(value)}: {e}") from None
+    far = max(float(np.max(np.abs(c))) for c in result.vertices)
+    if far > POSITION_LIMIT_M:
+        raise SceneError(f"{fields.path}: a corner is {far:.6g} m from the origin along an axis; "
+                         f"every corner must lie within ±{POSITION_LIMIT_M:g} m")
+    return result
+
+
 def _check_view_vectors(scene):
     u3, v0, w0, p = scene.view_constants()
     corners = [(u3, v, w) for v in (v0, v0 - (scene.height_px - 1) * p)
@@ -474,6 +532,17 @@ def _check_eye_off_the_surfaces(scene):
                              f"{[round(float(c), 3) for c in eye]!r} m, is {altitude:.4g} m "
                              f"above this sphere (centre (0, -R, 0)); it must be at least "
                              f"{MIN_ALTITUDE_M:g} m above it, not inside or on it")
+
+
+def _check_eye_outside_the_objects(scene):
+    eye = scene.eye_position()
+    for i, obj in enumerate(scene.objects):
+        distance = float(obj.outside(eye))
+        if distance < PLANE_CLEARANCE_M:
+            raise SceneError(f"object[{i}]: the eye, at {[round(float(c), 3) for c in eye]!r} m, "
+                             f"is {'inside' if distance < 0 else 'on'} this {obj.kind} "
+                             f"({distance:.4g} m out of it); it must be at least "
+                             f"{PLANE_CLEARANCE_M:g} m outside it")
 
 
 def load_scene(path):

@@ -49,7 +49,10 @@ def project_onto_surfaces(scene, frame):
     |P's distance from that surface| in metres; both NaN where the frame misses.
 
     A plane r·n = d (unit n): Q = P - (n·P - d)·n. The sphere of radius R with centre
-    c = (0, -R, 0): Q = c + R·(P - c)/|P - c|.
+    c = (0, -R, 0): Q = c + R·(P - c)/|P - c|. An object (``golden.objects``): Q on the plane
+    of the face ``frame.face`` names, and the distance the larger of P's from that plane and
+    of how far P lies outside any of the object's half-spaces, so that a point on the plane
+    but off the face counts too.
     """
     point = frame.point()
     projected = np.full(point.shape, np.nan)
@@ -67,6 +70,13 @@ def project_onto_surfaces(scene, frame):
             projected[on] = surface.center + \
                 surface.radius_m * (p - surface.center) / norm[:, None]
             distance[on] = np.abs(offset)
+    for j, obj in enumerate(scene.objects):
+        for index, normal, d in obj.faces():
+            on = frame.hit & (frame.surface == len(scene.surfaces) + j) & (frame.face == index)
+            p = point[on]
+            offset = p @ normal - d
+            projected[on] = p - offset[:, None] * normal
+            distance[on] = np.maximum(np.abs(offset), np.maximum(obj.outside(p), 0.0))
     return projected, distance
 
 

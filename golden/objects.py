@@ -1,0 +1,258 @@
+"""Objects on the ground: convex solids drawn by the slab method, and facets as flat solids.
+
+Every object is a convex solid, the intersection of half-spaces grouped into *slabs*: a slab is a
+unit normal n with up to two faces, ``n·r <= d_hi`` (face 2j, outward normal +n) and
+``n·r >= d_lo`` (face 2j + 1, outward normal -n); either may be open (None). The two faces of a
+slab share G = n·V, so the hardware forms one dot product per slab and divides both offsets by
+it. A ``box`` is three slabs; a ``solid`` pairs its opposite planes into slabs and gives each
+other plane a slab with one open face; a ``facet`` is a flat solid, its plane a slab whose two
+faces coincide (d_lo = d_hi), bounded by one slab per edge (or per pair of parallel edges) at
+right angles to it. A horizontal slab, n = (0, 1, 0) exactly, always comes first, so that the
+hardware's object units may take G = V_y for it without a multiplier.
+
+The ray r_h + lambda·V is inside the solid from its entry, the largest lambda over the faces it
+enters (G·side < 0), to its exit, the smallest over the faces it leaves; it hits where the entry
+is positive and no later than the exit, and the visible face is the entry's. A ray parallel to a
+face (G = 0) is inside it or outside it for all lambda.
+"""
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+__all__ = ["Slab", "Solid", "ObjectError", "box", "solid", "facet", "OBJECT_LIMIT",
+           "SLAB_LIMIT", "FACET_VERTEX_LIMIT", "COPLANAR_M", "MIN_SIZE_M"]
+
+
+#: The most objects a scene lists, and the most slabs (face pairs) one object has: each object is
+#: drawn by an object unit of its own, with one dot product and two dividers per slab.
+OBJECT_LIMIT = 8
+SLAB_LIMIT = 8
+#: The most vertices of a facet's polygon.
+FACET_VERTEX_LIMIT = 8
+#: A facet's vertices must lie this close to one plane, in metres.
+COPLANAR_M = 1e-3
+#: The smallest extent of a solid and the shortest edge of a facet, in metres.
+MIN_SIZE_M = 0.01
+#: Two unit normals this close to opposite share a slab.
+_PARALLEL = 1e-12
+
+
+class ObjectError(ValueError):
+    """An object that cannot be drawn; ``field`` is the field at fault, relative to the object's
+    table, and the message names the value and what is allowed."""
+
+    def __init__(self, field, message):
+        super().__init__(message)
+        self.field = field
+
+
+@dataclass(frozen=True)
+class Slab:
+    """``d_lo <= n·r <= d_hi`` with a unit normal n; an open side is None."""
+    normal: tuple
+    d_hi: float = None
+    d_lo: float = None
+
+    @property
+    def horizontal(self):
+        return tuple(self.normal) == (0.0, 1.0, 0.0)
+
+    def faces(self):
+        """(face index within the slab, outward unit normal, d) of each closed face: the face
+        is the plane outward·r = d, the solid on the side outward·r <= d."""
+        n = np.asarray(self.normal, dtype=np.float64)
+        faces = []
+        if self.d_hi is not None:
+            faces.append((0, n, self.d_hi))
+        if self.d_lo is not None:
+            faces.append((1, -n, -self.d_lo))
+        return faces
+
+
+@dataclass(frozen=True)
+class Solid:
+    """A convex object: ``kind`` is ``"box"``, ``"solid"`` or ``"facet"``; ``slabs`` holds a
+    horizontal slab first, if it has one; ``vertices`` are its corners (a facet's polygon)."""
+    kind: str
+    slabs: tuple
+    vertices: tuple
+
+    def faces(self):
+        """(face index 2j + side, outward unit normal, d) of every closed face."""
+        return [(2 * j + side, n, d) for j, slab in enumerate(self.slabs)
+                for side, n, d in slab.faces()]
+
+    def outside(self, point):
+        """max over the faces of outward·P - d: negative inside, the distance out of the
+        nearest face's half-space outside; ``point`` has shape (..., 3)."""
+        point = np.asarray(point, dtype=np.float64)
+        return np.max(np.stack([point @ n - d for _, n, d in self.faces()]), axis=0)
+
+
+def _unit(vector):
+    v = np.asarray(vector, dtype=np.float64)
+    return v / np.linalg.norm(v)
+
+
+def _ordered(slabs):
+    """The slabs with a horizontal one first (the first that is), the others in order."""
+    slabs = list(slabs)
+    first = next((j for j, s in enumerate(slabs) if s.horizontal), None)
+    if first is not None:
+        slabs.insert(0, slabs.pop(first))
+    return tuple(slabs)
+
+
+def _vertices(planes):
+    """The corners of {r: n_i·r <= d_i}: every point where three planes meet that keeps all the
+    half-spaces (within a micrometre), duplicates merged."""
+    found = []
+    for i in range(len(planes)):
+        for j in range(i + 1, len(planes)):
+            for k in range(j + 1, len(planes)):
+                m = np.array([planes[i][0], planes[j][0], planes[k][0]])
+                if abs(np.linalg.det(m)) < 1e-9:
+                    continue
+                p = np.linalg.solve(m, np.array([planes[i][1], planes[j][1], planes[k][1]]))
+                if all(float(n @ p) - d <= 1e-6 for n, d in planes) and \
+                        not any(np.linalg.norm(p - q) < 1e-6 for q in found):
+                    found.append(p)
+    return found
+
+
+def _unbounded_direction(normals):
+    """A direction u with n_i·u <= 0 for every normal, along which the solid is unbounded, or
+    None. With normals of rank 3 the cone of such u is pointed, so if it is not {0} it has an
+    edge, the line where two of the planes n_i·u = 0 meet; with rank 2 or less it holds a line."""
+    normals = [np.asarray(n) for n in normals]
+    if np.linalg.matrix_rank(np.array(normals), tol=1e-9) < 3:
+        return np.linalg.svd(np.array(normals))[2][-1]
+    for i in range(len(normals)):
+        for j in range(i + 1, len(normals)):
+            edge = np.cross(normals[i], normals[j])
+            if np.linalg.norm(edge) < 1e-12:
+                continue
+            for u in (edge, -edge):
+                u = u / np.linalg.norm(u)
+                if all(float(n @ u) <= 1e-12 for n in normals):
+                    return u
+    return None
+
+
+def _pair(planes):
+    """Slabs from half-spaces (unit n, d): opposite normals share one."""
+    slabs, used = [], set()
+    for i, (n, d) in enumerate(planes):
+        if i in used:
+            continue
+        used.add(i)
+        partner = next((j for j in range(i + 1, len(planes)) if j not in used
+                        and np.max(np.abs(planes[j][0] + n)) < _PARALLEL), None)
+        if partner is None:
+            slabs.append(Slab(tuple(float(x) for x in n), d_hi=float(d)))
+        else:
+            used.add(partner)
+            slabs.append(Slab(tuple(float(x) for x in n), d_hi=float(d),
+                              d_lo=-float(planes[partner][1])))
+    return slabs
+
+
+def _check_slabs(slabs, field):
+    if len(slabs) > SLAB_LIMIT:
+        raise ObjectError(field, f"{len(slabs)} slabs (pairs of opposite faces, or single "
+                                 f"faces): an object has at most {SLAB_LIMIT}")
+
+
+def box(center, size, yaw_deg):
+    """A box of ``size`` (x, y, z extents, metres) about ``center``, its x and z axes turned by
+    ``yaw_deg`` about the vertical as the aircraft's yaw turns them (eq. 17)."""
+    for i, extent in enumerate(size):
+        if not extent >= MIN_SIZE_M:
+            raise ObjectError("size_m", f"must be 3 extents of at least {MIN_SIZE_M:g} m, "
+                                        f"not {extent!r} in {['x', 'y', 'z'][i]}")
+    yaw = math.radians(yaw_deg)
+    axes = (np.array([math.cos(yaw), 0.0, -math.sin(yaw)]), np.array([0.0, 1.0, 0.0]),
+            np.array([math.sin(yaw), 0.0, math.cos(yaw)]))
+    c = np.asarray(center, dtype=np.float64)
+    slabs = [Slab(tuple(float(x) for x in axis), d_hi=float(axis @ c + extent / 2),
+                  d_lo=float(axis @ c - extent / 2)) for axis, extent in zip(axes, size)]
+    corners = tuple(c + sum(sign * extent / 2 * axis
+                            for sign, extent, axis in zip(signs, size, axes))
+                    for signs in itertools.product((-1, 1), repeat=3))
+    return Solid("box", _ordered(slabs), corners)
+
+
+def solid(planes):
+    """The convex solid {r: n_i·r <= d_i} of ``planes``, each (n, d) with n not zero."""
+    unit = []
+    for i, (n, d) in enumerate(planes):
+        norm = float(np.linalg.norm(n))
+        if norm == 0:
+            raise ObjectError(f"planes[{i}]", f"the normal {list(n)!r} is zero")
+        unit.append((np.asarray(n, dtype=np.float64) / norm, d / norm))
+    if len(unit) < 4:
+        raise ObjectError("planes", f"{len(unit)} planes: a bounded solid needs at least 4")
+    direction = _unbounded_direction([n for n, _ in unit])
+    if direction is not None:
+        raise ObjectError("planes", f"the solid is unbounded: it runs to infinity along "
+                                    f"{[round(float(x), 4) for x in direction]!r}")
+    corners = _vertices(unit)
+    if not corners:
+        raise ObjectError("planes", "the solid is empty: no point keeps every half-space")
+    spread = np.array(corners) - corners[0]
+    if len(corners) < 4 or np.linalg.svd(spread, compute_uv=False)[2] < MIN_SIZE_M:
+        raise ObjectError("planes", f"the solid is flat: it must be at least {MIN_SIZE_M:g} m "
+                                    f"thick in every direction (a facet draws a flat polygon)")
+    slabs = _pair(unit)
+    _check_slabs(slabs, "planes")
+    return Solid("solid", _ordered(slabs), tuple(corners))
+
+
+def facet(vertices):
+    """The convex polygon of ``vertices`` (in order, either way round), a flat solid."""
+    v = np.asarray(vertices, dtype=np.float64)
+    count = len(v)
+    if not 3 <= count <= FACET_VERTEX_LIMIT:
+        raise ObjectError("vertices_m", f"{count} vertices: a facet has 3 to "
+                                        f"{FACET_VERTEX_LIMIT}")
+    edges = np.roll(v, -1, axis=0) - v
+    for i, edge in enumerate(edges):
+        if np.linalg.norm(edge) < MIN_SIZE_M:
+            raise ObjectError("vertices_m", f"vertices {i} and {(i + 1) % count} are "
+                                            f"{np.linalg.norm(edge):.3g} m apart; edges must be "
+                                            f"at least {MIN_SIZE_M:g} m long")
+    # Newell's normal, upward where the polygon is not vertical.
+    normal = np.sum(np.cross(v, np.roll(v, -1, axis=0)), axis=0)
+    if np.linalg.norm(normal) < MIN_SIZE_M ** 2:
+        raise ObjectError("vertices_m", "the vertices are in a line: a facet encloses an area")
+    normal = _unit(normal)
+    if normal[1] < 0 or (normal[1] == 0 and (normal[0], normal[2]) < (0, 0)):
+        normal = -normal
+    if np.ptp(v[:, 1]) <= 1e-9 * max(1.0, float(np.max(np.abs(v[:, 1])))):
+        normal = np.array([0.0, 1.0, 0.0])
+    centre = v.mean(axis=0)
+    d = float(normal @ centre)
+    off = np.abs(v @ normal - d)
+    if np.max(off) > COPLANAR_M:
+        worst = int(np.argmax(off))
+        raise ObjectError("vertices_m", f"the vertices are not coplanar: vertex {worst} is "
+                                        f"{off[worst]:.4g} m from the plane of the others; "
+                                        f"the most allowed is {COPLANAR_M:g} m")
+    turns = np.cross(edges, np.roll(edges, -1, axis=0)) @ normal
+    if not (np.all(turns > 0) or np.all(turns < 0)):
+        raise ObjectError("vertices_m", "the polygon is not convex: its edges must all turn "
+                                        "the same way, with no three vertices in a line")
+    # Each edge's outward normal in the plane, and its offset through the edge.
+    sides = []
+    for i in range(count):
+        m = _unit(np.cross(edges[i], normal))
+        if m @ (centre - v[i]) > 0:
+            m = -m
+        sides.append((m, float(m @ v[i])))
+    slabs = [Slab(tuple(float(x) for x in normal), d_hi=d, d_lo=d)] + _pair(sides)
+    _check_slabs(slabs, "vertices_m")
+    return Solid("facet", _ordered(slabs), tuple(v))
