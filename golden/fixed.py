@@ -31,9 +31,10 @@ bits:
    not a hit; otherwise it is sky.
 6. P = r_h + (lambda·V_g) >> p_shift, in range by construction of the formats.
 
-On sky and out of range the hardware drives lambda and P to zero; the surface index is the
-nearest's on a hit and out of range (object j is K + j), zero on sky; the face is the
-object's entry face, zero on a surface and on sky.
+On sky and out of range the hardware drives lambda and P to zero. On a hit and out of range
+the nearest is named by ``surface``, its index where it is a surface, and ``object``, j + 1
+where it is object j, else 0; the face is the object's entry face, 0 on a surface; all three
+are zero on sky.
 """
 
 import math
@@ -53,7 +54,7 @@ __all__ = ["FrameRegisters", "ObjectSlab", "object_slabs", "frame_registers", "v
 
 
 #: The integer fields of every pixel, as the hardware outputs them.
-PIXEL_FIELDS = ("hit", "oor", "surface", "face", "lam", "x", "y", "z")
+PIXEL_FIELDS = ("hit", "oor", "surface", "object", "face", "lam", "x", "y", "z")
 
 
 @dataclass(frozen=True)
@@ -315,21 +316,26 @@ def trace_fixed_raw(regs, formats, rows, cols):
     oor = met & ~hit
     lam = np.where(hit, lam, 0)
     point = np.where(hit[..., None], intersect(formats, regs.eye, lam, vg), 0)
-    return {"hit": hit, "oor": oor, "surface": np.where(met, index, 0).astype(np.int16),
+    return {"hit": hit, "oor": oor,
+            "surface": np.where(met & (index < surfaces), index, 0).astype(np.int16),
+            "object": np.where(met & (index >= surfaces), index - surfaces + 1, 0),
             "face": np.where(met, pick(faces), 0), "lam": lam, "x": point[..., 0], "y": point[..., 1], "z": point[..., 2]}
 
 
-def decode(raw, formats):
-    """The hardware's integer outputs as a :class:`Frame` in metres."""
+def decode(raw, formats, surfaces):
+    """The hardware's integer outputs as a :class:`Frame` in metres; object j becomes surface
+    ``surfaces + j``, after the scene's ``surfaces`` surfaces."""
     hit = np.asarray(raw["hit"], dtype=bool)
     oor = np.asarray(raw["oor"], dtype=bool)
+    obj = np.asarray(raw["object"])
+    index = np.where(obj > 0, surfaces + obj - 1, raw["surface"])
 
     def metres(values, fmt):
         return np.where(hit, fmt.to_float(values), np.nan)
 
     return Frame(metres(raw["x"], formats.point), metres(raw["y"], formats.point),
                  metres(raw["z"], formats.point), metres(raw["lam"], formats.lam), hit,
-                 np.where(hit | oor, raw["surface"], -1).astype(np.int16), oor,
+                 np.where(hit | oor, index, -1).astype(np.int16), oor,
                  np.where(hit | oor, raw["face"], -1).astype(np.int16))
 
 
@@ -337,4 +343,4 @@ def trace_fixed(scene, formats):
     """The whole frame through the fixed-point model, decoded."""
     regs = frame_registers(scene, formats)
     return decode(trace_fixed_raw(regs, formats, np.arange(scene.height_px),
-                                  np.arange(scene.width_px)), formats)
+                                  np.arange(scene.width_px)), formats, len(scene.surfaces))

@@ -23,7 +23,9 @@ class NearestHit(wiring.Component):
     answer is a hit's: no overflow, certain and no nearer than ``q_min`` (lambda_min,
     ``golden.bound``). The last choice registers the pixel's fields as the processor outputs
     them, so that they can travel to the output with no logic in front of the route.
-    Latency 1 + 2·ceil(log2 K), at least 3.
+    The object units (indices K to K + O - 1) stand first in the tournament, so that an object
+    wins a tie with a surface (a runway on the ground), as ``golden.fixed.nearest``'s order.
+    Latency 1 + 2·ceil(log2 (K + O)), at least 3.
 
     Parameters
     ----------
@@ -31,13 +33,19 @@ class NearestHit(wiring.Component):
         K, at least 1.
     q_bits : int
         Width of lambda.
+    objects : int
+        O, the object units after the surface units (default 0).
+    face_bits : int
+        Width of an object's face (default 1).
 
     Members
     -------
-    q : In(ArrayLayout(q_bits, K))
-    meets, overflow, certain : In(K)
+    q : In(ArrayLayout(q_bits, K + O))
+    meets, overflow, certain : In(K + O)
         Per unit, as ``hdl.divider.Divider`` and ``hdl.sphere.SphereUnit`` give them: q is 0
         on overflow, so that all overflows tie, as in the golden model.
+    face : In(ArrayLayout(face_bits, K + O))
+        Per unit its face: 0 for a surface.
     q_min : In(q_bits)
         The smallest lambda of a hit (a frame register), registered beside the answers.
     hit : Out(1)
@@ -47,30 +55,46 @@ class NearestHit(wiring.Component):
         Some surface is met, but the nearest gives no hit: out of range.
     best_q : Out(q_bits)
         The nearest's q on a hit, else 0.
-    index : Out(index_bits)
-        The nearest's index where some surface is met, else 0.
+    index : Out(index_bits(K))
+        The nearest's index where it is a surface, else 0.
+    object : Out(object_bits(O))
+        j + 1 where the nearest is object j, else 0.
+    best_face : Out(face_bits)
+        The nearest's face where some surface is met, else 0.
     """
 
-    def __init__(self, *, surfaces, q_bits):
+    def __init__(self, *, surfaces, q_bits, objects=0, face_bits=1):
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surfaces must be a positive integer, "
                              f"not {surfaces!r}")
+        if not isinstance(objects, int) or objects < 0:
+            raise ValueError(f"the number of objects must be a non-negative integer, "
+                             f"not {objects!r}")
         self._surfaces = surfaces
+        self._objects = objects
+        units = surfaces + objects
         super().__init__({
-            "q": In(data.ArrayLayout(q_bits, surfaces)),
-            "meets": In(surfaces),
-            "overflow": In(surfaces),
-            "certain": In(surfaces),
+            "q": In(data.ArrayLayout(q_bits, units)),
+            "meets": In(units),
+            "overflow": In(units),
+            "certain": In(units),
+            "face": In(data.ArrayLayout(face_bits, units)),
             "q_min": In(q_bits),
             "hit": Out(1),
             "oor": Out(1),
             "best_q": Out(q_bits),
             "index": Out(self.index_bits(surfaces)),
+            "object": Out(self.object_bits(objects)),
+            "best_face": Out(face_bits),
         })
 
     @staticmethod
     def index_bits(surfaces):
         return max(1, (surfaces - 1).bit_length())
+
+    @staticmethod
+    def object_bits(objects):
+        return max(1, objects.bit_length())
 
     @property
     def latency(self):
@@ -78,33 +102,37 @@ class NearestHit(wiring.Component):
 
     @property
     def _levels(self):
-        return max(1, (self._surfaces - 1).bit_length())
+        return max(1, (self._surfaces + self._objects - 1).bit_length())
 
     def elaborate(self, platform):
         m = Module()
         near = {}
-        for name in ANSWER:
+        for name in ANSWER + ("face",):
             near[name] = Signal.like(getattr(self, name), name=f"near_{name}", reset_less=True)
             m.d.sync += near[name].eq(getattr(self, name))
         q_min = Signal.like(self.q_min, name="near_q_min", reset_less=True)
         m.d.sync += q_min.eq(self.q_min)
         candidate = data.StructLayout({"key": len(self.best_q) + 1, "met": 1, "ok": 1,
-                                       "index": len(self.index)})
+                                       "index": len(self.index), "object": len(self.object),
+                                       "face": len(self.best_face)})
 
         def register(value, name):
             reg = Signal(candidate, name=name, reset_less=True)
             m.d.sync += reg.eq(value)
             return reg
 
-        # The leaves: each unit's key and whether its answer is a hit's, decided in the
-        # first level's comparison cycle.
+        # The leaves, the objects first: each unit's key and whether its answer is a hit's,
+        # decided in the first level's comparison cycle.
         q, meets, overflow, certain = near["q"], near["meets"], near["overflow"], near["certain"]
         cands = []
-        for k in range(self._surfaces):
+        units = self._surfaces + self._objects
+        for k in [*range(self._surfaces, units), *range(self._surfaces)]:
             leaf = Signal(candidate, name=f"leaf{k}")
             m.d.comb += [leaf.key.eq(Cat(q[k], overflow[k])), leaf.met.eq(meets[k]),
                          leaf.ok.eq(~overflow[k] & certain[k] & (q[k] >= q_min)),
-                         leaf.index.eq(k)]
+                         leaf.index.eq(k if k < self._surfaces else 0),
+                         leaf.object.eq(k - self._surfaces + 1 if k >= self._surfaces else 0),
+                         leaf.face.eq(near["face"][k])]
             cands.append(leaf)
         for level in range(self._levels):
             last = level == self._levels - 1
@@ -132,5 +160,7 @@ class NearestHit(wiring.Component):
             self.oor.eq(best.met & ~best.ok),
             self.best_q.eq(Mux(hit, best.key[:len(self.best_q)], 0)),
             self.index.eq(Mux(best.met, best.index, 0)),
+            self.object.eq(Mux(best.met, best.object, 0)),
+            self.best_face.eq(Mux(best.met, best.face, 0)),
         ]
         return m

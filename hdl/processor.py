@@ -15,21 +15,30 @@ from .nearest import NearestHit
 from .raster import Raster, RasterTag
 from .regs import RegisterFile, RegisterMap
 from .shapes import shape_of
+from .solid import ObjectUnit
 from .sphere import SphereUnit
 from .surface import ANSWER, SurfaceUnit, answer_members
 from .view import ROTATIONS, ViewUnit
 
 
-__all__ = ["Processor", "output_layout"]
+__all__ = ["Processor", "output_layout", "face_bits"]
 
 
-def output_layout(formats, surfaces):
+def face_bits(slabs):
+    """The width of the output's face: the widest object unit's, ``slabs`` holding each unit's
+    slabs; one bit without objects."""
+    return max((ObjectUnit.face_bits(s) for s in slabs), default=1)
+
+
+def output_layout(formats, surfaces, slabs=()):
     """The processor's per-cycle output: the raster's sync signals and the pixel's result."""
     return data.StructLayout({
         "tag": RasterTag,
         "hit": 1,
         "oor": 1,
         "surface": NearestHit.index_bits(surfaces),
+        "object": NearestHit.object_bits(len(slabs)),
+        "face": face_bits(slabs),
         "lam": shape_of(formats.lam),
         "p": data.ArrayLayout(shape_of(formats.point), 3),
     })
@@ -63,6 +72,15 @@ class Processor(wiring.Component):
     horizontal : int
         How many of the units after the spheres are specialized to horizontal planes
         (G = V_y, eq. 13); the others draw any plane (default 0).
+    objects : int
+        Object units (``hdl.solid.ObjectUnit``), convex solids and facets; their indices follow
+        the surface units', and they win a tie with a surface (default 0).
+    slabs : int or tuple of int
+        Slabs (pairs of opposite faces) of each object unit, or one count for all
+        (default 3, a box).
+    object_horizontal : bool
+        Slab 0 of every object unit is horizontal, G = V_y without multipliers, as a box's
+        top and bottom and a runway's plane are (default False).
 
     Members
     -------
@@ -76,11 +94,11 @@ class Processor(wiring.Component):
         A committed register set waits for the next frame.
     unknown_writes : Out(16)
         Writes to unknown register addresses so far.
-    out : Out(output_layout(formats, surfaces))
+    out : Out(output_layout(formats, surfaces, slabs))
     """
 
     def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
-                 horizontal=0, spheres=0):
+                 horizontal=0, spheres=0, objects=0, slabs=3, object_horizontal=False):
         formats = Formats() if formats is None else formats
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surface units must be a positive integer, "
@@ -95,16 +113,30 @@ class Processor(wiring.Component):
         if not isinstance(horizontal, int) or not 0 <= horizontal <= surfaces - spheres:
             raise ValueError(f"horizontal units must be an integer in [0, {surfaces - spheres}], "
                              f"not {horizontal!r}")
+        if not isinstance(objects, int) or objects < 0:
+            raise ValueError(f"object units must be a non-negative integer, not {objects!r}")
+        slabs = (slabs,) * objects if isinstance(slabs, int) else tuple(slabs)
+        if len(slabs) != objects or any(not isinstance(n, int) or n < 1 for n in slabs):
+            raise ValueError(f"slabs must be a positive integer, or one for each of the "
+                             f"{objects} object units, not {slabs!r}")
+        if not isinstance(object_horizontal, bool):
+            raise ValueError(f"object_horizontal must be True or False, "
+                             f"not {object_horizontal!r}")
         self._formats = formats
         self._parameters = dict(formats=formats, surfaces=surfaces, counter_bits=counter_bits,
-                                rotation=rotation, horizontal=horizontal, spheres=spheres)
+                                rotation=rotation, horizontal=horizontal, spheres=spheres,
+                                objects=objects, slabs=slabs,
+                                object_horizontal=object_horizontal)
         kinds = ("sphere",) * spheres + ("horizontal",) * horizontal + \
             ("plane",) * (surfaces - spheres - horizontal)
-        self._map = RegisterMap(formats, kinds, counter_bits, rotation)
+        self._map = RegisterMap(formats, kinds, counter_bits, rotation, slabs,
+                                object_horizontal)
         self._view = ViewUnit(self._map)
         self._surface_units = [SphereUnit(formats) if kind == "sphere"
                                else SurfaceUnit(formats, kind) for kind in kinds]
-        self._nearest = NearestHit(surfaces=surfaces, q_bits=formats.lam.width)
+        self._object_units = [ObjectUnit(formats, n, object_horizontal) for n in slabs]
+        self._nearest = NearestHit(surfaces=surfaces, q_bits=formats.lam.width,
+                                   objects=objects, face_bits=face_bits(slabs))
         self._intersect = Intersect(formats)
         super().__init__({
             "reg_addr": In(self._map.addr_bits),
@@ -113,7 +145,7 @@ class Processor(wiring.Component):
             "run": In(1),
             "pending": Out(1),
             "unknown_writes": Out(16),
-            "out": Out(output_layout(formats, surfaces)),
+            "out": Out(output_layout(formats, surfaces, slabs)),
         })
 
     @property
@@ -147,8 +179,16 @@ class Processor(wiring.Component):
         return stages
 
     @property
+    def objects(self):
+        return self._map.objects
+
+    @property
+    def _units(self):
+        return self._surface_units + self._object_units
+
+    @property
     def _units_latency(self):
-        return max(unit.latency for unit in self._surface_units)
+        return max(unit.latency for unit in self._units)
 
     def _stage(self, name):
         return next(start for unit, start, _ in self.stages() if unit == name)
@@ -184,12 +224,25 @@ class Processor(wiring.Component):
         ]
 
         m.submodules.nearest = nearest = self._nearest
-        unit_out = data.StructLayout({name: member.shape for name, member in
-                                      answer_members(self._formats).items()})
-        for k, unit in enumerate(self._surface_units):
-            m.submodules[f"surface{k}"] = unit
-            m.d.comb += [unit.vg.eq(view.vg), unit.f.eq(active[f"f{k}"])]
-            if "normal" in unit.signature.members:
+        unit_out = data.StructLayout({**{name: member.shape for name, member in
+                                         answer_members(self._formats).items()},
+                                      "face": nearest.best_face.shape()})
+        surfaces = self.surfaces
+        for k, unit in enumerate(self._units):
+            m.submodules[f"surface{k}" if k < surfaces else f"object{k - surfaces}"] = unit
+            m.d.comb += unit.vg.eq(view.vg)
+            if k >= surfaces:
+                j = k - surfaces
+                for s in range(self._map.slabs[j]):
+                    if f"o{j}_{s}_n0" in self._map.addresses:
+                        for i in range(3):
+                            m.d.comb += unit.normal[s][i].eq(active[f"o{j}_{s}_n{i}"])
+                    m.d.comb += [unit.f_hi[s].eq(active[f"o{j}_{s}_hi"]),
+                                 unit.f_lo[s].eq(active[f"o{j}_{s}_lo"])]
+                m.d.comb += unit.closed.eq(active[f"o{j}_closed"])
+            else:
+                m.d.comb += unit.f.eq(active[f"f{k}"])
+            if "normal" in unit.signature.members and k < surfaces:
                 for i in range(3):
                     m.d.comb += unit.normal[i].eq(active[f"n{k}_{i}"])
             if "w" in unit.signature.members:
@@ -201,6 +254,8 @@ class Processor(wiring.Component):
             for name in ANSWER:
                 m.d.comb += [getattr(align.i, name).eq(getattr(unit, name)),
                              getattr(nearest, name)[k].eq(getattr(align.o, name))]
+            m.d.comb += [align.i.face.eq(unit.face if k >= surfaces else 0),
+                         nearest.face[k].eq(align.o.face)]
 
         m.d.comb += nearest.q_min.eq(active["lam_min"])
 
@@ -220,6 +275,8 @@ class Processor(wiring.Component):
         # The nearest's answer waits for P: the pixel's fields, straight from registers to the
         # output, with no logic in front of the routes that cross the die.
         result = data.StructLayout({"hit": 1, "oor": 1, "surface": nearest.index.shape(),
+                                    "object": nearest.object.shape(),
+                                    "face": nearest.best_face.shape(),
                                     "lam": nearest.best_q.shape()})
         m.submodules.result_delay = result_delay = Delay(result, intersect.latency)
         m.submodules.tag_delay = tag_delay = Delay(RasterTag, self.latency)
@@ -227,12 +284,16 @@ class Processor(wiring.Component):
             result_delay.i.hit.eq(nearest.hit),
             result_delay.i.oor.eq(nearest.oor),
             result_delay.i.surface.eq(nearest.index),
+            result_delay.i.object.eq(nearest.object),
+            result_delay.i.face.eq(nearest.best_face),
             result_delay.i.lam.eq(nearest.best_q),
             tag_delay.i.eq(raster.tag),
             self.out.tag.eq(tag_delay.o),
             self.out.hit.eq(result_delay.o.hit),
             self.out.oor.eq(result_delay.o.oor),
             self.out.surface.eq(result_delay.o.surface),
+            self.out.object.eq(result_delay.o.object),
+            self.out.face.eq(result_delay.o.face),
             self.out.lam.eq(result_delay.o.lam),
             self.out.p.eq(intersect.p),
         ]

@@ -36,17 +36,27 @@ class RegisterMap:
     rotation : str
         The form of V_g = A·V_v, one of ``hdl.view.ROTATIONS``; it decides which constants the
         host loads.
+    slabs : tuple of int
+        Per object unit (``hdl.solid.ObjectUnit``, after the surface units), its slabs.
+    object_horizontal : bool
+        Slab 0 of every object unit is horizontal: it has no normal register.
     """
     formats: object
     surface_kinds: tuple
     counter_bits: int
     rotation: str = "canonical"
+    slabs: tuple = ()
+    object_horizontal: bool = False
 
     TIMING = TIMING_REGISTERS
 
     @property
     def surfaces(self):
         return len(self.surface_kinds)
+
+    @property
+    def objects(self):
+        return len(self.slabs)
 
     def exact_sum_shape(self, terms=3):
         """The exact sum of ``terms`` products A_ij·V_j."""
@@ -77,6 +87,12 @@ class RegisterMap:
                 fields += [(f"w{k}_{i}", shape_of(fm.u)) for i in range(3)]
                 fields += [(f"k{k}", shape_of(fm.k)), (f"d0_{k}", shape_of(fm.disc))]
             fields += [(f"f{k}", offset)]
+        for j, slabs in enumerate(self.slabs):
+            for s in range(slabs):
+                if not (self.object_horizontal and s == 0):
+                    fields += [(f"o{j}_{s}_n{i}", coef) for i in range(3)]
+                fields += [(f"o{j}_{s}_hi", offset), (f"o{j}_{s}_lo", offset)]
+            fields += [(f"o{j}_closed", unsigned(2 * slabs))]
         fields += [("lam_min", shape_of(fm.lam))]
         fields += [(name, unsigned(self.counter_bits)) for name in self.TIMING]
         return fields

@@ -11,7 +11,7 @@ from .dot import DotProduct
 from .shapes import shape_of
 
 
-__all__ = ["ANSWER", "answer_members", "SurfaceUnit"]
+__all__ = ["ANSWER", "answer_members", "NormalDot", "SurfaceUnit"]
 
 
 #: The fields of a surface unit's answer, as ``hdl.divider.Divider`` gives them, and whether the
@@ -25,21 +25,68 @@ def answer_members(formats):
             "certain": Out(1)}
 
 
+class NormalDot(wiring.Component):
+    """G = n·V_g for one plane, truncated to ``Formats.g``.
+
+    A ``"plane"`` forms it with a dot product; a ``"horizontal"`` one draws only
+    n = (0, 1, 0) and takes G = V_y (eq. 13), the same bits as the dot product with that
+    normal gives, through registers instead of multipliers, so that both kinds have the same
+    latency.
+
+    Members
+    -------
+    normal : In(ArrayLayout(Formats.coef, 3)), ``"plane"`` only
+    vg : In(ArrayLayout(Formats.vg, 3))
+    g : Out(Formats.g)
+    """
+
+    def __init__(self, formats, kind="plane"):
+        if kind not in ("plane", "horizontal"):
+            raise ValueError(f"a plane's G is 'plane' or 'horizontal', not {kind!r}")
+        self._formats = formats
+        self._kind = kind
+        # A horizontal one elaborates no dot product, but waits as long as a plane's.
+        self._dot = DotProduct(terms=3, a_shape=shape_of(formats.coef),
+                               b_shape=shape_of(formats.vg), y_shape=shape_of(formats.g),
+                               shift=formats.g_shift)
+        ports = {"normal": In(data.ArrayLayout(shape_of(formats.coef), 3))} \
+            if kind == "plane" else {}
+        super().__init__({
+            **ports,
+            "vg": In(data.ArrayLayout(shape_of(formats.vg), 3)),
+            "g": Out(shape_of(formats.g)),
+        })
+
+    @property
+    def latency(self):
+        return self._dot.latency
+
+    def elaborate(self, platform):
+        m = Module()
+        if self._kind == "plane":
+            m.submodules.dot = dot = self._dot
+            m.d.comb += [dot.a.eq(self.normal), dot.b.eq(self.vg), self.g.eq(dot.y)]
+        else:
+            # (V_y·2**coef_frac) >> g_shift, without the product.
+            fm = self._formats
+            up = fm.g_frac - fm.vg_frac
+            g = self.vg[1].shift_left(up) if up >= 0 else self.vg[1].shift_right(-up)
+            m.submodules.g_delay = g_delay = Delay(shape_of(fm.g), self._dot.latency)
+            m.d.comb += [g_delay.i.eq(g), self.g.eq(g_delay.o)]
+        return m
+
+
 class SurfaceUnit(wiring.Component):
-    """One plane: G = n·V_g, then lambda = F/G from the pipelined divider.
+    """One plane: G = n·V_g (``NormalDot``), then lambda = F/G from the pipelined divider.
 
     F = d - n·r_h is a frame register, computed and quantized by the host once per frame; it
-    is sampled as the pixel's G enters the divider. A ``"plane"`` unit forms G with a dot
-    product; a ``"horizontal"`` unit draws only n = (0, 1, 0) and takes G = V_y (eq. 13), the
-    same bits as the dot product with that normal gives, through registers instead of
-    multipliers so that both kinds have the same latency: the dot product's plus the
-    divider's.
+    is sampled as the pixel's G enters the divider.
 
     Parameters
     ----------
     formats : golden.formats.Formats
     kind : str
-        ``"plane"`` or ``"horizontal"``.
+        ``"plane"`` or ``"horizontal"`` (``NormalDot``).
 
     Members
     -------
@@ -54,12 +101,7 @@ class SurfaceUnit(wiring.Component):
     def __init__(self, formats, kind="plane"):
         if kind not in ("plane", "horizontal"):
             raise ValueError(f"a surface unit is 'plane' or 'horizontal', not {kind!r}")
-        self._formats = formats
-        self._kind = kind
-        # A horizontal unit elaborates no dot product, but waits as long as a plane's.
-        self._dot = DotProduct(terms=3, a_shape=shape_of(formats.coef),
-                               b_shape=shape_of(formats.vg), y_shape=shape_of(formats.g),
-                               shift=formats.g_shift)
+        self._g = NormalDot(formats, kind)
         self._div = Divider.for_formats(formats)
         ports = {"normal": In(data.ArrayLayout(shape_of(formats.coef), 3))} \
             if kind == "plane" else {}
@@ -72,22 +114,17 @@ class SurfaceUnit(wiring.Component):
 
     @property
     def latency(self):
-        return self._dot.latency + self._div.latency
+        return self._g.latency + self._div.latency
 
     def elaborate(self, platform):
         m = Module()
+        m.submodules.g = g = self._g
         m.submodules.div = div = self._div
-        if self._kind == "plane":
-            m.submodules.dot = dot = self._dot
-            m.d.comb += [dot.a.eq(self.normal), dot.b.eq(self.vg), div.g.eq(dot.y)]
-        else:
-            # (V_y·2**coef_frac) >> g_shift, without the product.
-            fm = self._formats
-            up = fm.g_frac - fm.vg_frac
-            g = self.vg[1].shift_left(up) if up >= 0 else self.vg[1].shift_right(-up)
-            m.submodules.g_delay = g_delay = Delay(shape_of(fm.g), self._dot.latency)
-            m.d.comb += [g_delay.i.eq(g), div.g.eq(g_delay.o)]
+        if "normal" in self.signature.members:
+            m.d.comb += g.normal.eq(self.normal)
         m.d.comb += [
+            g.vg.eq(self.vg),
+            div.g.eq(g.g),
             div.f.eq(self.f),
             self.q.eq(div.q),
             self.meets.eq(div.meets),

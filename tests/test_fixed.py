@@ -162,12 +162,12 @@ EYE_M = (1.0, 2.0, 0.0)
 K16 = 1 << (F.k_frac - 4)
 SPHERE_Q = (_metres(1000) << F.sphere_div_shift) // \
     ((1 << (F.s_frac - 1)) + math.isqrt(11 << (2 * F.s_frac - 6)))
-HIT_UP = dict(hit=True, oor=False, surface=0, face=0, lam=20 << F.lam_frac,
+HIT_UP = dict(hit=True, oor=False, surface=0, object=0, face=0, lam=20 << F.lam_frac,
               x=_metres(21), y=_metres(-8), z=0)
-HIT_EAST = dict(hit=True, oor=False, surface=1, face=0, lam=5 << F.lam_frac,
+HIT_EAST = dict(hit=True, oor=False, surface=1, object=0, face=0, lam=5 << F.lam_frac,
                 x=_metres(6), y=_metres(-0.5), z=0)
-OUT = dict(hit=False, oor=True, face=0, lam=0, x=0, y=0, z=0)
-SKY = dict(hit=False, oor=False, surface=0, face=0, lam=0, x=0, y=0, z=0)
+OUT = dict(hit=False, oor=True, object=0, face=0, lam=0, x=0, y=0, z=0)
+SKY = dict(hit=False, oor=False, surface=0, object=0, face=0, lam=0, x=0, y=0, z=0)
 
 TRACE_CASES = {
     "nearest_of_two": ([_plane(UP, -10), _plane(EAST, 5)], 1, HIT_EAST),
@@ -178,7 +178,7 @@ TRACE_CASES = {
     "only_an_overflow": ([_plane(NORTH, 1), _plane(TINY, 5)], 1, dict(OUT, surface=1)),
     "sky": ([_plane(NORTH, 1), _plane(UP, 10)], 1, SKY),
     "certain_sphere": ([_sphere(K16, 1000, 0)], 1,
-                       dict(hit=True, oor=False, surface=0, face=0, lam=SPHERE_Q,
+                       dict(hit=True, oor=False, surface=0, object=0, face=0, lam=SPHERE_Q,
                             x=_metres(1) + (SPHERE_Q << F.vg_frac >> F.p_shift),
                             y=_metres(2) - (SPHERE_Q << (F.vg_frac - 1) >> F.p_shift), z=0)),
     "uncertain_sphere_nearest": ([_sphere(K16, 1000, 1 << 58), _plane(EAST, 5000)], 1,

@@ -199,9 +199,14 @@ def hardware_from_arguments(args, scene):
         raise CommandError(f"--horizontal {args.horizontal}: must be a number of units in "
                            f"[0, {surfaces - spheres}], the {surfaces} surface units less the "
                            f"{spheres} sphere units")
+    # One object unit for each of the scene's objects, with as many slabs as it has; slab 0
+    # horizontal, without multipliers, where every object's is.
+    slabs = tuple(len(obj.slabs) for obj in scene.objects)
+    flat = bool(scene.objects) and all(obj.slabs[0].horizontal for obj in scene.objects)
     try:
         return Processor(Formats(), surfaces=surfaces, rotation=args.rotation,
-                         horizontal=args.horizontal, spheres=spheres)
+                         horizontal=args.horizontal, spheres=spheres, objects=len(slabs),
+                         slabs=slabs, object_horizontal=flat)
     except ValueError as e:
         raise CommandError(e) from None
 

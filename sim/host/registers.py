@@ -40,7 +40,9 @@ def register_values(register_map, regs, timing):
     ------
     SceneError
         If the scene has more surfaces than the processor has units, a sphere where its unit
-        draws planes or the other way round, or a tilted plane for a horizontal unit.
+        draws planes or the other way round, or a tilted plane for a horizontal unit; or more
+        objects than object units, more slabs than they have, or no horizontal slab where
+        their slab 0 is horizontal.
     """
     kinds = register_map.surface_kinds
     if len(regs.kinds) > len(kinds):
@@ -74,9 +76,40 @@ def register_values(register_map, regs, timing):
         values[f"f{k}"] = regs.offsets[k] if drawn else 0
         values[f"k{k}"] = regs.ks[k] if drawn else 0
         values[f"d0_{k}"] = regs.d0s[k] if drawn else 0
+    values.update(_object_values(register_map, regs.objects))
     values["lam_min"] = regs.lam_min
     values.update(timing_registers(timing))
     return {name: values[name] for name, _ in register_map.fields}
+
+
+def _object_values(register_map, objects):
+    """The object units' registers: each object's slabs in the unit's, in order, the faces
+    beyond them open; units beyond the scene's objects have every face open, and never meet."""
+    units = register_map.objects
+    if len(objects) > units:
+        raise SceneError(f"object: the scene has {len(objects)} objects, but this processor "
+                         f"has {units} object units")
+    values = {}
+    for j, slabs in enumerate(register_map.slabs):
+        obj = objects[j] if j < len(objects) else ()
+        if len(obj) > slabs:
+            raise SceneError(f"object[{j}]: it has {len(obj)} slabs (pairs of opposite faces, "
+                             f"or single faces), but this processor's object units have "
+                             f"{slabs}")
+        if register_map.object_horizontal and obj and not obj[0].horizontal:
+            raise SceneError(f"object[{j}]: slab 0 of this processor's object units draws "
+                             f"only horizontal faces, normal (0, 1, 0), and this object has "
+                             f"none; give its top or base a horizontal face")
+        closed = 0
+        for s in range(slabs):
+            slab = obj[s] if s < len(obj) else None
+            values.update({f"o{j}_{s}_n{i}": slab.normal[i] if slab else 0 for i in range(3)})
+            values[f"o{j}_{s}_hi"] = slab.f_hi if slab else 0
+            values[f"o{j}_{s}_lo"] = slab.f_lo if slab else 0
+            if slab:
+                closed |= (slab.hi << (2 * s)) | (slab.lo << (2 * s + 1))
+        values[f"o{j}_closed"] = closed
+    return values
 
 
 def register_writes(register_map, values, previous=None):

@@ -66,7 +66,7 @@ def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_windo
     comparison = compare(stream, program, processor.formats, processor.latency,
                          expected=expected)
     compare_seconds = time.perf_counter() - start
-    frames = [decode(raw, processor.formats)
+    frames = [decode(raw, processor.formats, len(program.sets[0].kinds))
               for raw in frames_from_stream(stream, program.timing)]
     timing = program.timing
     report = {

@@ -48,7 +48,7 @@ class Stream(Mapping):
         tag = layout["tag"]
         self._fields = {name: (tag.offset + tag.shape[name].offset, 1, False)
                         for name in SYNC_FIELDS}
-        for name in ("hit", "oor", "surface", "lam"):
+        for name in ("hit", "oor", "surface", "object", "face", "lam"):
             self._fields[name] = (layout[name].offset, layout[name].width, False)
         p = layout["p"]
         width = p.shape.elem_shape.width

@@ -1,0 +1,354 @@
+"""[[object]] tables: a bad one is refused with one SceneError naming the field, the value and what
+is allowed; a good one gives the slabs worked out by hand."""
+
+import copy
+import math
+import re
+import tomllib
+
+import numpy as np
+import pytest
+
+from golden.objects import FACET_VERTEX_LIMIT, OBJECT_LIMIT
+from golden.scene import DEFAULT_SCENE_TOML, SceneError, load_scene, parse_scene
+
+
+@pytest.fixture
+def doc():
+    return copy.deepcopy(tomllib.loads(DEFAULT_SCENE_TOML))
+
+
+def parse_with(doc, *objects):
+    doc["object"] = list(objects)
+    return parse_scene(doc)
+
+
+def box(**fields):
+    return {"kind": "box", "center_m": [200.0, 5.0, 0.0], "size_m": [10.0, 10.0, 10.0], **fields}
+
+
+def solid(planes, **fields):
+    return {"kind": "solid", "planes": planes, **fields}
+
+
+def facet(vertices, **fields):
+    return {"kind": "facet", "vertices_m": vertices, **fields}
+
+
+CUBE = [[1, 0, 0, 1], [-1, 0, 0, 1], [0, 1, 0, 1], [0, -1, 0, 1], [0, 0, 1, 1], [0, 0, -1, 1]]
+SQUARE = [[0, 0, 0], [10, 0, 0], [10, 0, 10], [0, 0, 10]]
+NAN = float("nan")
+
+CENTER = "must be 3 finite numbers in metres, each within ±65536"
+SIZE = "must be 3 extents in metres, each at most 65536"
+YAW = "must be a finite number of degrees in [-360, 360]"
+PLANE_LIST = ("must be a list of planes [n_x, n_y, n_z, d_m], each the half-space n·r <= d_m, "
+              "finite numbers with |d_m|/|n| within ±65536")
+PLANES = f"{PLANE_LIST}, at most 16"
+VERTICES = "must be a list of 3 to 8 vertices, each 3 finite numbers in metres within ±65536"
+
+
+def refusal(objects, message):
+    return pytest.param(objects, message, id=message.split(" ")[0].rstrip(":"))
+
+
+def planes_refusal(planes, why):
+    return refusal([solid(planes)], f"object[0].planes = {planes!r}: {why}")
+
+
+def vertices_refusal(vertices, why):
+    return refusal([facet(vertices)], f"object[0].vertices_m = {vertices!r}: {why}")
+
+
+BAD = [
+    refusal([dict(kind="cone")], "object[0].kind = 'cone': must be one of 'box', 'solid', 'facet'"),
+    refusal([box(), dict(kind="sphere")],
+            "object[1].kind = 'sphere': must be one of 'box', 'solid', 'facet'"),
+    refusal([dict(center_m=[0.0, 0.0, 0.0])],
+            "object[0].kind is missing: must be one of 'box', 'solid', 'facet'"),
+    refusal([dict(kind="box", center_m=[200.0, 5.0, 0.0])], f"object[0].size_m is missing: {SIZE}"),
+    refusal([dict(kind="solid")], f"object[0].planes is missing: {PLANE_LIST}"),
+    refusal([dict(kind="facet")], f"object[0].vertices_m is missing: {VERTICES}"),
+    # Mistyped: a string, a bool, a short list, where a list of numbers belongs.
+    refusal([box(center_m="here")], f"object[0].center_m = 'here': {CENTER}"),
+    refusal([box(size_m="10")], f"object[0].size_m = '10': {SIZE}"),
+    refusal([box(size_m=[True, 10.0, 10.0])], f"object[0].size_m = [True, 10.0, 10.0]: {SIZE}"),
+    refusal([box(yaw_deg="30")], f"object[0].yaw_deg = '30': {YAW}"),
+    refusal([box(yaw_deg=400)], f"object[0].yaw_deg = 400: {YAW}"),
+    refusal([solid("cube")], f"object[0].planes = 'cube': {PLANES}"),
+    refusal([solid(CUBE[:5] + [[0, 0, -1]])], f"object[0].planes = {CUBE[:5] + [[0, 0, -1]]!r}: "
+                                              f"{PLANES}"),
+    refusal([solid(CUBE * 3)], f"object[0].planes = {CUBE * 3!r}: {PLANES}"),
+    refusal([facet("square")], f"object[0].vertices_m = 'square': {VERTICES}"),
+    refusal([facet([[0, 0], [10, 0], [0, 10]])],
+            f"object[0].vertices_m = [[0, 0], [10, 0], [0, 10]]: {VERTICES}"),
+    # NaN, wherever a number goes.
+    refusal([box(center_m=[NAN, 5.0, 0.0])], f"object[0].center_m = [nan, 5.0, 0.0]: {CENTER}"),
+    refusal([box(size_m=[10.0, NAN, 10.0])], f"object[0].size_m = [10.0, nan, 10.0]: {SIZE}"),
+    refusal([box(yaw_deg=NAN)], f"object[0].yaw_deg = nan: {YAW}"),
+    refusal([solid(CUBE[:5] + [[0, 0, -1, NAN]])],
+            f"object[0].planes = {CUBE[:5] + [[0, 0, -1, NAN]]!r}: {PLANES}"),
+    refusal([facet([[0, 0, 0], [10, 0, 0], [0, 0, NAN]])],
+            f"object[0].vertices_m = [[0, 0, 0], [10, 0, 0], [0, 0, nan]]: {VERTICES}"),
+    # A box: every extent at least 1 cm, every corner within the position limit.
+    refusal([box(size_m=[10.0, 0.0, 10.0])],
+            "object[0].size_m = [10.0, 0.0, 10.0]: must be 3 extents of at least 0.01 m, not 0.0 "
+            "in y"),
+    refusal([box(size_m=[-1.0, 10.0, 10.0])],
+            "object[0].size_m = [-1.0, 10.0, 10.0]: must be 3 extents of at least 0.01 m, not "
+            "-1.0 in x"),
+    refusal([box(size_m=[10.0, 10.0, 0.005])],
+            "object[0].size_m = [10.0, 10.0, 0.005]: must be 3 extents of at least 0.01 m, not "
+            "0.005 in z"),
+    # 65535 + 10/2.
+    refusal([box(center_m=[65535.0, 5.0, 0.0])],
+            "object[0]: a corner is 65540 m from the origin along an axis; every corner must lie "
+            "within ±65536 m"),
+    refusal([solid([[1, 0, 0, 70000], [-1, 0, 0, -69990]] + CUBE[2:])],
+            "object[0]: a corner is 70000 m from the origin along an axis; every corner must lie "
+            "within ±65536 m"),
+    refusal([facet([[70000, 0, 0], [70010, 0, 0], [70000, 0, 10]])],
+            f"object[0].vertices_m = [[70000, 0, 0], [70010, 0, 0], [70000, 0, 10]]: {VERTICES}"),
+    # A solid: bounded, not empty, not flat.
+    planes_refusal(CUBE[:3], "3 planes: a bounded solid needs at least 4"),
+    planes_refusal(CUBE[:5] + [[0, 0, -1, -2]],
+                   "the solid is empty: no point keeps every half-space"),
+    planes_refusal(CUBE[:5] + [[0, 0, -1, -1]],
+                   "the solid is flat: it must be at least 0.01 m thick in every direction (a "
+                   "facet draws a flat polygon)"),
+    # A facet: 3 to 8 distinct vertices of a plane convex polygon.
+    vertices_refusal(SQUARE[:2], "2 vertices: a facet has 3 to 8"),
+    vertices_refusal([[k, 0, k * k] for k in range(FACET_VERTEX_LIMIT + 1)],
+                     f"{FACET_VERTEX_LIMIT + 1} vertices: a facet has 3 to 8"),
+    vertices_refusal([[0, 0, 0], [10, 0, 0], [10, 0, 0], [0, 0, 10]],
+                     "vertices 1 and 2 are 0 m apart; edges must be at least 0.01 m long"),
+    vertices_refusal(SQUARE + [[0, 0, 0]],
+                     "vertices 4 and 0 are 0 m apart; edges must be at least 0.01 m long"),
+    vertices_refusal([[0, 0, 0], [10, 0, 0], [20, 0, 0]],
+                     "the vertices are in a line: a facet encloses an area"),
+    # A skew quadrilateral: its mean plane is y = 0.005, each vertex 5 mm off it.
+    vertices_refusal([[0, 0, 0], [10, 0.01, 0], [10, 0, 10], [0, 0.01, 10]],
+                     "the vertices are not coplanar: vertex 0 is 0.005 m from the plane of the "
+                     "others; the most allowed is 0.001 m"),
+    vertices_refusal([[0, 0, 0], [10, 0, 0], [2, 0, 2], [0, 0, 10]],
+                     "the polygon is not convex: its edges must all turn the same way, with no "
+                     "three vertices in a line"),
+    vertices_refusal([[0, 0, 0], [5, 0, 0], [10, 0, 0], [10, 0, 10], [0, 0, 10]],
+                     "the polygon is not convex: its edges must all turn the same way, with no "
+                     "three vertices in a line"),
+    # Unknown fields, in each kind.
+    refusal([box(colour="red")], "object[0].colour = 'red': unknown field; object[0] has "
+                                 "center_m, kind, size_m, yaw_deg"),
+    refusal([solid(CUBE, size_m=[1, 1, 1])],
+            "object[0].size_m = [1, 1, 1]: unknown field; object[0] has kind, planes"),
+    refusal([facet(SQUARE, yaw_deg=0)],
+            "object[0].yaw_deg = 0: unknown field; object[0] has kind, vertices_m"),
+    refusal([box()] * (OBJECT_LIMIT + 1),
+            f"object: {OBJECT_LIMIT + 1} [[object]] tables: a scene has at most {OBJECT_LIMIT}, "
+            f"each drawn by an object unit of its own"),
+    refusal([5], "object[0] = 5: must be a table"),
+]
+
+
+@pytest.mark.parametrize("objects, message", BAD)
+def test_bad_object_is_refused(doc, objects, message):
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
+        parse_with(doc, *objects)
+
+
+def test_an_object_table_not_an_array_is_refused(doc):
+    # `[object]` where `[[object]]` was meant.
+    doc["object"] = box()
+    message = f"object = {box()!r}: must be [[object]] tables"
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
+        parse_scene(doc)
+
+
+@pytest.mark.parametrize("planes", [
+    # A square column, open along z.
+    [[1, 0, 0, 1], [-1, 0, 0, 1], [0, 1, 0, 1], [0, -1, 0, 1]],
+    # A cube without its z >= -1 face: the sixth plane, x + y + z <= 5, closes nothing.
+    CUBE[:5] + [[1, 1, 1, 5]],
+    # A roof with no floor: every normal points up.
+    [[1, 1, 0, 1], [-1, 1, 0, 1], [0, 1, 1, 1], [0, 1, -1, 1]],
+])
+def test_unbounded_solid_is_refused_along_a_direction_it_runs_to_infinity(doc, planes):
+    with pytest.raises(SceneError) as refused:
+        parse_with(doc, solid(planes))
+    message = str(refused.value)
+    found = re.fullmatch(rf"object\[0\]\.planes = {re.escape(repr(planes))}: the solid is "
+                         rf"unbounded: it runs to infinity along \[(.*)\]", message)
+    assert found, message
+    direction = np.array([float(x) for x in found.group(1).split(",")])
+    # The direction is printed to 4 decimals.
+    assert np.linalg.norm(direction) == pytest.approx(1.0, abs=1e-3)
+    assert all(np.dot(p[:3], direction) <= 1e-3 for p in planes)
+
+
+def test_zero_normal_is_refused_naming_the_plane(doc):
+    with pytest.raises(SceneError, match=r"^object\[0\]\.planes\[6\] = .*: the normal \[0, 0, 0\] "
+                                         r"is zero$"):
+        parse_with(doc, solid(CUBE + [[0, 0, 0, 1]]))
+
+
+def test_non_adjacent_duplicate_vertex_is_refused(doc):
+    # Refused, though "in a line" is not what is wrong with it.
+    with pytest.raises(SceneError, match=r"^object\[0\]\.vertices_m = [^\n]*: the vertices are in "
+                                         r"a line"):
+        parse_with(doc, facet([[0, 0, 0], [10, 0, 0], [0, 0, 0], [0, 0, 10]]))
+
+
+def eye_doc(doc):
+    """The aircraft level, heading along x: the eye exactly at (0.5, 301, -0.25)."""
+    doc["aircraft"].update(position_m=[0.0, 300.0, 0.0], yaw_deg=0.0, pitch_deg=0.0,
+                           roll_deg=0.0)
+    doc["eye"]["offset_m"] = [0.5, 1.0, -0.25]
+    return doc
+
+
+@pytest.mark.parametrize("center, where", [
+    # Nearest face, the top at y = 305: 301 - 305.
+    ([0.0, 300.0, 0.0], "inside this box (-4 m out of it)"),
+    # The top at y = 301, through the eye.
+    ([0.0, 296.0, 0.0], "on this box (0 m out of it)"),
+    ([0.0, 295.9995, 0.0], "on this box (0.0005 m out of it)"),
+])
+def test_eye_inside_or_on_an_object_is_refused(doc, center, where):
+    message = (f"object[1]: the eye, at [0.5, 301.0, -0.25] m, is {where}; it must be at least "
+               f"0.001 m outside it")
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
+        parse_with(eye_doc(doc), box(), box(center_m=center))
+    parse_with(eye_doc(doc), box(center_m=[0.0, 295.9985, 0.0]))
+
+
+def test_eye_on_a_facet_is_refused(doc):
+    with pytest.raises(SceneError, match=r"^object\[0\]: the eye, at \[0\.5, 301\.0, -0\.25\] m, "
+                                         r"is on this facet \(0 m out of it\)"):
+        parse_with(eye_doc(doc), facet([[0, 301, -5], [5, 301, -5], [5, 301, 5], [0, 301, 5]]))
+
+
+def test_load_scene_names_the_file(tmp_path):
+    path = tmp_path / "hangar.toml"
+    path.write_text(DEFAULT_SCENE_TOML + '\n[[object]]\nkind = "box"\n'
+                    'center_m = [200.0, 5.0, 0.0]\nsize_m = [10.0, 0.0, 10.0]\n')
+    with pytest.raises(SceneError, match=f"^{re.escape(str(path))}: object\\[0\\]\\.size_m = "
+                                         rf"\[10\.0, 0\.0, 10\.0\]: must be 3 extents of at "
+                                         rf"least 0\.01 m, not 0\.0 in y$"):
+        load_scene(path)
+
+
+def faces(slab):
+    """The closed faces of a slab as (outward unit normal, d), the solid on outward·r <= d."""
+    n = np.array(slab.normal)
+    return [(tuple(s * n), s * d) for s, d in ((1, slab.d_hi), (-1, slab.d_lo)) if d is not None]
+
+
+def assert_faces(slabs, expected):
+    got = sorted((tuple(np.round(n, 12) + 0.0), round(d, 9)) for s in slabs for n, d in faces(s))
+    assert got == sorted((tuple(np.round(n, 12) + 0.0), round(d, 9)) for n, d in expected)
+
+
+def test_box_is_three_slabs_the_horizontal_first(doc):
+    obj, = parse_with(doc, box(center_m=[200.0, 5.0, 30.0], size_m=[10.0, 4.0, 20.0])).objects
+    assert obj.kind == "box"
+    assert [(s.normal, s.d_hi, s.d_lo) for s in obj.slabs] == [
+        ((0.0, 1.0, 0.0), 7.0, 3.0), ((1.0, 0.0, 0.0), 205.0, 195.0),
+        ((0.0, 0.0, 1.0), 40.0, 20.0)]
+    assert obj.slabs[0].horizontal
+    assert sorted(map(tuple, obj.vertices)) == [(x, y, z) for x in (195, 205) for y in (3, 7)
+                                                for z in (20, 40)]
+
+
+def test_yawed_box_turns_its_x_and_z_faces(doc):
+    # Yaw 90 degrees turns x to -z and z to x: x' = (0, 0, -1), x'·c = -30; z' = (1, 0, 0).
+    obj, = parse_with(doc, box(center_m=[200.0, 5.0, 30.0], size_m=[10.0, 4.0, 20.0],
+                               yaw_deg=90.0)).objects
+    top, across, along = obj.slabs
+    assert (top.normal, top.d_hi, top.d_lo) == ((0.0, 1.0, 0.0), 7.0, 3.0)
+    assert across.normal == pytest.approx((0.0, 0.0, -1.0), abs=1e-15)
+    assert (across.d_hi, across.d_lo) == pytest.approx((-25.0, -35.0))
+    assert along.normal == pytest.approx((1.0, 0.0, 0.0), abs=1e-15)
+    assert (along.d_hi, along.d_lo) == pytest.approx((210.0, 190.0))
+
+
+def test_rectangle_facet_is_its_plane_and_two_edge_slabs(doc):
+    # A runway on the ground, 1900 m by 40 m.
+    runway = [[100, 0, -20], [2000, 0, -20], [2000, 0, 20], [100, 0, 20]]
+    obj, = parse_with(doc, facet(runway)).objects
+    plane, *edges = obj.slabs
+    assert obj.kind == "facet" and len(obj.slabs) == 3
+    assert (plane.normal, plane.d_hi, plane.d_lo) == ((0.0, 1.0, 0.0), 0.0, 0.0)
+    assert all(s.d_hi is not None and s.d_lo is not None for s in edges)
+    assert_faces(edges, [((0, 0, -1), 20), ((0, 0, 1), 20), ((-1, 0, 0), -100), ((1, 0, 0), 2000)])
+    assert np.array_equal(obj.vertices, runway)
+
+
+def test_tilted_triangle_facet_has_an_upward_normal(doc):
+    # In the plane x + y = 10, listed either way round: the normal (1, 1, 0)/sqrt(2) is upward.
+    triangle = [[10, 0, 0], [0, 10, 0], [5, 5, 10]]
+    for vertices in (triangle, triangle[::-1]):
+        obj, = parse_with(doc, facet(vertices)).objects
+        plane = obj.slabs[0]
+        assert plane.normal == pytest.approx((0.5 ** 0.5, 0.5 ** 0.5, 0.0))
+        assert plane.d_hi == plane.d_lo == pytest.approx(10 / 2 ** 0.5)
+        assert len(obj.slabs) == 4                  # no two edges are parallel
+
+
+def test_pyramid_is_five_one_sided_slabs(doc):
+    # Apex (0, 1, 0) over the square |x|, |z| <= 1 on the ground; the normals of any length.
+    planes = [[0, -2, 0, 0], [1, 1, 0, 1], [-1, 1, 0, 1], [0, 3, 3, 3], [0, 1, -1, 1]]
+    obj, = parse_with(doc, solid(planes)).objects
+    assert obj.kind == "solid" and len(obj.slabs) == 5
+    assert all(s.d_lo is None for s in obj.slabs)
+    h = 0.5 ** 0.5
+    assert_faces(obj.slabs, [((0, -1, 0), 0), ((h, h, 0), h), ((-h, h, 0), h), ((0, h, h), h),
+                             ((0, h, -h), h)])
+    assert sorted(np.round(obj.vertices, 12).tolist()) == \
+        [[-1, 0, -1], [-1, 0, 1], [0, 1, 0], [1, 0, -1], [1, 0, 1]]
+
+
+def test_frustum_pairs_its_top_and_base_into_the_first_slab(doc):
+    # The pyramid cut at y = 0.5: the top, listed before the base, pairs with it, and that
+    # horizontal slab moves first.
+    planes = [[1, 1, 0, 1], [-1, 1, 0, 1], [0, 1, 1, 1], [0, 1, -1, 1], [0, 1, 0, 0.5],
+              [0, -1, 0, 0]]
+    obj, = parse_with(doc, solid(planes)).objects
+    first, *sides = obj.slabs
+    assert (first.normal, first.d_hi, first.d_lo) == ((0.0, 1.0, 0.0), 0.5, 0.0)
+    assert len(sides) == 4 and all(s.d_lo is None for s in sides)
+    assert len(obj.vertices) == 8
+
+
+def test_as_many_objects_as_the_limit(doc):
+    scene = parse_with(doc, *[box(center_m=[200.0, 5.0, 20.0 * j]) for j in range(OBJECT_LIMIT)])
+    assert len(scene.objects) == OBJECT_LIMIT
+    assert parse_scene(tomllib.loads(DEFAULT_SCENE_TOML)).objects == ()
+
+
+# Gaps found while writing these tests: each is what golden should do, and does not yet.
+
+@pytest.mark.xfail(strict=True, reason="only the corners are checked, not |d|/|n|: a plane that "
+                                       "misses the solid may lie anywhere, and the fixed model's "
+                                       "offset format overflows")
+def test_far_redundant_plane_is_refused(doc):
+    with pytest.raises(SceneError, match=r"^object\[0\]\.planes"):
+        parse_with(doc, solid(CUBE + [[1, 0, 0, 300000]]))
+
+
+@pytest.mark.xfail(strict=True, reason="the flat test takes the corners' smallest singular "
+                                       "value, about twice the thickness of a box-like solid")
+def test_solid_thinner_than_a_centimetre_is_refused(doc):
+    with pytest.raises(SceneError, match=r"the solid is flat"):
+        parse_with(doc, solid(CUBE[:2] + [[0, 1, 0, 0.009], [0, -1, 0, 0]] + CUBE[4:]))
+
+
+@pytest.mark.xfail(strict=True, reason="the message shows every plane as planes[6]'s value")
+def test_zero_normal_message_shows_that_plane(doc):
+    with pytest.raises(SceneError, match=r"^object\[0\]\.planes\[6\] = \[0, 0, 0, 1\]: "):
+        parse_with(doc, solid(CUBE + [[0, 0, 0, 1]]))
+
+
+@pytest.mark.xfail(strict=True, reason="np.linalg.norm overflows; surfaces use math.hypot")
+def test_plane_normal_of_any_magnitude_is_normalized(doc):
+    obj, = parse_with(doc, solid([[1e200, 0, 0, 1e200]] + CUBE[1:])).objects
+    assert_faces(obj.slabs, [(tuple(p[:3]), p[3]) for p in CUBE])
