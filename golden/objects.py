@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .formats import POSITION_LIMIT_M
 
 __all__ = ["Slab", "Solid", "ObjectError", "box", "solid", "facet", "OBJECT_LIMIT",
            "SLAB_LIMIT", "FACET_VERTEX_LIMIT", "COPLANAR_M", "MIN_SIZE_M"]
@@ -31,8 +32,8 @@ __all__ = ["Slab", "Solid", "ObjectError", "box", "solid", "facet", "OBJECT_LIMI
 #: drawn by an object unit of its own, with one dot product and two dividers per slab.
 OBJECT_LIMIT = 8
 SLAB_LIMIT = 8
-#: The most vertices of a facet's polygon.
-FACET_VERTEX_LIMIT = 8
+#: The most vertices of a facet's polygon: its plane and one slab per edge fit the slab limit.
+FACET_VERTEX_LIMIT = SLAB_LIMIT - 1
 #: A facet's vertices must lie this close to one plane, in metres.
 COPLANAR_M = 1e-3
 #: The smallest extent of a solid and the shortest edge of a facet, in metres.
@@ -94,7 +95,12 @@ class Solid:
 
 
 def _unit(vector):
+    """``vector`` over its length, scaled first so that no square overflows; None if zero."""
     v = np.asarray(vector, dtype=np.float64)
+    big = float(np.max(np.abs(v)))
+    if big == 0:
+        return None
+    v = v / big
     return v / np.linalg.norm(v)
 
 
@@ -144,7 +150,8 @@ def _unbounded_direction(normals):
 
 
 def _pair(planes):
-    """Slabs from half-spaces (unit n, d): opposite normals share one."""
+    """Slabs from half-spaces (unit n, d): opposite normals share one; a face looking straight
+    down is the lower face of a horizontal slab."""
     slabs, used = [], set()
     for i, (n, d) in enumerate(planes):
         if i in used:
@@ -152,7 +159,9 @@ def _pair(planes):
         used.add(i)
         partner = next((j for j in range(i + 1, len(planes)) if j not in used
                         and np.max(np.abs(planes[j][0] + n)) < _PARALLEL), None)
-        if partner is None:
+        if partner is None and tuple(n) == (0.0, -1.0, 0.0):
+            slabs.append(Slab((0.0, 1.0, 0.0), d_lo=-float(d)))
+        elif partner is None:
             slabs.append(Slab(tuple(float(x) for x in n), d_hi=float(d)))
         else:
             used.add(partner)
@@ -190,10 +199,16 @@ def solid(planes):
     """The convex solid {r: n_i·r <= d_i} of ``planes``, each (n, d) with n not zero."""
     unit = []
     for i, (n, d) in enumerate(planes):
-        norm = float(np.linalg.norm(n))
-        if norm == 0:
-            raise ObjectError(f"planes[{i}]", f"the normal {list(n)!r} is zero")
-        unit.append((np.asarray(n, dtype=np.float64) / norm, d / norm))
+        u = _unit(n)
+        if u is None:
+            raise ObjectError(f"planes[{i}]", f"the normal is zero; a plane [n_x, n_y, n_z, d_m] "
+                                              "needs a normal n that is not")
+        scale = float(np.max(np.abs(n)))
+        offset = float(d) / scale / float(np.linalg.norm(np.asarray(n, dtype=np.float64) / scale))
+        if abs(offset) > POSITION_LIMIT_M:
+            raise ObjectError(f"planes[{i}]", f"the plane is {abs(offset):.6g} m from the "
+                                              f"origin; it must be within {POSITION_LIMIT_M:g} m")
+        unit.append((u, offset))
     if len(unit) < 4:
         raise ObjectError("planes", f"{len(unit)} planes: a bounded solid needs at least 4")
     direction = _unbounded_direction([n for n, _ in unit])
@@ -203,8 +218,9 @@ def solid(planes):
     corners = _vertices(unit)
     if not corners:
         raise ObjectError("planes", "the solid is empty: no point keeps every half-space")
-    spread = np.array(corners) - corners[0]
-    if len(corners) < 4 or np.linalg.svd(spread, compute_uv=False)[2] < MIN_SIZE_M:
+    spread = np.array(corners) - np.mean(corners, axis=0)
+    thinnest = np.linalg.svd(spread)[2][-1]
+    if len(corners) < 4 or np.ptp(spread @ thinnest) < MIN_SIZE_M:
         raise ObjectError("planes", f"the solid is flat: it must be at least {MIN_SIZE_M:g} m "
                                     f"thick in every direction (a facet draws a flat polygon)")
     slabs = _pair(unit)
@@ -219,6 +235,12 @@ def facet(vertices):
     if not 3 <= count <= FACET_VERTEX_LIMIT:
         raise ObjectError("vertices_m", f"{count} vertices: a facet has 3 to "
                                         f"{FACET_VERTEX_LIMIT}")
+    for i in range(count):
+        for j in range(i + 1, count):
+            if np.linalg.norm(v[i] - v[j]) < MIN_SIZE_M:
+                raise ObjectError("vertices_m", f"vertices {i} and {j} are "
+                                                f"{np.linalg.norm(v[i] - v[j]):.3g} m apart; "
+                                                f"they must be at least {MIN_SIZE_M:g} m apart")
     edges = np.roll(v, -1, axis=0) - v
     for i, edge in enumerate(edges):
         if np.linalg.norm(edge) < MIN_SIZE_M:
@@ -240,7 +262,7 @@ def facet(vertices):
     if np.max(off) > COPLANAR_M:
         worst = int(np.argmax(off))
         raise ObjectError("vertices_m", f"the vertices are not coplanar: vertex {worst} is "
-                                        f"{off[worst]:.4g} m from the plane of the others; "
+                                        f"{off[worst]:.4g} m from their mean plane; "
                                         f"the most allowed is {COPLANAR_M:g} m")
     turns = np.cross(edges, np.roll(edges, -1, axis=0)) @ normal
     if not (np.all(turns > 0) or np.all(turns < 0)):

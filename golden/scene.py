@@ -486,12 +486,17 @@ def _parse_object(fields):
             fields.done(["kind", "vertices_m"])
             result = facet(vertices)
     except ObjectError as e:
-        value = fields.table.get(e.field.split("[")[0])
+        key, *index = e.field.replace("]", "").split("[")
+        value = fields.table.get(key)
+        for i in index:
+            value = value[int(i)]
         raise SceneError(f"{fields.name(e.field)} = {_fmt(value)}: {e}") from None
     far = max(float(np.max(np.abs(c))) for c in result.vertices)
     if far > POSITION_LIMIT_M:
-        raise SceneError(f"{fields.path}: a corner is {far:.6g} m from the origin along an axis; "
-                         f"every corner must lie within ±{POSITION_LIMIT_M:g} m")
+        field = {"box": "center_m", "solid": "planes", "facet": "vertices_m"}[kind]
+        raise SceneError(f"{fields.name(field)} = {_fmt(fields.table[field])}: a corner of the "
+                         f"{kind} is {far:.6g} m from the origin along an axis; every corner "
+                         f"must lie within ±{POSITION_LIMIT_M:g} m")
     return result
 
 
@@ -541,8 +546,9 @@ def _check_eye_outside_the_objects(scene):
         if distance < PLANE_CLEARANCE_M:
             raise SceneError(f"object[{i}]: the eye, at {[round(float(c), 3) for c in eye]!r} m, "
                              f"is {'inside' if distance < 0 else 'on'} this {obj.kind} "
-                             f"({distance:.4g} m out of it); it must be at least "
-                             f"{PLANE_CLEARANCE_M:g} m outside it")
+                             f"({abs(distance):.4g} m {'inside' if distance < 0 else 'outside'} "
+                             f"its nearest face); it must be at least {PLANE_CLEARANCE_M:g} m "
+                             f"outside it")
 
 
 def load_scene(path):

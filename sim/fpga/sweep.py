@@ -31,6 +31,19 @@ FORMS = {
     "a sphere unit and a plane unit": dict(spheres=1),
 }
 
+#: Objects on the ground (ECP5-85k): one ground plane unit, then object units; the slab counts
+#: give the cost of a slab, two faces, and the last is the example configuration of issue 12.
+OBJECTS = {
+    "the ground alone": dict(surfaces=1),
+    "+ an object of 1 slab": dict(surfaces=1, objects=1, slabs=1),
+    "+ an object of 2 slabs": dict(surfaces=1, objects=1, slabs=2),
+    "+ a box (3 slabs, the top horizontal)": dict(surfaces=1, objects=1, slabs=3,
+                                                 object_horizontal=True),
+    "+ 2 boxes and a runway (3 x 3 slabs, horizontal)": dict(surfaces=1, objects=3, slabs=3,
+                                                            object_horizontal=True),
+}
+
+
 def sweep_points():
     """Points of the formats sweep: the defaults, bits off each fraction, and coarser and finer
     overall, as Formats keyword arguments by name."""
@@ -90,6 +103,8 @@ def main(argv=None):
     for name, kwargs in FORMS.items():
         if kwargs:
             jobs[("form", name)] = ("ecp5-85k", kwargs, {})
+    for name, kwargs in OBJECTS.items():
+        jobs[("objects", name)] = ("ecp5-85k", kwargs, {})
     points = sweep_points()
     for name, kwargs in points.items():
         if name != "default":
@@ -131,6 +146,7 @@ def main(argv=None):
         c, fmax, _ = _row(r)
         lines.append(f"| {name} | {c['multipliers']} | {c['luts']} | {c['flip_flops']} | "
                      f"{c['carry']} | {fmax} | {Processor(**kwargs).latency} |")
+    lines += _objects_section({name: reports[("objects", name)] for name in OBJECTS})
     (docs / "synthesis.md").write_text("\n".join(lines) + "\n")
 
     rows = ["# Widths against accuracy", "",
@@ -159,6 +175,29 @@ def main(argv=None):
     _plot(plot, docs / "widths.png")
     print(f"wrote {docs / 'synthesis.md'}, {docs / 'widths.md'}, {docs / 'widths.png'}")
     return 0
+
+
+def _objects_section(reports):
+    """The objects' table, and the cost of a slab (two faces) from the two one-object rows."""
+    lines = ["", "## Objects on the ground (ECP5-85k)", "",
+             "One plane unit for the ground, then object units (`hdl/solid.py`); each slab is a "
+             "dot product (none for a horizontal slab 0) and two dividers.", "",
+             "| configuration | fits | multipliers | LUTs | flip-flops | carry cells | "
+             "Fmax (MHz) | latency |", "|---|---|---|---|---|---|---|---|"]
+    for name, r in reports.items():
+        c, fmax, fits = _row(r)
+        lines.append(f"| {name} | {fits} | {c['multipliers']} | {c['luts']} | "
+                     f"{c['flip_flops']} | {c['carry']} | {fmax} | "
+                     f"{Processor(**OBJECTS[name]).latency} |")
+    one, two = (reports[name]["cells"] for name in ("+ an object of 1 slab",
+                                                    "+ an object of 2 slabs"))
+    per = {key: (two[key] - one[key]) / 2 for key in ("multipliers", "luts", "flip_flops")}
+    lines += ["", f"Per added face (half the difference between the objects of 2 slabs and of "
+                  f"1): {per['multipliers']:g} multipliers, {per['luts']:g} LUTs, "
+                  f"{per['flip_flops']:g} flip-flops. A face's divider is most of its "
+                  f"flip-flops; its slab's dot product, shared by the two faces, its "
+                  f"multipliers."]
+    return lines
 
 
 def _plot(points, path):
