@@ -201,7 +201,7 @@ def solid(planes):
     for i, (n, d) in enumerate(planes):
         u = _unit(n)
         if u is None:
-            raise ObjectError(f"planes[{i}]", f"the normal is zero; a plane [n_x, n_y, n_z, d_m] "
+            raise ObjectError(f"planes[{i}]", "the normal is zero; a plane [n_x, n_y, n_z, d_m] "
                                               "needs a normal n that is not")
         scale = float(np.max(np.abs(n)))
         offset = float(d) / scale / float(np.linalg.norm(np.asarray(n, dtype=np.float64) / scale))

@@ -19,7 +19,7 @@ def test_golden_writes_arrays(tmp_path):
     loaded = Frame.load(out)
     assert np.array_equal(loaded.point(), expected.point(), equal_nan=True)
     with np.load(out) as data:
-        assert set(data.files) == {"x", "y", "z", "lam", "hit", "surface", "oor"}
+        assert set(data.files) == {"x", "y", "z", "lam", "hit", "surface", "oor", "face"}
         for name in ("x", "y", "z", "lam"):
             assert data[name].shape == (480, 640) and data[name].dtype == np.float64
             assert np.array_equal(data[name], getattr(expected, name), equal_nan=True)

@@ -2,14 +2,13 @@
 is allowed; a good one gives the slabs worked out by hand."""
 
 import copy
-import math
 import re
 import tomllib
 
 import numpy as np
 import pytest
 
-from golden.objects import FACET_VERTEX_LIMIT, OBJECT_LIMIT
+from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
 from golden.scene import DEFAULT_SCENE_TOML, SceneError, load_scene, parse_scene
 
 
@@ -45,7 +44,11 @@ YAW = "must be a finite number of degrees in [-360, 360]"
 PLANE_LIST = ("must be a list of planes [n_x, n_y, n_z, d_m], each the half-space n·r <= d_m, "
               "finite numbers with |d_m|/|n| within ±65536")
 PLANES = f"{PLANE_LIST}, at most 16"
-VERTICES = "must be a list of 3 to 8 vertices, each 3 finite numbers in metres within ±65536"
+FLAT = ("the solid is flat: it must be at least 0.01 m thick in every direction (a facet draws "
+        "a flat polygon)")
+#: (x, z) of eight directions around the vertical.
+RING = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)]
+VERTICES = "must be a list of 3 to 7 vertices, each 3 finite numbers in metres within ±65536"
 
 
 def refusal(objects, message):
@@ -100,36 +103,73 @@ BAD = [
     refusal([box(size_m=[10.0, 10.0, 0.005])],
             "object[0].size_m = [10.0, 10.0, 0.005]: must be 3 extents of at least 0.01 m, not "
             "0.005 in z"),
-    # 65535 + 10/2.
+    # 65535 + 10/2; yawed 45 degrees, 65530 + 10 cos 45°.
     refusal([box(center_m=[65535.0, 5.0, 0.0])],
-            "object[0]: a corner is 65540 m from the origin along an axis; every corner must lie "
-            "within ±65536 m"),
-    refusal([solid([[1, 0, 0, 70000], [-1, 0, 0, -69990]] + CUBE[2:])],
-            "object[0]: a corner is 70000 m from the origin along an axis; every corner must lie "
-            "within ±65536 m"),
+            "object[0].center_m = [65535.0, 5.0, 0.0]: a corner of the box is 65540 m from the "
+            "origin along an axis; every corner must lie within ±65536 m"),
+    refusal([box(center_m=[65530.0, 5.0, 0.0], yaw_deg=45.0)],
+            "object[0].center_m = [65530.0, 5.0, 0.0]: a corner of the box is 65537.1 m from the "
+            "origin along an axis; every corner must lie within ±65536 m"),
     refusal([facet([[70000, 0, 0], [70010, 0, 0], [70000, 0, 10]])],
             f"object[0].vertices_m = [[70000, 0, 0], [70010, 0, 0], [70000, 0, 10]]: {VERTICES}"),
-    # A solid: bounded, not empty, not flat.
+    # A solid: every plane within the position limit (|d|/|n|, a plane it does not need too),
+    # every corner too, bounded, not empty, not flat.
+    refusal([solid([[1, 0, 0, 70000], [-1, 0, 0, -69990]] + CUBE[2:])],
+            "object[0].planes[0] = [1, 0, 0, 70000]: the plane is 70000 m from the origin; it "
+            "must be within 65536 m"),
+    refusal([solid(CUBE + [[1, 0, 0, 300000]])],
+            "object[0].planes[6] = [1, 0, 0, 300000]: the plane is 300000 m from the origin; it "
+            "must be within 65536 m"),
+    # 350000 / |(3, 4, 0)|; 131073 / 2; -140000 / 2.
+    refusal([solid(CUBE + [[3, 4, 0, 350000]])],
+            "object[0].planes[6] = [3, 4, 0, 350000]: the plane is 70000 m from the origin; it "
+            "must be within 65536 m"),
+    refusal([solid(CUBE + [[2, 0, 0, 131073]])],
+            "object[0].planes[6] = [2, 0, 0, 131073]: the plane is 65536.5 m from the origin; it "
+            "must be within 65536 m"),
+    refusal([solid([[0, 0, -2, -140000]] + CUBE)],
+            "object[0].planes[0] = [0, 0, -2, -140000]: the plane is 70000 m from the origin; it "
+            "must be within 65536 m"),
+    # Every plane within 65536 m (x + y <= 90000 is 63640 m away), the corner (90000, 0, ±1)
+    # not.
+    planes_refusal([[1, 1, 0, 90000], [0, -1, 0, 0], [-1, 0, 0, 0], [0, 0, 1, 1], [0, 0, -1, 1]],
+                   "a corner of the solid is 90000 m from the origin along an axis; every corner "
+                   "must lie within ±65536 m"),
+    refusal([solid(CUBE + [[0, 0, 0, 1]])],
+            "object[0].planes[6] = [0, 0, 0, 1]: the normal is zero; a plane [n_x, n_y, n_z, d_m] "
+            "needs a normal n that is not"),
+    refusal([solid([[0, 0, 0, -3]] + CUBE)],
+            "object[0].planes[0] = [0, 0, 0, -3]: the normal is zero; a plane [n_x, n_y, n_z, "
+            "d_m] needs a normal n that is not"),
     planes_refusal(CUBE[:3], "3 planes: a bounded solid needs at least 4"),
     planes_refusal(CUBE[:5] + [[0, 0, -1, -2]],
                    "the solid is empty: no point keeps every half-space"),
-    planes_refusal(CUBE[:5] + [[0, 0, -1, -1]],
-                   "the solid is flat: it must be at least 0.01 m thick in every direction (a "
-                   "facet draws a flat polygon)"),
-    # A facet: 3 to 8 distinct vertices of a plane convex polygon.
-    vertices_refusal(SQUARE[:2], "2 vertices: a facet has 3 to 8"),
-    vertices_refusal([[k, 0, k * k] for k in range(FACET_VERTEX_LIMIT + 1)],
-                     f"{FACET_VERTEX_LIMIT + 1} vertices: a facet has 3 to 8"),
+    # Flat: no thickness at all; 9 mm thick in y; 9 mm thick along (3, 4, 0)/5, 0.045 / 5.
+    planes_refusal(CUBE[:5] + [[0, 0, -1, -1]], FLAT),
+    planes_refusal(CUBE[:2] + [[0, 1, 0, 0.009], [0, -1, 0, 0]] + CUBE[4:], FLAT),
+    planes_refusal(CUBE[:2] + [[3, 4, 0, 0], [-3, -4, 0, 0.045]] + CUBE[4:], FLAT),
+    # Nine slabs: a base and eight sides, no two opposite.
+    planes_refusal([[0, -1, 0, 0]] + [[x, 1, z, 1] for x, z in RING],
+                   "9 slabs (pairs of opposite faces, or single faces): an object has at most 8"),
+    # A facet: 3 to 7 vertices, no two within 1 cm, of a plane convex polygon.
+    vertices_refusal(SQUARE[:2], "2 vertices: a facet has 3 to 7"),
+    vertices_refusal([[k, 0, k * k] for k in range(8)], "8 vertices: a facet has 3 to 7"),
     vertices_refusal([[0, 0, 0], [10, 0, 0], [10, 0, 0], [0, 0, 10]],
-                     "vertices 1 and 2 are 0 m apart; edges must be at least 0.01 m long"),
+                     "vertices 1 and 2 are 0 m apart; they must be at least 0.01 m apart"),
     vertices_refusal(SQUARE + [[0, 0, 0]],
-                     "vertices 4 and 0 are 0 m apart; edges must be at least 0.01 m long"),
+                     "vertices 0 and 4 are 0 m apart; they must be at least 0.01 m apart"),
+    # Not neighbours: the polygon goes out and comes back to where it started.
+    vertices_refusal([[0, 0, 0], [10, 0, 0], [0, 0, 0], [0, 0, 10]],
+                     "vertices 0 and 2 are 0 m apart; they must be at least 0.01 m apart"),
+    # |(0.003, 0, 0.004)| = 0.005.
+    vertices_refusal([[0, 0, 0], [10, 0, 0], [0.003, 0, 0.004], [0, 0, 10]],
+                     "vertices 0 and 2 are 0.005 m apart; they must be at least 0.01 m apart"),
     vertices_refusal([[0, 0, 0], [10, 0, 0], [20, 0, 0]],
                      "the vertices are in a line: a facet encloses an area"),
     # A skew quadrilateral: its mean plane is y = 0.005, each vertex 5 mm off it.
     vertices_refusal([[0, 0, 0], [10, 0.01, 0], [10, 0, 10], [0, 0.01, 10]],
-                     "the vertices are not coplanar: vertex 0 is 0.005 m from the plane of the "
-                     "others; the most allowed is 0.001 m"),
+                     "the vertices are not coplanar: vertex 0 is 0.005 m from their mean "
+                     "plane; the most allowed is 0.001 m"),
     vertices_refusal([[0, 0, 0], [10, 0, 0], [2, 0, 2], [0, 0, 10]],
                      "the polygon is not convex: its edges must all turn the same way, with no "
                      "three vertices in a line"),
@@ -185,19 +225,6 @@ def test_unbounded_solid_is_refused_along_a_direction_it_runs_to_infinity(doc, p
     assert all(np.dot(p[:3], direction) <= 1e-3 for p in planes)
 
 
-def test_zero_normal_is_refused_naming_the_plane(doc):
-    with pytest.raises(SceneError, match=r"^object\[0\]\.planes\[6\] = .*: the normal \[0, 0, 0\] "
-                                         r"is zero$"):
-        parse_with(doc, solid(CUBE + [[0, 0, 0, 1]]))
-
-
-def test_non_adjacent_duplicate_vertex_is_refused(doc):
-    # Refused, though "in a line" is not what is wrong with it.
-    with pytest.raises(SceneError, match=r"^object\[0\]\.vertices_m = [^\n]*: the vertices are in "
-                                         r"a line"):
-        parse_with(doc, facet([[0, 0, 0], [10, 0, 0], [0, 0, 0], [0, 0, 10]]))
-
-
 def eye_doc(doc):
     """The aircraft level, heading along x: the eye exactly at (0.5, 301, -0.25)."""
     doc["aircraft"].update(position_m=[0.0, 300.0, 0.0], yaw_deg=0.0, pitch_deg=0.0,
@@ -208,22 +235,25 @@ def eye_doc(doc):
 
 @pytest.mark.parametrize("center, where", [
     # Nearest face, the top at y = 305: 301 - 305.
-    ([0.0, 300.0, 0.0], "inside this box (-4 m out of it)"),
+    ([0.0, 300.0, 0.0], "inside this box (4 m inside its nearest face)"),
+    ([0.0, 296.0005, 0.0], "inside this box (0.0005 m inside its nearest face)"),
     # The top at y = 301, through the eye.
-    ([0.0, 296.0, 0.0], "on this box (0 m out of it)"),
-    ([0.0, 295.9995, 0.0], "on this box (0.0005 m out of it)"),
+    ([0.0, 296.0, 0.0], "on this box (0 m outside its nearest face)"),
+    ([0.0, 295.9995, 0.0], "on this box (0.0005 m outside its nearest face)"),
 ])
 def test_eye_inside_or_on_an_object_is_refused(doc, center, where):
     message = (f"object[1]: the eye, at [0.5, 301.0, -0.25] m, is {where}; it must be at least "
                f"0.001 m outside it")
     with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
         parse_with(eye_doc(doc), box(), box(center_m=center))
+    # 1.5 mm below the eye is clear of it.
     parse_with(eye_doc(doc), box(center_m=[0.0, 295.9985, 0.0]))
 
 
 def test_eye_on_a_facet_is_refused(doc):
-    with pytest.raises(SceneError, match=r"^object\[0\]: the eye, at \[0\.5, 301\.0, -0\.25\] m, "
-                                         r"is on this facet \(0 m out of it\)"):
+    message = ("object[0]: the eye, at [0.5, 301.0, -0.25] m, is on this facet (0 m outside its "
+               "nearest face); it must be at least 0.001 m outside it")
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
         parse_with(eye_doc(doc), facet([[0, 301, -5], [5, 301, -5], [5, 301, 5], [0, 301, 5]]))
 
 
@@ -231,9 +261,9 @@ def test_load_scene_names_the_file(tmp_path):
     path = tmp_path / "hangar.toml"
     path.write_text(DEFAULT_SCENE_TOML + '\n[[object]]\nkind = "box"\n'
                     'center_m = [200.0, 5.0, 0.0]\nsize_m = [10.0, 0.0, 10.0]\n')
-    with pytest.raises(SceneError, match=f"^{re.escape(str(path))}: object\\[0\\]\\.size_m = "
-                                         rf"\[10\.0, 0\.0, 10\.0\]: must be 3 extents of at "
-                                         rf"least 0\.01 m, not 0\.0 in y$"):
+    message = (f"{path}: object[0].size_m = [10.0, 0.0, 10.0]: must be 3 extents of at least "
+               f"0.01 m, not 0.0 in y")
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
         load_scene(path)
 
 
@@ -294,15 +324,21 @@ def test_tilted_triangle_facet_has_an_upward_normal(doc):
         assert len(obj.slabs) == 4                  # no two edges are parallel
 
 
-def test_pyramid_is_five_one_sided_slabs(doc):
+def test_pyramid_base_is_the_lower_face_of_a_horizontal_first_slab(doc):
     # Apex (0, 1, 0) over the square |x|, |z| <= 1 on the ground; the normals of any length.
+    # The base, -2y <= 0, has no partner and looks straight down: it is y >= 0, the open-topped
+    # slab of (0, 1, 0), and goes first; the sides keep their order, each n·r <= d.
     planes = [[0, -2, 0, 0], [1, 1, 0, 1], [-1, 1, 0, 1], [0, 3, 3, 3], [0, 1, -1, 1]]
     obj, = parse_with(doc, solid(planes)).objects
-    assert obj.kind == "solid" and len(obj.slabs) == 5
-    assert all(s.d_lo is None for s in obj.slabs)
+    assert obj.kind == "solid"
+    base, *sides = obj.slabs
+    assert (base.normal, base.d_hi, base.d_lo) == ((0.0, 1.0, 0.0), None, 0.0)
+    assert base.horizontal
     h = 0.5 ** 0.5
-    assert_faces(obj.slabs, [((0, -1, 0), 0), ((h, h, 0), h), ((-h, h, 0), h), ((0, h, h), h),
-                             ((0, h, -h), h)])
+    assert [s.d_lo for s in sides] == [None] * 4
+    assert [s.normal for s in sides] == [pytest.approx(n, abs=1e-15) for n in
+                                         [(h, h, 0.0), (-h, h, 0.0), (0.0, h, h), (0.0, h, -h)]]
+    assert [s.d_hi for s in sides] == pytest.approx([h] * 4, abs=1e-15)
     assert sorted(np.round(obj.vertices, 12).tolist()) == \
         [[-1, 0, -1], [-1, 0, 1], [0, 1, 0], [1, 0, -1], [1, 0, 1]]
 
@@ -325,30 +361,85 @@ def test_as_many_objects_as_the_limit(doc):
     assert parse_scene(tomllib.loads(DEFAULT_SCENE_TOML)).objects == ()
 
 
+def test_wall_listed_top_edge_first_has_a_horizontal_first_slab(doc):
+    # A wall in the plane z = 0, 10 m long and 5 m high: its top and bottom edges pair into the
+    # slab 0 <= y <= 5, which goes before the facet's plane.
+    obj, = parse_with(doc, facet([[0, 5, 0], [10, 5, 0], [10, 0, 0], [0, 0, 0]])).objects
+    assert [(s.normal, s.d_hi, s.d_lo) for s in obj.slabs] == [
+        ((0.0, 1.0, 0.0), 5.0, 0.0), ((0.0, 0.0, 1.0), 0.0, 0.0), ((1.0, 0.0, 0.0), 10.0, 0.0)]
+
+
+@pytest.mark.parametrize("planes", [
+    # 11 mm thick in y; 11 mm along (3, 4, 0)/5, 0.055 / 5.
+    CUBE[:2] + [[0, 1, 0, 0.011], [0, -1, 0, 0]] + CUBE[4:],
+    CUBE[:2] + [[3, 4, 0, 0], [-3, -4, 0, 0.055]] + CUBE[4:],
+])
+def test_solid_a_little_over_a_centimetre_thick_is_accepted(doc, planes):
+    obj, = parse_with(doc, solid(planes)).objects
+    assert len(obj.slabs) == 3 and len(obj.vertices) == 8
+
+
+def test_plane_at_the_position_limit_is_accepted(doc):
+    # 2x <= 131072 is x <= 65536: it closes nothing, and is a slab of its own.
+    obj, = parse_with(doc, solid(CUBE + [[2, 0, 0, 131072]])).objects
+    assert len(obj.slabs) == 4
+    assert (obj.slabs[3].normal, obj.slabs[3].d_hi, obj.slabs[3].d_lo) == \
+        ((1.0, 0.0, 0.0), 65536.0, None)
+
+
+@pytest.mark.parametrize("scale", [1e-320, 1e-200, 1e200, 1e300])
+@pytest.mark.filterwarnings("error")
+def test_plane_normal_of_any_magnitude_is_normalized(doc, scale):
+    # The cube, its x <= 1 face and a cut x + y <= 1 written at ``scale``: the squares of the
+    # normal's components would underflow or overflow.
+    h = 0.5 ** 0.5
+    obj, = parse_with(doc, solid([[scale, 0, 0, scale]] + CUBE[1:]
+                                 + [[scale, scale, 0, scale]])).objects
+    assert_faces(obj.slabs, [(tuple(p[:3]), p[3]) for p in CUBE] + [((h, h, 0), h)])
+
+
+def test_facet_of_seven_vertices_fills_the_slab_limit(doc):
+    # On the ground, its edges (5, 0), (3, 4), (-2, 4), (-5, 1), (-3, -3), (0, -1), (2, -5) in
+    # (x, z), no two parallel: the plane and one slab per edge.
+    polygon = [(0, 0), (5, 0), (8, 4), (6, 8), (1, 9), (-2, 6), (-2, 5)]
+    obj, = parse_with(doc, facet([[x, 0, z] for x, z in polygon])).objects
+    assert len(obj.slabs) == 8 == SLAB_LIMIT
+    assert (obj.slabs[0].normal, obj.slabs[0].d_hi, obj.slabs[0].d_lo) == \
+        ((0.0, 1.0, 0.0), 0.0, 0.0)
+    assert all(s.d_hi is not None and s.d_lo is None for s in obj.slabs[1:])
+
+
+def test_triangle_with_a_one_centimetre_edge_is_accepted(doc):
+    obj, = parse_with(doc, facet([[0, 0, 0], [0.01, 0, 0], [0, 0, 10]])).objects
+    assert obj.kind == "facet" and len(obj.slabs) == 4
+
+
 # Gaps found while writing these tests: each is what golden should do, and does not yet.
 
-@pytest.mark.xfail(strict=True, reason="only the corners are checked, not |d|/|n|: a plane that "
-                                       "misses the solid may lie anywhere, and the fixed model's "
-                                       "offset format overflows")
-def test_far_redundant_plane_is_refused(doc):
-    with pytest.raises(SceneError, match=r"^object\[0\]\.planes"):
-        parse_with(doc, solid(CUBE + [[1, 0, 0, 300000]]))
+@pytest.mark.xfail(strict=True, reason="only a lone (0, -1, 0) face is turned into a horizontal "
+                                       "slab; paired with the (0, 1, 0) face after it, the slab "
+                                       "keeps the first one's normal, (0, -1, 0)")
+@pytest.mark.parametrize("table, first", [
+    # The cube, its y >= -1 face listed before its y <= 1 face: the slab -1 <= y <= 1.
+    (solid([[0, -1, 0, 1], [0, 1, 0, 1], [1, 0, 0, 1], [-1, 0, 0, 1], [0, 0, 1, 1],
+            [0, 0, -1, 1]]), ((0.0, 1.0, 0.0), 1.0, -1.0)),
+    # The wall above, listed from its bottom edge: the slab 0 <= y <= 5.
+    (facet([[0, 0, 0], [10, 0, 0], [10, 5, 0], [0, 5, 0]]), ((0.0, 1.0, 0.0), 5.0, 0.0)),
+])
+def test_listed_bottom_face_first_has_a_horizontal_first_slab(doc, table, first):
+    obj, = parse_with(doc, table).objects
+    assert (obj.slabs[0].normal, obj.slabs[0].d_hi, obj.slabs[0].d_lo) == first
 
 
-@pytest.mark.xfail(strict=True, reason="the flat test takes the corners' smallest singular "
-                                       "value, about twice the thickness of a box-like solid")
-def test_solid_thinner_than_a_centimetre_is_refused(doc):
-    with pytest.raises(SceneError, match=r"the solid is flat"):
-        parse_with(doc, solid(CUBE[:2] + [[0, 1, 0, 0.009], [0, -1, 0, 0]] + CUBE[4:]))
-
-
-@pytest.mark.xfail(strict=True, reason="the message shows every plane as planes[6]'s value")
-def test_zero_normal_message_shows_that_plane(doc):
-    with pytest.raises(SceneError, match=r"^object\[0\]\.planes\[6\] = \[0, 0, 0, 1\]: "):
-        parse_with(doc, solid(CUBE + [[0, 0, 0, 1]]))
-
-
-@pytest.mark.xfail(strict=True, reason="np.linalg.norm overflows; surfaces use math.hypot")
-def test_plane_normal_of_any_magnitude_is_normalized(doc):
-    obj, = parse_with(doc, solid([[1e200, 0, 0, 1e200]] + CUBE[1:])).objects
-    assert_faces(obj.slabs, [(tuple(p[:3]), p[3]) for p in CUBE])
+@pytest.mark.xfail(strict=True, reason="the flat test measures the corners along their "
+                                       "thinnest principal direction, the direction of least "
+                                       "variance, which need not be the one of least extent")
+def test_rod_thinner_than_a_centimetre_across_is_refused(doc):
+    # A hexagonal rod along x, 2 m long: its cross-section has corners (y, z) = (±0.0045,
+    # ±0.0005) and (0, ±0.006), 9 mm across in y and 12 mm in z, but less spread in z
+    # (variance 1.22e-5 m² against 1.35e-5 m² in y).
+    planes = [[1, 0, 0, 1], [-1, 0, 0, 1], [0, 1, 0, 0.0045], [0, -1, 0, 0.0045],
+              [0, 11, 9, 0.054], [0, -11, 9, 0.054], [0, 11, -9, 0.054], [0, -11, -9, 0.054]]
+    message = f"object[0].planes = {planes!r}: {FLAT}"
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
+        parse_with(doc, solid(planes))

@@ -403,7 +403,7 @@ def build_parser():
     golden.add_argument("--model", choices=("float", "fixed"), default="fixed",
                         help="which golden model (default: fixed)")
     golden.add_argument("--out", required=True, metavar="FILE.npz",
-                        help="write x, y, z, lam, hit, surface arrays here")
+                        help="write x, y, z, lam, hit, surface, oor, face arrays here")
     golden.add_argument("--png", metavar="FILE", help="also draw the frame as a PNG")
     golden.set_defaults(run=cmd_golden)
 
