@@ -17,11 +17,12 @@ import numpy as np
 from .bound import RULE_FOOTPRINT, RULE_PX
 from .fixed import trace_fixed
 from .reference import trace_float
-from .scene import DEFAULT_SCENE_TOML, parse_scene
+from .scene import DEFAULT_SCENE_TOML, SceneError, attitude_matrix, parse_scene
 from .screen import footprint_errors, screen_errors
 
 
-__all__ = ["REACH_HORIZON", "REACH_LAMBDA", "Accuracy", "measure", "random_scenes", "sweep_scenes"]
+__all__ = ["REACH_HORIZON", "REACH_LAMBDA", "Accuracy", "measure", "random_scenes", "sweep_scenes",
+           "object_scenes"]
 
 
 #: On a sphere, every pixel whose ray meets it nearer than REACH_HORIZON of the horizon
@@ -45,6 +46,8 @@ class Accuracy:
     max_surface: float        # distance from the surface, footprints
     max_footprint: float      # |P_fixed - P_float|, footprints, where both hit
     farthest_hit_m: float     # the farthest fixed-model hit from the eye
+    misnamed: int             # fixed hits naming a surface, object or face that the float
+                              # reference shows nowhere in their 3x3 neighbourhood
     reach: float              # the nearest exact hit left unanswered, as a fraction of its
                               # limit (inf: every exact hit is answered)
     limit: str                # "the horizon" or "lambda's range"
@@ -53,7 +56,8 @@ class Accuracy:
     @property
     def ok(self):
         return self.max_px <= RULE_PX and self.max_surface <= RULE_FOOTPRINT \
-            and self.missed == 0 and self.lost == 0 and self.horizon_px <= 1
+            and self.missed == 0 and self.lost == 0 and self.horizon_px <= 1 \
+            and self.misnamed == 0
 
 
 def _near_horizon(hit):
@@ -65,6 +69,21 @@ def _near_horizon(hit):
         for dc in (0, 1, 2):
             near |= padded[dr:dr + h, dc:dc + w] != hit
     return near
+
+
+def _misnamed(fix, ref):
+    """Fixed hits whose (surface, face) the float reference gives to none of the 3x3 pixels
+    around them: within a pixel of an edge or a silhouette the answer may be either side's,
+    but never one that is not there."""
+    name = np.where(fix.hit, fix.surface.astype(np.int64) * 1024 + fix.face, -1)
+    truth = np.pad(np.where(ref.hit, ref.surface.astype(np.int64) * 1024 + ref.face, -2), 1,
+                   mode="edge")
+    h, w = fix.hit.shape
+    seen = np.zeros_like(fix.hit)
+    for dr in (0, 1, 2):
+        for dc in (0, 1, 2):
+            seen |= truth[dr:dr + h, dc:dc + w] == name
+    return int((fix.hit & ~seen).sum())
 
 
 def _max(values):
@@ -107,6 +126,7 @@ def measure(scene, formats, name=None):
         max_surface=_max(errors.surface[fix.hit]),
         max_footprint=_max(footprint_errors(scene, fix, ref)[fix.hit & ref.hit]),
         farthest_hit_m=_max(distance[fix.hit]),
+        misnamed=_misnamed(fix, ref),
         reach=float(fraction[unanswered].min()) if unanswered.any() else math.inf,
         limit=limit, limit_m=limit_m)
 
@@ -173,6 +193,60 @@ def random_scenes(count, seed=2026, width=320, height=240):
                      for s in surfaces)
         position[1] = ground + altitude - eye_g[1]
         yield parse_scene(doc, f"random[{i}]")
+
+
+def object_scenes(count, seed=12, width=160, height=120):
+    """``count`` seeded random scenes of objects on flat ground, seen from 20-400 m up, looking
+    at a point 300 m to 2.5 km ahead in any heading: a runway facet towards it, a box or two (a
+    building) and a convex solid (a hill, planes at random slopes about a point, the ground its
+    base) around it. Where the eye would be inside an object, the scene is drawn again."""
+    rng = np.random.default_rng(seed)
+    made = 0
+    while made < count:
+        yaw = rng.uniform(-180, 180)
+        altitude = rng.uniform(20, 400)
+        heading = attitude_matrix(yaw, 0.0, 0.0)[:, 0]
+        side = np.cross(heading, [0.0, 1.0, 0.0])
+        distance = rng.uniform(300, 2500)
+        target = heading * distance
+
+        def near(spread):
+            return target + heading * rng.uniform(-spread, spread) * distance \
+                + side * rng.uniform(-spread, spread) * distance * 0.2
+
+        start = target - heading * rng.uniform(0.1, 0.5) * distance
+        end = start + heading * rng.uniform(500, 3000)
+        half = side * rng.uniform(15, 40)
+        objects = [dict(kind="facet", vertices_m=[list(start - half), list(end - half),
+                                                 list(end + half), list(start + half)])]
+        for _ in range(rng.integers(1, 3)):
+            size = [rng.uniform(5, 80), rng.uniform(5, 60), rng.uniform(5, 80)]
+            centre = near(0.3)
+            centre[1] = size[1] / 2
+            objects.append(dict(kind="box", center_m=list(centre), size_m=size,
+                                yaw_deg=rng.uniform(-90, 90)))
+        hill = near(0.5)
+        rise = rng.uniform(30, 300)
+        planes = [[0.0, -1.0, 0.0, 0.0]]
+        sides = int(rng.integers(4, 7))
+        for k in range(sides):
+            azimuth = 2 * math.pi * (k + rng.uniform(-0.2, 0.2)) / sides
+            slope = rng.uniform(0.3, 1.5)
+            n = np.array([math.cos(azimuth) * slope, 1.0, math.sin(azimuth) * slope])
+            n /= np.linalg.norm(n)
+            # Through the point `rise` above the hill's centre.
+            planes.append([*n, float(n @ (hill + [0.0, rise, 0.0]))])
+        objects.append(dict(kind="solid", planes=planes))
+        pitch = -math.degrees(math.atan2(altitude, distance)) + rng.uniform(-3, 3)
+        doc = _document((0.0, altitude, 0.0), yaw, pitch, rng.uniform(-20, 20),
+                        [dict(kind="horizontal", height_m=0.0)], width, height)
+        doc["object"] = objects
+        try:
+            scene = parse_scene(doc, f"objects[{made}]")
+        except SceneError:
+            continue
+        made += 1
+        yield scene
 
 
 #: The earth's radius, in metres.

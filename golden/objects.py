@@ -149,6 +149,20 @@ def _unbounded_direction(normals):
     return None
 
 
+def _width(corners, normals):
+    """The least extent of the convex hull of ``corners`` over every direction: it is found
+    across a face (along its normal) or across two edges (along their common perpendicular),
+    the edges running along the cross products of two faces' normals."""
+    edges = [np.cross(a, b) for i, a in enumerate(normals) for b in normals[i + 1:]]
+    edges = [e for e in edges if np.linalg.norm(e) > 1e-12]
+    directions = list(normals) + [np.cross(a, b) for i, a in enumerate(edges)
+                                  for b in edges[i + 1:]]
+    directions = np.array([d / np.linalg.norm(d) for d in directions
+                           if np.linalg.norm(d) > 1e-12])
+    extent = np.ptp(np.array(corners) @ directions.T, axis=0)
+    return float(extent.min())
+
+
 def _pair(planes):
     """Slabs from half-spaces (unit n, d): opposite normals share one; a face looking straight
     down is the lower face of a horizontal slab."""
@@ -159,14 +173,14 @@ def _pair(planes):
         used.add(i)
         partner = next((j for j in range(i + 1, len(planes)) if j not in used
                         and np.max(np.abs(planes[j][0] + n)) < _PARALLEL), None)
-        if partner is None and tuple(n) == (0.0, -1.0, 0.0):
-            slabs.append(Slab((0.0, 1.0, 0.0), d_lo=-float(d)))
-        elif partner is None:
-            slabs.append(Slab(tuple(float(x) for x in n), d_hi=float(d)))
-        else:
+        other = None if partner is None else -float(planes[partner][1])
+        if partner is not None:
             used.add(partner)
-            slabs.append(Slab(tuple(float(x) for x in n), d_hi=float(d),
-                              d_lo=-float(planes[partner][1])))
+        if tuple(n) == (0.0, -1.0, 0.0):
+            slabs.append(Slab((0.0, 1.0, 0.0), d_hi=None if other is None else -other,
+                              d_lo=-float(d)))
+        else:
+            slabs.append(Slab(tuple(float(x) for x in n), d_hi=float(d), d_lo=other))
     return slabs
 
 
@@ -202,7 +216,7 @@ def solid(planes):
         u = _unit(n)
         if u is None:
             raise ObjectError(f"planes[{i}]", "the normal is zero; a plane [n_x, n_y, n_z, d_m] "
-                                              "needs a normal n that is not")
+                                              "needs a normal n that is not zero")
         scale = float(np.max(np.abs(n)))
         offset = float(d) / scale / float(np.linalg.norm(np.asarray(n, dtype=np.float64) / scale))
         if abs(offset) > POSITION_LIMIT_M:
@@ -218,9 +232,7 @@ def solid(planes):
     corners = _vertices(unit)
     if not corners:
         raise ObjectError("planes", "the solid is empty: no point keeps every half-space")
-    spread = np.array(corners) - np.mean(corners, axis=0)
-    thinnest = np.linalg.svd(spread)[2][-1]
-    if len(corners) < 4 or np.ptp(spread @ thinnest) < MIN_SIZE_M:
+    if len(corners) < 4 or _width(corners, [n for n, _ in unit]) < MIN_SIZE_M:
         raise ObjectError("planes", f"the solid is flat: it must be at least {MIN_SIZE_M:g} m "
                                     f"thick in every direction (a facet draws a flat polygon)")
     slabs = _pair(unit)

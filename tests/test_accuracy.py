@@ -3,10 +3,13 @@ from pathlib import Path
 
 import pytest
 
-from golden.accuracy import measure, random_scenes, sweep_scenes
+import numpy as np
+
+from golden import accuracy
+from golden.accuracy import measure, object_scenes, random_scenes, sweep_scenes
 from golden.bound import RULE_FOOTPRINT, RULE_PX, frame_bounds
 from golden.formats import Formats
-from golden.scene import default_scene
+from golden.scene import default_scene, load_scene
 from sim.app.cli import main
 
 
@@ -21,6 +24,42 @@ def test_default_scene_keeps_the_rule():
 def test_random_scenes_keep_the_rule(scene):
     a = measure(scene, Formats())
     assert a.ok, a
+
+
+@pytest.mark.parametrize("scene", [load_scene(Path(__file__).parent.parent / "scenes" /
+                                              "airfield.toml"), *object_scenes(24)],
+                         ids=lambda s: s.source)
+def test_objects_keep_the_rule(scene):
+    a = measure(scene, Formats())
+    assert a.ok, a
+    assert len(scene.objects) >= 3
+
+
+def test_object_scenes_show_their_objects():
+    # The random scenes of objects are not ground alone: together they show every kind of
+    # object, and most of them several faces.
+    from golden.reference import trace_float
+    shown = set()
+    for scene in object_scenes(24):
+        frame = trace_float(scene)
+        for j in np.unique(frame.surface[frame.surface >= len(scene.surfaces)]):
+            shown.add(scene.objects[j - len(scene.surfaces)].kind)
+    assert shown == {"facet", "box", "solid"}
+
+
+def test_a_hit_naming_what_is_not_there_breaks_the_rule(monkeypatch):
+    # The measure can fail on names: a fixed frame whose hits all name the runway's other face.
+    scene = next(object_scenes(1))
+    real = accuracy.trace_fixed
+
+    def misnamed(scene, formats):
+        frame = real(scene, formats)
+        frame.face = np.where(frame.hit, 5, frame.face).astype(np.int16)
+        return frame
+
+    monkeypatch.setattr(accuracy, "trace_fixed", misnamed)
+    a = measure(scene, Formats())
+    assert a.misnamed > 0 and not a.ok
 
 
 @pytest.mark.parametrize("scene", list(sweep_scenes()), ids=lambda s: s.source)

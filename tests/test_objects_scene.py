@@ -137,10 +137,10 @@ BAD = [
                    "must lie within ±65536 m"),
     refusal([solid(CUBE + [[0, 0, 0, 1]])],
             "object[0].planes[6] = [0, 0, 0, 1]: the normal is zero; a plane [n_x, n_y, n_z, d_m] "
-            "needs a normal n that is not"),
+            "needs a normal n that is not zero"),
     refusal([solid([[0, 0, 0, -3]] + CUBE)],
             "object[0].planes[0] = [0, 0, 0, -3]: the normal is zero; a plane [n_x, n_y, n_z, "
-            "d_m] needs a normal n that is not"),
+            "d_m] needs a normal n that is not zero"),
     planes_refusal(CUBE[:3], "3 planes: a bounded solid needs at least 4"),
     planes_refusal(CUBE[:5] + [[0, 0, -1, -2]],
                    "the solid is empty: no point keeps every half-space"),
@@ -414,11 +414,6 @@ def test_triangle_with_a_one_centimetre_edge_is_accepted(doc):
     assert obj.kind == "facet" and len(obj.slabs) == 4
 
 
-# Gaps found while writing these tests: each is what golden should do, and does not yet.
-
-@pytest.mark.xfail(strict=True, reason="only a lone (0, -1, 0) face is turned into a horizontal "
-                                       "slab; paired with the (0, 1, 0) face after it, the slab "
-                                       "keeps the first one's normal, (0, -1, 0)")
 @pytest.mark.parametrize("table, first", [
     # The cube, its y >= -1 face listed before its y <= 1 face: the slab -1 <= y <= 1.
     (solid([[0, -1, 0, 1], [0, 1, 0, 1], [1, 0, 0, 1], [-1, 0, 0, 1], [0, 0, 1, 1],
@@ -431,9 +426,6 @@ def test_listed_bottom_face_first_has_a_horizontal_first_slab(doc, table, first)
     assert (obj.slabs[0].normal, obj.slabs[0].d_hi, obj.slabs[0].d_lo) == first
 
 
-@pytest.mark.xfail(strict=True, reason="the flat test measures the corners along their "
-                                       "thinnest principal direction, the direction of least "
-                                       "variance, which need not be the one of least extent")
 def test_rod_thinner_than_a_centimetre_across_is_refused(doc):
     # A hexagonal rod along x, 2 m long: its cross-section has corners (y, z) = (±0.0045,
     # ±0.0005) and (0, ±0.006), 9 mm across in y and 12 mm in z, but less spread in z

@@ -8,7 +8,8 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from golden.accuracy import REACH_HORIZON, REACH_LAMBDA, measure, random_scenes, sweep_scenes
+from golden.accuracy import (REACH_HORIZON, REACH_LAMBDA, measure, object_scenes, random_scenes,
+                             sweep_scenes)
 from golden.bound import RULE_FOOTPRINT, RULE_PX
 from golden.fixed import frame_registers, trace_fixed
 from golden.formats import Formats
@@ -152,16 +153,21 @@ def cmd_accuracy(args):
     if not 0 <= args.random <= RANDOM_SCENES_LIMIT:
         raise CommandError(f"--random {args.random}: must be a number of scenes, 0 to "
                            f"{RANDOM_SCENES_LIMIT}")
+    if not 0 <= args.objects <= RANDOM_SCENES_LIMIT:
+        raise CommandError(f"--objects {args.objects}: must be a number of scenes, 0 to "
+                           f"{RANDOM_SCENES_LIMIT}")
     if args.seed < 0:
         raise CommandError(f"--seed {args.seed}: must be an integer, 0 or more")
     formats = Formats()
     rows = [measure(_load_scene(args), formats)]
-    if args.random:
-        randoms = [measure(s, formats) for s in random_scenes(args.random, args.seed)]
-        worst = max(randoms, key=lambda a: a.max_px)
-        rows.append(worst.__class__(**{**worst.__dict__, "name": (
-            f"{args.random} random scenes (seed {args.seed}), worst: {worst.name}")}))
-        rows.extend(a for a in randoms if not a.ok)
+    for count, scenes, what in ((args.random, random_scenes, "random scenes"),
+                                (args.objects, object_scenes, "random scenes of objects")):
+        if count:
+            measured = [measure(s, formats) for s in scenes(count, args.seed)]
+            worst = max(measured, key=lambda a: a.max_px)
+            rows.append(worst.__class__(**{**worst.__dict__, "name": (
+                f"{count} {what} (seed {args.seed}), worst: {worst.name}")}))
+            rows.extend(a for a in measured if not a.ok)
     if args.sweep:
         rows.extend(measure(s, formats) for s in sweep_scenes())
     print(f"The fixed-point model's hits: the worst screen error after projection onto the "
@@ -171,7 +177,9 @@ def cmd_accuracy(args):
           f"sphere: {REACH_HORIZON:g} of the horizon distance) answered out of range. "
           f"'horizon': the most any column's sky differs from the exact one. 'reach': the "
           f"nearest ray meeting the ground that gets no point, as a fraction of that limit "
-          f"(given on the centre ray); 'all': every ray meeting the ground within it gets one.")
+          f"(given on the centre ray); 'all': every ray meeting the ground within it gets one. "
+          f"The rule kept also asks that no hit name a surface, object or face that the float "
+          f"reference shows nowhere within a pixel of it.")
     print(format_accuracy(rows))
     return 0 if all(a.ok for a in rows) else 1
 
@@ -416,6 +424,9 @@ def build_parser():
     _scene_argument(accuracy)
     accuracy.add_argument("--random", type=int, default=0, metavar="N",
                           help="also measure N seeded random scenes and show the worst")
+    accuracy.add_argument("--objects", type=int, default=0, metavar="N",
+                          help="also measure N seeded random scenes of objects on the ground "
+                               "(a runway, buildings, a hill) and show the worst")
     accuracy.add_argument("--seed", type=int, default=2026, help="seed of the random scenes")
     accuracy.add_argument("--sweep", action="store_true",
                           help="also measure the dense sweep of docs/accuracy.md (altitudes "
