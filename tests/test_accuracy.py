@@ -108,3 +108,17 @@ def test_docs_quote_the_default_lam_min():
     assert f"For the default scene lam_min is {bounds.lam_min:.2f}: points nearer than " \
            f"{bounds.lam_min * bounds.view_min_m:.2f} m from the eye\n  (the shortest view " \
            f"vector is {bounds.view_min_m:g} m)" in doc
+
+
+def test_objects_doc_quotes_the_command(capsys, monkeypatch):
+    monkeypatch.chdir(Path(__file__).parent.parent)
+    assert main(["accuracy", "scenes/airfield.toml", "--objects", "24"]) == 0
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines()
+            if line.startswith("| scenes/") or line.startswith("| 24 random")]
+    assert len(rows) == 2
+    doc = Path("docs/objects.md").read_text()
+    for cells in rows:
+        name = cells[0].lstrip("| ").split(", worst")[0]
+        screen, surface = cells[6], cells[7]
+        assert any(line.startswith(f"| {name}") and f"| {screen} | {surface} | yes |" in line
+                   for line in doc.splitlines()), (name, screen, surface)

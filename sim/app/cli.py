@@ -115,7 +115,7 @@ def cmd_golden(args):
     if args.png is not None:
         try:
             with _writing("--png", args.png):
-                save_png(render(frame, scene.eye_position()), _output_path(args.png))
+                save_png(render(frame, scene), _output_path(args.png))
         except CommandError:
             # All or nothing: not the arrays without the picture asked for beside them.
             Path(args.out).unlink()

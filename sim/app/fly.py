@@ -35,7 +35,7 @@ def flight_path(scene, frames, step_m=40.0, climb_m=150.0, bank_deg=30.0, turn_d
         scenes.append(Scene(position, _wrap(yaw), scene.pitch_deg, _wrap(roll),
                             scene.eye_offset_m, scene.width_px, scene.height_px,
                             scene.pixel_pitch_m, scene.screen_center_m, scene.timing,
-                            scene.surfaces, f"{scene.source} frame {i}"))
+                            scene.surfaces, f"{scene.source} frame {i}", scene.objects))
     return scenes
 
 
@@ -49,7 +49,7 @@ def write_animation(frames, scenes, path, fps=15):
     progress = Progress("rendering")
     images = []
     for frame, scene in zip(frames, scenes):
-        images.append(Image.fromarray(render(frame, scene.eye_position()), "RGB"))
+        images.append(Image.fromarray(render(frame, scene), "RGB"))
         progress(len(images), len(frames))
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
                    loop=0)

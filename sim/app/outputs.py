@@ -23,7 +23,7 @@ def write_outputs(result, scene, out_dir):
     if result.frames:
         frame = result.frames[-1]
         frame.save(out_dir / "frame.npz")
-        save_png(render(frame, scene.eye_position()), out_dir / "frame.png")
+        save_png(render(frame, scene), out_dir / "frame.png")
         written += ["frame.npz", "frame.png"]
     mismatch = np.any(result.comparison.mismatch_map, axis=0)
     save_png(render_diff(mismatch), out_dir / "diff.png")

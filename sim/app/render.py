@@ -1,5 +1,7 @@
-"""Pictures of a traced frame: the ground as a checkerboard addressed by (X, Z), shaded by
-distance, the sky a colour of its own, pixels out of range in the haze colour; and the map of where two frames disagree."""
+"""Pictures of a traced frame: the ground as a checkerboard addressed by (X, Z), objects in a
+colour of their kind lit by a sun from the face they name (a runway checkered by its own (X,
+Z), finer), everything hazed with distance, the sky a colour of its own, pixels out of range in
+the haze colour; and the map of where two frames disagree."""
 
 import numpy as np
 from PIL import Image
@@ -13,21 +15,40 @@ HAZE = np.array([190, 205, 220], dtype=np.float64)
 GROUND = [(np.array([120, 170, 80]), np.array([60, 110, 40])),
           (np.array([200, 170, 120]), np.array([140, 110, 70])),
           (np.array([170, 170, 170]), np.array([100, 100, 100]))]
+#: Objects by kind, the light and dark of a checker (a facet's) or one colour.
+OBJECTS = {"facet": (np.array([95, 95, 100]), np.array([75, 75, 80])),
+           "box": (np.array([205, 130, 95]),) * 2,
+           "solid": (np.array([105, 135, 75]),) * 2}
 CHECKER_M = 50.0
+FACET_CHECKER_M = 10.0
 HAZE_M = 20000.0
+#: Towards the sun, for the objects' faces: a lit side and a shaded side.
+SUN = np.array([-0.6, 0.7, 0.35]) / np.linalg.norm([-0.6, 0.7, 0.35])
 
 
-def render(frame, eye):
-    """RGB image (height, width, 3) uint8 of ``frame``; ``eye`` is r_h, for the distance."""
+def _checker(x, z, size):
+    return ((np.floor(x / size) + np.floor(z / size)) % 2).astype(bool)
+
+
+def render(frame, scene):
+    """RGB image (height, width, 3) uint8 of ``frame``, traced from ``scene``."""
     image = np.broadcast_to(SKY, frame.shape + (3,)).copy()
+    colour = np.zeros(frame.shape + (3,))
+    for k in range(len(scene.surfaces)):
+        on = frame.hit & (frame.surface == k)
+        light, dark = GROUND[min(k, len(GROUND) - 1)]
+        colour[on] = np.where(_checker(frame.x[on], frame.z[on], CHECKER_M)[:, None], dark,
+                              light)
+    for j, obj in enumerate(scene.objects):
+        light, dark = OBJECTS[obj.kind]
+        for index, normal, _ in obj.faces():
+            on = frame.hit & (frame.surface == len(scene.surfaces) + j) & (frame.face == index)
+            shade = 0.55 + 0.45 * max(0.0, float(normal @ SUN))
+            colour[on] = shade * np.where(
+                _checker(frame.x[on], frame.z[on], FACET_CHECKER_M)[:, None], dark, light)
     hit = frame.hit
-    x, z = frame.x[hit], frame.z[hit]
-    dark = ((np.floor(x / CHECKER_M) + np.floor(z / CHECKER_M)) % 2).astype(bool)
-    index = np.minimum(frame.surface[hit], len(GROUND) - 1)
-    light_colours = np.stack([GROUND[i][0] for i in range(len(GROUND))])
-    dark_colours = np.stack([GROUND[i][1] for i in range(len(GROUND))])
-    colour = np.where(dark[:, None], dark_colours[index], light_colours[index])
-    distance = np.linalg.norm(frame.point()[hit] - np.asarray(eye), axis=-1)
+    colour = colour[hit]
+    distance = np.linalg.norm(frame.point()[hit] - scene.eye_position(), axis=-1)
     fog = (1.0 - np.exp(-distance / HAZE_M))[:, None]
     image[hit] = colour * (1 - fog) + HAZE * fog
     image[frame.oor] = HAZE
