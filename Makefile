@@ -2,6 +2,7 @@
 # make test   the whole test suite
 # make bench  speed, results in docs/benchmarks.md
 # make synth  synthesis for every target, form and formats point; results in docs/
+# make pictures  the airfield drawn by the hardware (Verilator), for the README: docs/airfield.png
 # Each target creates .venv and installs the project into it when missing or stale.
 
 PYTHON ?= python3
@@ -9,7 +10,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: sim test bench synth clean fuzz
+.PHONY: sim test bench synth clean fuzz pictures
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -32,6 +33,10 @@ bench: $(STAMP)
 
 synth: $(STAMP)
 	$(BIN)/python -m sim.fpga.sweep --out build/synth --docs docs
+
+pictures: $(STAMP)
+	$(BIN)/cpproc sim scenes/airfield.toml --backend verilator --out build/airfield
+	cp build/airfield/frame.png docs/airfield.png
 
 clean:
 	rm -rf build
