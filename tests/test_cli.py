@@ -137,3 +137,21 @@ def test_fly_writes_a_checked_animation(tmp_path, capsys):
     assert "PASS: 2304 pixels in 3 frame(s)" in capsys.readouterr().out
     with Image.open(out) as gif:
         assert gif.n_frames == 3 and gif.size == (32, 24)
+
+
+def test_object_units_follow_the_scene_or_the_options():
+    from pathlib import Path
+    from golden.scene import load_scene
+    from sim.app.cli import build_parser, hardware_from_arguments
+    airfield = load_scene(Path(__file__).parent.parent / "scenes" / "airfield.toml")
+
+    def parameters(argv, scene):
+        p = hardware_from_arguments(build_parser().parse_args(["verilog", "--out", "f.v", *argv]), scene)
+        return p.parameters["objects"], p.parameters["slabs"], p.parameters["object_horizontal"]
+
+    # The runway, tower, hangar and hill: 3, 3, 3 and 5 slabs, each with a horizontal first.
+    assert parameters([], airfield) == (4, (3, 3, 3, 5), True)
+    assert parameters(["--objects", "6"], airfield) == (6, (3, 3, 3, 5, 5, 5), True)
+    assert parameters(["--slabs", "6"], airfield) == (4, (6, 6, 6, 6), True)
+    assert parameters([], default_scene()) == (0, (), False)
+    assert parameters(["--objects", "2"], default_scene()) == (2, (3, 3), False)

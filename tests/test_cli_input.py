@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
 from golden.scene import (DEFAULT_SCENE_TOML, SCENE_FILE_LIMIT_BYTES, SURFACE_LIMIT,
                           PIXEL_CLOCK_LIMIT_MHZ, default_scene, parse_scene)
 from sim.app import cli
@@ -176,6 +177,9 @@ WRONG_TYPE = [
     (["sim", "--spheres", ""], "argument --spheres: invalid int value: ''"),
     (["synth", "--horizontal", "two"], "argument --horizontal: invalid int value: 'two'"),
     (["accuracy", "--random", "many"], "argument --random: invalid int value: 'many'"),
+    (["accuracy", "--objects", "2.0"], "argument --objects: invalid int value: '2.0'"),
+    (["verilog", "--objects", "x"], "argument --objects: invalid int value: 'x'"),
+    (["synth", "--slabs", "three"], "argument --slabs: invalid int value: 'three'"),
     (["accuracy", "--seed", "1.5"], "argument --seed: invalid int value: '1.5'"),
     (["sim", "--frames"], "argument --frames: expected one argument"),
 ]
@@ -198,6 +202,20 @@ OUT_OF_RANGE = [
     (["accuracy", "--random", "-1"],
      f"--random -1: must be a number of scenes, 0 to {cli.RANDOM_SCENES_LIMIT}"),
     (["accuracy", "--random", "2", "--seed", "-1"], "--seed -1: must be an integer, 0 or more"),
+    (["accuracy", "--objects", "-2"],
+     f"--objects -2: must be a number of scenes, 0 to {cli.RANDOM_SCENES_LIMIT}"),
+    (["verilog", "--objects", "-1"],
+     f"--objects -1: must be a number of object units, from the scene's 0 objects to "
+     f"{OBJECT_LIMIT}"),
+    (["synth", "--objects", str(OBJECT_LIMIT + 1)],
+     f"--objects {OBJECT_LIMIT + 1}: must be a number of object units, from the scene's 0 "
+     f"objects to {OBJECT_LIMIT}"),
+    (["sim", "--objects", "1", "--slabs", "0"],
+     f"--slabs 0: must be a number of slabs per object unit, from the scene's largest "
+     f"object's 1 to {SLAB_LIMIT}"),
+    (["verilog", "--objects", "1", "--slabs", str(SLAB_LIMIT + 1)],
+     f"--slabs {SLAB_LIMIT + 1}: must be a number of slabs per object unit, from the scene's "
+     f"largest object's 1 to {SLAB_LIMIT}"),
     (["verilog", "--surfaces", "0"],
      f"--surfaces 0: must be a number of surface units, 1 to {SURFACE_LIMIT}"),
     (["sim", "--surfaces", "-3"],
@@ -454,3 +472,19 @@ def test_fewer_units_than_the_scene_has_surfaces(capsys, tmp_path):
         "--surfaces 2: the scene has 3 surfaces, each drawn by a unit of its own; give at "
         "least 3, or leave it out")
 
+
+
+AIRFIELD = str(Path(__file__).parent.parent / "scenes" / "airfield.toml")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["verilog", AIRFIELD, "--objects", "3"],
+     f"--objects 3: must be a number of object units, from the scene's 4 objects to "
+     f"{OBJECT_LIMIT}"),
+    (["sim", AIRFIELD, "--slabs", "4"],
+     f"--slabs 4: must be a number of slabs per object unit, from the scene's largest "
+     f"object's 5 to {SLAB_LIMIT}"),
+], ids=["fewer_units_than_objects", "fewer_slabs_than_an_object"])
+def test_object_units_the_scene_does_not_fit(capsys, argv, message):
+    command = argv[0]
+    assert _refused(capsys, [command, *COMMANDS[command], *argv[1:]]) == message

@@ -13,6 +13,7 @@ from golden.accuracy import (REACH_HORIZON, REACH_LAMBDA, measure, object_scenes
 from golden.bound import RULE_FOOTPRINT, RULE_PX
 from golden.fixed import frame_registers, trace_fixed
 from golden.formats import Formats
+from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
 from golden.reference import trace_float
 from golden.scene import BUDGET_NS, SURFACE_LIMIT, SceneError, load_scene
 
@@ -207,9 +208,19 @@ def hardware_from_arguments(args, scene):
         raise CommandError(f"--horizontal {args.horizontal}: must be a number of units in "
                            f"[0, {surfaces - spheres}], the {surfaces} surface units less the "
                            f"{spheres} sphere units")
-    # One object unit for each of the scene's objects, with as many slabs as it has; slab 0
-    # horizontal, without multipliers, where every object's is.
-    slabs = tuple(len(obj.slabs) for obj in scene.objects)
+    # Without --objects and --slabs, one object unit for each of the scene's objects, with as
+    # many slabs as it has; slab 0 horizontal, without multipliers, where every object's is.
+    needed = [len(obj.slabs) for obj in scene.objects]
+    if args.objects is not None and not len(needed) <= args.objects <= OBJECT_LIMIT:
+        raise CommandError(f"--objects {args.objects}: must be a number of object units, "
+                           f"from the scene's {len(needed)} objects to {OBJECT_LIMIT}")
+    if args.slabs is not None and not max(needed, default=1) <= args.slabs <= SLAB_LIMIT:
+        raise CommandError(f"--slabs {args.slabs}: must be a number of slabs per object unit, "
+                           f"from the scene's largest object's {max(needed, default=1)} to "
+                           f"{SLAB_LIMIT}")
+    objects = len(needed) if args.objects is None else args.objects
+    slabs = tuple([args.slabs] * objects if args.slabs is not None else
+                  needed + [max(needed, default=3)] * (objects - len(needed)))
     flat = bool(scene.objects) and all(obj.slabs[0].horizontal for obj in scene.objects)
     try:
         return Processor(Formats(), surfaces=surfaces, rotation=args.rotation,
@@ -232,6 +243,11 @@ def add_hardware_arguments(parser):
     parser.add_argument("--horizontal", type=int, default=0, metavar="N",
                         help="the N surface units after the sphere units draw only "
                              "horizontal planes, G = V_y (default 0)")
+    parser.add_argument("--objects", type=int, default=None, metavar="N",
+                        help="number of object units (default: the scene's objects)")
+    parser.add_argument("--slabs", type=int, default=None, metavar="S",
+                        help="slabs of every object unit (default: each of the scene's objects' "
+                             "own, and the largest of them, or 3, for further units)")
 
 
 def _refuse_undrawable(processor, scene):
