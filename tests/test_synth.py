@@ -127,6 +127,31 @@ def test_counter_fits_every_target(target, tmp_path):
     assert summary(report).startswith(f"# cpproc on {target} ")
 
 
+def test_a_repeated_flow_reuses_its_report_and_a_changed_one_does_not(tmp_path):
+    first = synthesize(Counter(), "ecp5-25k", 100, tmp_path, timeout_s=120)
+    # A stale marker in the report: reused, the marker comes back; a new flow would drop it.
+    saved = json.loads((tmp_path / "report.json").read_text())
+    (tmp_path / "report.json").write_text(json.dumps({**saved, "marker": 1}))
+    assert synthesize(Counter(), "ecp5-25k", 100, tmp_path, timeout_s=0)["marker"] == 1
+    # Another frequency, or other RTLIL, runs the flow again (and here times out at once).
+    with pytest.raises(SynthError, match="did not finish"):
+        synthesize(Counter(), "ecp5-25k", 90, tmp_path, timeout_s=0)
+    assert first["mapper"] == "abc9"
+
+
+def test_abc9_failure_is_recognized_from_the_log(tmp_path):
+    from sim.fpga.synth import _abc9_failed
+    log = tmp_path / "yosys.log"
+    log.write_text("2.46. Executing ABC9 pass.\n...\n2.46.14.7. Executing ABC_OPS_REINTEGRATE "
+                   "pass\nERROR: Assert `GetSize(conn.first) == GetSize(conn.second)' failed.\n")
+    assert _abc9_failed(log)
+    log.write_text("2.46. Executing ABC9 pass.\n2.47. Executing OPT pass.\n")
+    assert not _abc9_failed(log)
+    log.write_text("2.10. Executing PROC pass.\nERROR: a syntax error\n")
+    assert not _abc9_failed(log)
+    assert not _abc9_failed(tmp_path / "missing.log")
+
+
 def test_unknown_target_and_bad_frequency(tmp_path):
     with pytest.raises(ValueError, match=r"^unknown target 'xc7a35t'; choose one of ecp5-25k, "
                                          r"ecp5-85k, ice40-up5k$"):

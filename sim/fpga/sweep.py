@@ -83,6 +83,8 @@ def _run(job):
 def _row(report):
     c = report["cells"]
     fmax = f"{report['fmax_mhz']:.1f}" if report["fmax_mhz"] else "-"
+    if report.get("mapper", "abc9") != "abc9" and report["target"].startswith("ecp5"):
+        fmax += " (abc)"
     fits = "yes" if report["fits"] else "no: " + ", ".join(
         f"{o['resource']} {o['used']}/{o['available']}" for o in report["overused"])
     return c, fmax, fits
@@ -181,7 +183,9 @@ def _objects_section(reports):
     """The objects' table, and the cost of a slab (two faces) from the two one-object rows."""
     lines = ["", "## Objects on the ground (ECP5-85k)", "",
              "One plane unit for the ground, then object units (`hdl/solid.py`); each slab is a "
-             "dot product (none for a horizontal slab 0) and two dividers.", "",
+             "dot product (none for a horizontal slab 0) and two dividers. \"(abc)\": yosys's "
+             "ABC9 flow stopped on an internal assertion with this design, and the flow mapped "
+             "it with the classic ABC instead (the report's `mapper`).", "",
              "| configuration | fits | multipliers | LUTs | flip-flops | carry cells | "
              "Fmax (MHz) | latency |", "|---|---|---|---|---|---|---|---|"]
     for name, r in reports.items():

@@ -169,7 +169,38 @@ def bench_fly(frames=60):
             ("  frames per second", f"{frames / seconds:.1f}", "", "")]
 
 
+def bench_objects():
+    """The airfield (scenes/airfield.toml) on the processor ``cpproc sim`` builds for it: the
+    ground's two surface units and four object units of 3, 3, 3 and 5 slabs."""
+    from golden.scene import load_scene
+    from hdl.processor import Processor
+    from ..host import program_for
+    from ..simulation import verilator_backend
+    from ..simulation.verilator_backend import run_verilator
+    scene = load_scene(Path(__file__).resolve().parents[2] / "scenes" / "airfield.toml")
+    processor = Processor(Formats(), surfaces=2, objects=4, slabs=(3, 3, 3, 5),
+                          object_horizontal=True)
+    t_fixed = best_time(lambda: trace_fixed(scene, Formats()))
+    program = program_for(processor, [scene])
+    with tempfile.TemporaryDirectory() as cache:
+        saved = verilator_backend.BUILD_ROOT
+        verilator_backend.BUILD_ROOT = Path(cache)
+        try:
+            start = time.perf_counter()
+            verilator_backend.verilator_build(processor)
+            build = time.perf_counter() - start
+            rate = program.cycles / min(run_verilator(processor, program)[1] for _ in range(3))
+        finally:
+            verilator_backend.BUILD_ROOT = saved
+    return [("fixed-point model, the airfield's 640x480 frame", f"{t_fixed * 1000:.1f} ms", "",
+             ""),
+            (f"verilator backend, the airfield's frame ({program.cycles:,} cycles)",
+             f"{rate:,.0f} cycles/s", "", ""),
+            ("Verilator build of the airfield's processor, cold", f"{build:.1f} s", "", "")]
+
+
 BENCHMARKS = [("Golden models", bench_golden), ("Simulator backends", bench_backends),
+              ("Objects: the airfield", bench_objects),
               ("cpproc sim, end to end", bench_end_to_end),
               ("cpproc sim as a user runs it", bench_command),
               ("cpproc fly as a user runs it", bench_fly)]
