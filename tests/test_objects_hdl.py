@@ -115,3 +115,26 @@ def test_nearest_puts_objects_first_and_names_them():
         assert out["face"] == faces[k, t], t
     # Objects won ties with surfaces.
     assert won_by_object > 5
+
+
+def test_objects_on_the_spherical_earth_match_golden():
+    # A sphere unit (81 cycles) beside object units (53): the shorter ones wait for it.
+    import tomllib
+    from golden.scene import DEFAULT_SCENE_TOML, parse_scene, resized
+    from sim.app.cli import build_parser, hardware_from_arguments
+    from sim.simulation import simulate
+    doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), 24, 16)
+    doc["aircraft"].update(position_m=[0.0, 40.0, 0.0], yaw_deg=0.0, pitch_deg=-5.0,
+                           roll_deg=0.0)
+    doc["surface"] = [dict(kind="sphere", radius_m=6371000.0)]
+    doc["object"] = [dict(kind="box", center_m=[400.0, 10.0, 0.0], size_m=[30.0, 40.0, 60.0],
+                          yaw_deg=25.0),
+                     dict(kind="facet", vertices_m=[[100.0, 0.0, -30.0], [2000.0, 0.0, -30.0],
+                                                    [2000.0, 0.0, 30.0], [100.0, 0.0, 30.0]])]
+    scene = parse_scene(doc)
+    processor = hardware_from_arguments(build_parser().parse_args(["sim"]), scene)
+    assert processor.parameters["spheres"] == 1
+    result = simulate(processor, [scene], backend="amaranth")
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    # The earth, the box and the runway are all in view.
+    assert set(np.unique(result.frames[0].surface)) == {-1, 0, 1, 2}
