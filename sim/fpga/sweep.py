@@ -108,18 +108,34 @@ def main(argv=None):
     for name, kwargs in OBJECTS.items():
         jobs[("objects", name)] = ("ecp5-85k", kwargs, {})
     points = sweep_points()
-    for name, kwargs in points.items():
-        if name != "default":
-            jobs[("width", name)] = ("ecp5-85k", {}, kwargs)
+    widths = {("width", name): ("ecp5-85k", {}, kwargs) for name, kwargs in points.items()
+              if name != "default"}
+    docs = Path(args.docs)
+    # docs/synthesis.md first, then the formats sweep for docs/widths.md.
     with ProcessPoolExecutor(args.jobs) as pool:
         reports = dict(pool.map(_run, [(key, *job, out, pixel_clock)
                                        for key, job in jobs.items()]))
-    reports[("form", "canonical")] = reports[("target", "ecp5-85k")]
+        _write_synthesis(reports, docs, pixel_clock)
+        print(f"wrote {docs / 'synthesis.md'}", file=sys.stderr, flush=True)
+        reports.update(pool.map(_run, [(key, *job, out, pixel_clock)
+                                       for key, job in widths.items()]))
     reports[("width", "default")] = reports[("target", "ecp5-85k")]
+    _write_widths(reports, points, docs)
+    print(f"wrote {docs / 'widths.md'}, {docs / 'widths.png'} in "
+          f"{(time.time() - started) / 60:.0f} minutes")
+    return 0
 
-    docs = Path(args.docs)
+
+def _flow_minutes(reports):
+    return sum(r["seconds"]["total"] for r in reports.values()) / 60
+
+
+def _write_synthesis(reports, docs, pixel_clock):
+    reports = dict(reports)
+    reports[("form", "canonical")] = reports[("target", "ecp5-85k")]
     lines = ["# Synthesis", "", f"Written by `make synth` on {time.strftime('%Y-%m-%d')}, "
-             f"{(time.time() - started) / 60:.0f} minutes on {machine()}. Default formats, "
+             f"from flows of {_flow_minutes(reports):.0f} minutes in all (two at a time, a "
+             f"flow on unchanged RTLIL reused from build/synth) on {machine()}. Default formats, "
              f"K = 2 surface units, every port registered; ECP5 placed out of context. "
              f"The scene's pixel clock is the default scene's {pixel_clock:g} MHz; the budget "
              f"is {BUDGET_MHZ:g} MHz (50 ns).", "",
@@ -151,6 +167,8 @@ def main(argv=None):
     lines += _objects_section({name: reports[("objects", name)] for name in OBJECTS})
     (docs / "synthesis.md").write_text("\n".join(lines) + "\n")
 
+
+def _write_widths(reports, points, docs):
     rows = ["# Widths against accuracy", "",
             f"Written by `make synth`. Each point is the default formats with the fractions "
             f"shown changed; error is the worst screen error, in pixels after projection onto "
@@ -175,8 +193,6 @@ def main(argv=None):
     rows += ["", "![error against size](widths.png)"]
     (docs / "widths.md").write_text("\n".join(rows) + "\n")
     _plot(plot, docs / "widths.png")
-    print(f"wrote {docs / 'synthesis.md'}, {docs / 'widths.md'}, {docs / 'widths.png'}")
-    return 0
 
 
 def _objects_section(reports):
