@@ -1,9 +1,9 @@
 """The whole pipeline on objects Hypothesis draws, bit for bit and cycle for cycle against the
 golden model: random boxes, facets and convex solids from random half-spaces, placed in
-front of random eyes, on two processors: the one `cpproc sim` builds for the airfield (slab 0
-of every object unit horizontal), whose Verilator build tests/test_scenes.py shares, and one
-whose object units draw any slab. Verilator on small frames, and Amaranth's simulator on a
-few tiny ones."""
+front of random eyes. On the processor `cpproc sim` builds for the airfield (slab 0 of every
+object unit horizontal) in Verilator on small frames, sharing tests/test_scenes.py's build; on
+one whose object units draw any slab (random tetrahedra, tilted facets) in Amaranth's simulator
+on tiny ones."""
 
 import math
 import tomllib
@@ -91,8 +91,7 @@ def tetrahedra(draw, centre):
 
 
 @st.composite
-def cases(draw):
-    airfield = draw(st.booleans())
+def cases(draw, airfield):
     yaw, pitch, roll = (draw(st.floats(-180.0, 180.0)), draw(st.floats(-60.0, 20.0)),
                         draw(st.floats(-45.0, 45.0)))
     eye = np.array([draw(st.floats(-500.0, 500.0)), draw(st.floats(2.0, 600.0)),
@@ -153,13 +152,13 @@ def _run(case, backend):
 
 @settings(max_examples=examples(80), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(cases())
+@given(cases(airfield=True))
 def test_objects_on_verilator_match_golden(case):
     _run(case, "verilator")
 
 
-@settings(max_examples=examples(3), deadline=None,
+@settings(max_examples=examples(6), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(cases().map(lambda c: (*c[:4], (8, 6))))
+@given(cases(airfield=False).map(lambda c: (*c[:4], (8, 6))))
 def test_objects_on_amaranth_match_golden(case):
     _run(case, "amaranth")
