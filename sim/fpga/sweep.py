@@ -209,14 +209,18 @@ def _objects_section(reports):
         lines.append(f"| {name} | {fits} | {c['multipliers']} | {c['luts']} | "
                      f"{c['flip_flops']} | {c['carry']} | {fmax} | "
                      f"{Processor(**OBJECTS[name]).latency} |")
-    one, two = (reports[name]["cells"] for name in ("+ an object of 1 slab",
-                                                    "+ an object of 2 slabs"))
-    per = {key: (two[key] - one[key]) / 2 for key in ("multipliers", "luts", "flip_flops")}
+    one, two = (reports[name] for name in ("+ an object of 1 slab", "+ an object of 2 slabs"))
+    per = {key: (two["cells"][key] - one["cells"][key]) / 2
+           for key in ("multipliers", "luts", "flip_flops")}
+    if one.get("mapper", "abc9") == two.get("mapper", "abc9"):
+        luts = f"{per['luts']:g} LUTs, "
+    else:
+        luts = ("LUTs not comparable here (one of the two rows was mapped by the classic ABC, "
+                "the other by ABC9), ")
     lines += ["", f"Per added face (half the difference between the objects of 2 slabs and of "
-                  f"1): {per['multipliers']:g} multipliers, {per['luts']:g} LUTs, "
-                  f"{per['flip_flops']:g} flip-flops. A face's divider is most of its "
-                  f"flip-flops; its slab's dot product, shared by the two faces, its "
-                  f"multipliers."]
+                  f"1): {per['multipliers']:g} multipliers, {luts}{per['flip_flops']:g} "
+                  f"flip-flops. A face's divider is most of its flip-flops; its slab's dot "
+                  f"product, shared by the two faces, its multipliers."]
     return lines
 
 
