@@ -85,8 +85,9 @@ def _row(report):
     fmax = f"{report['fmax_mhz']:.1f}" if report["fmax_mhz"] else "-"
     if report.get("mapper", "abc9") != "abc9" and report["target"].startswith("ecp5"):
         fmax += " (abc)"
-    fits = "yes" if report["fits"] else "no: " + ", ".join(
+    fits = "yes" if report["fits"] else "no: " + (", ".join(
         f"{o['resource']} {o['used']}/{o['available']}" for o in report["overused"])
+        or f"not placed ({report['error']})")
     return c, fmax, fits
 
 
