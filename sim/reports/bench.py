@@ -7,6 +7,7 @@ runs, so that a busy moment of the machine does not count against the design.
 """
 
 import argparse
+import contextlib
 import subprocess
 import sys
 import tempfile
@@ -115,10 +116,31 @@ def bench_command():
              verdict(warm, 1.0))]
 
 
+@contextlib.contextmanager
+def _cache_of_its_own():
+    """The Verilator backend builds into an empty cache of its own while inside."""
+    from ..simulation import verilator_backend
+    with tempfile.TemporaryDirectory() as cache:
+        saved = verilator_backend.BUILD_ROOT
+        verilator_backend.BUILD_ROOT = Path(cache)
+        try:
+            yield
+        finally:
+            verilator_backend.BUILD_ROOT = saved
+
+
+def _cold_build(processor):
+    """Seconds to build ``processor``'s harness: Verilog, verilate, compile."""
+    from ..simulation import verilator_backend
+    start = time.perf_counter()
+    verilator_backend.verilator_build(processor)
+    return time.perf_counter() - start
+
+
 def bench_end_to_end():
     """``cpproc sim`` without the build: simulation and capture, then the comparison."""
     from hdl.processor import Processor
-    from ..simulation import simulate, verilator_backend
+    from ..simulation import simulate
     processor = Processor()
     rows = []
     for (width, height, mode), target in (((640, 480, "640x480@60"), 0.2),
@@ -140,16 +162,8 @@ def bench_end_to_end():
             (f"{width}x{height}: comparison of the two", f"{r['compare_seconds']:.3f} s", "", ""),
             (f"{width}x{height}: all three, wall time", f"{wall:.3f} s", "", ""),
         ]
-    # A cold build, in a cache of its own.
-    with tempfile.TemporaryDirectory() as cache:
-        saved = verilator_backend.BUILD_ROOT
-        verilator_backend.BUILD_ROOT = Path(cache)
-        try:
-            start = time.perf_counter()
-            verilator_backend.verilator_build(processor)
-            build = time.perf_counter() - start
-        finally:
-            verilator_backend.BUILD_ROOT = saved
+    with _cache_of_its_own():
+        build = _cold_build(processor)
     rows.append(("Verilator build (Verilog generation, verilate, C++ compile), cold",
                  f"{build:.1f} s", "", ""))
     return rows
@@ -175,23 +189,15 @@ def bench_objects():
     from golden.scene import load_scene
     from hdl.processor import Processor
     from ..host import program_for
-    from ..simulation import verilator_backend
     from ..simulation.verilator_backend import run_verilator
     scene = load_scene(Path(__file__).resolve().parents[2] / "scenes" / "airfield.toml")
     processor = Processor(Formats(), surfaces=2, objects=4, slabs=(3, 3, 3, 5),
                           object_horizontal=True)
     t_fixed = best_time(lambda: trace_fixed(scene, Formats()))
     program = program_for(processor, [scene])
-    with tempfile.TemporaryDirectory() as cache:
-        saved = verilator_backend.BUILD_ROOT
-        verilator_backend.BUILD_ROOT = Path(cache)
-        try:
-            start = time.perf_counter()
-            verilator_backend.verilator_build(processor)
-            build = time.perf_counter() - start
-            rate = program.cycles / min(run_verilator(processor, program)[1] for _ in range(3))
-        finally:
-            verilator_backend.BUILD_ROOT = saved
+    with _cache_of_its_own():
+        build = _cold_build(processor)
+        rate = program.cycles / min(run_verilator(processor, program)[1] for _ in range(3))
     return [("fixed-point model, the airfield's 640x480 frame", f"{t_fixed * 1000:.1f} ms", "",
              ""),
             (f"verilator backend, the airfield's frame ({program.cycles:,} cycles)",
