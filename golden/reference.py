@@ -9,7 +9,7 @@ import numpy as np
 from .frame import Frame, nearest_hit
 
 
-__all__ = ["trace_float", "plane_lambda", "sphere_lambda", "object_lambda"]
+__all__ = ["trace_float", "trace_rays", "plane_lambda", "sphere_lambda", "object_lambda"]
 
 
 def plane_lambda(normal, d, eye, view):
@@ -70,7 +70,12 @@ def surface_lambdas(scene, eye, view):
 def trace_float(scene):
     """Trace every pixel of ``scene``: V_g = A·V_v and r_h = r0 + A·h (eq. 21), the nearest
     positive lambda (eq. 3), P = r_h + lambda·V_g (eq. 20)."""
-    view = scene.view_vectors() @ scene.attitude().T
+    return trace_rays(scene, scene.view_vectors() @ scene.attitude().T)
+
+
+def trace_rays(scene, view):
+    """Trace the rays ``view`` (V_g, shape (..., 3), in the g-system) from the scene's eye, as
+    :func:`trace_float` traces its pixels'."""
     eye = scene.eye_position()
     hits = [object_lambda(obj, eye, view) for obj in scene.objects]
     # The objects first, so that they win a tie (a runway on the ground).

@@ -7,15 +7,18 @@ and the fixed-point model read them from the same :class:`Scene`.
 """
 
 import copy
+import functools
 import math
 import tomllib
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M, Formats
 from .objects import (FACET_VERTEX_LIMIT, OBJECT_LIMIT, SLAB_LIMIT, ObjectError, box, facet,
                       solid)
+from .shading import Shading, ShadingError
 
 
 __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry",
@@ -183,6 +186,11 @@ class Scene:
     surfaces: tuple
     source: str = "<default>"
     objects: tuple = ()
+    shading: Shading = None
+
+    def __post_init__(self):
+        if self.shading is None:
+            object.__setattr__(self, "shading", _default_shading())
 
     def attitude(self):
         """The rotation A = R_Y(yaw)·R_Z(pitch)·R_X(roll) of eq. 17, v-system to g-system."""
@@ -311,8 +319,8 @@ _POSITION = f"must be 3 finite numbers in metres, each within ±{POSITION_LIMIT_
 def parse_scene(document, source="<scene>"):
     """Build a :class:`Scene` from a parsed TOML document (a dict), checking every field."""
     top = _Fields(document, "")
-    sections = ("aircraft", "eye", "screen", "timing", "surface", "object")
-    for key in sections[:-2]:
+    sections = ("aircraft", "eye", "screen", "timing", "surface", "object", "shading")
+    for key in sections[:-3]:
         top.raw(key, "the section is required")
 
     aircraft = _Fields(document["aircraft"], "aircraft")
@@ -362,10 +370,19 @@ def parse_scene(document, source="<scene>"):
         raise SceneError(f"object: {len(objects)} [[object]] tables: a scene has at most "
                          f"{OBJECT_LIMIT}, each drawn by an object unit of its own")
     objects = tuple(_parse_object(_Fields(o, f"object[{i}]")) for i, o in enumerate(objects))
+    shading = None
+    if top.has("shading"):
+        fields = _Fields(top.raw("shading", ""), "shading")
+        base = Path(source).parent if not source.startswith("<") else Path(".")
+        try:
+            shading = Shading.parse(fields, base)
+        except ShadingError as e:
+            raise SceneError(str(e)) from None
+        fields.done(("texture", "texel_m", "haze_m", "sky_horizon", "sky_zenith", "haze"))
     top.done(sections)
 
     scene = Scene(position, yaw, pitch, roll, offset, width, height, pixel_pitch, center,
-                  timing, surfaces, source, objects)
+                  timing, surfaces, source, objects, shading)
     _check_view_vectors(scene)
     check_pitch(scene, Formats())
     _check_eye_off_the_surfaces(scene)
@@ -576,6 +593,11 @@ def load_scene(path):
         return parse_scene(document, str(path))
     except SceneError as e:
         raise SceneError(f"{path}: {e}") from None
+
+
+@functools.cache
+def _default_shading():
+    return Shading.default()
 
 
 def default_scene():

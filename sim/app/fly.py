@@ -35,7 +35,8 @@ def flight_path(scene, frames, step_m=40.0, climb_m=150.0, bank_deg=30.0, turn_d
         scenes.append(Scene(position, _wrap(yaw), scene.pitch_deg, _wrap(roll),
                             scene.eye_offset_m, scene.width_px, scene.height_px,
                             scene.pixel_pitch_m, scene.screen_center_m, scene.timing,
-                            scene.surfaces, f"{scene.source} frame {i}", scene.objects))
+                            scene.surfaces, f"{scene.source} frame {i}", scene.objects,
+                            scene.shading))
     return scenes
 
 

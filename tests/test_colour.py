@@ -1,0 +1,111 @@
+"""The colour stage against golden.shading.shade: random answers over the whole range of every
+input, on small and full-size textures, in Amaranth's simulator."""
+
+import numpy as np
+import pytest
+
+from golden.formats import Formats
+from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, OFFSET_BITS, SKY_SCALE_BITS,
+                            ColourRegisters, Texture, default_texture_image, lerp, shade)
+from hdl.colour import ColourStage, texture_banks
+from tests.rtl import run_pipeline
+
+
+F = Formats()
+
+
+def _packed(rgb):
+    return (int(rgb[0]) << 16) | (int(rgb[1]) << 8) | int(rgb[2])
+
+
+def random_answers(rng, n, faces):
+    """n pixels' answers: hits, out of range and sky; lambda log-uniform over its range."""
+    kind = rng.integers(0, 3, n)
+    lam = np.minimum((2.0 ** rng.uniform(0, F.lam.width, n)).astype(np.int64), F.lam.max_int)
+    obj = rng.integers(0, len(faces) + 1, n) * (rng.random(n) < 0.3)
+    face = np.array([rng.integers(0, faces[o - 1]) if o else 0 for o in obj])
+    span = 1 << int(rng.integers(20, F.point.width - 1))
+    vy = rng.integers(F.vg.min_int, F.vg.max_int + 1, n)
+    vy[: n // 8] = rng.integers(-64, 64, n // 8)
+    return {"hit": kind == 0, "oor": kind == 1, "object": obj, "face": face,
+            "lam": np.where(kind == 0, lam, 0),
+            "x": rng.integers(-span, span, n), "z": rng.integers(-span, span, n)}, vy
+
+
+def random_registers(rng, faces):
+    def colour():
+        return tuple(int(c) for c in rng.integers(0, 256, 3))
+    half = 1 << (OFFSET_BITS - 1)
+    return ColourRegisters(
+        lod_offset=int(rng.integers(-half // 4, half // 4)),
+        haze_offset=int(rng.integers(-HAZE_ENTRIES, HAZE_ENTRIES)),
+        haze_on=bool(rng.integers(0, 2)),
+        sky_scale=int(rng.integers(0, 1 << SKY_SCALE_BITS)),
+        sky_horizon=colour(), sky_zenith=colour(), haze=colour(),
+        faces=tuple(tuple(colour() for _ in range(n)) for n in faces))
+
+
+def rtl_shade(texture, faces, raw, colour, vy):
+    dut = ColourStage(F, texture, faces, object_bits=3, face_bits=4)
+    n = len(vy)
+    inputs = [[(dut.hit, int(raw["hit"][i])), (dut.oor, int(raw["oor"][i])),
+               (dut.object, int(raw["object"][i])), (dut.face, int(raw["face"][i])),
+               (dut.lam, int(raw["lam"][i])), (dut.x, int(raw["x"][i])),
+               (dut.z, int(raw["z"][i])), (dut.vy, int(vy[i]))] for i in range(n)]
+    constants = [(dut.lod_offset, colour.lod_offset), (dut.haze_offset, colour.haze_offset),
+                 (dut.haze_on, int(colour.haze_on)), (dut.sky_scale, colour.sky_scale),
+                 (dut.sky_horizon, _packed(colour.sky_horizon)),
+                 (dut.sky_zenith, _packed(colour.sky_zenith)), (dut.haze, _packed(colour.haze))]
+    flat = [c for face in colour.faces for c in face]
+    constants += [(dut.face_rgb[i], _packed(c)) for i, c in enumerate(flat)]
+    got = run_pipeline(dut, inputs, {name: dut.rgb[i] for i, name in enumerate(COLOUR_FIELDS)},
+                       dut.latency, constants)
+    return {name: np.array([g[name] for g in got]) for name in COLOUR_FIELDS}
+
+
+def test_lerp_hand_worked():
+    # 100 + ((200 - 100)·128 + 128) >> 8 = 100 + 12928 >> 8 = 100 + 50 = 150
+    assert lerp(100, 200, 128) == 150
+    # 200 + ((100 - 200)·1 + 128) >> 8 = 200 + (28 >> 8) = 200
+    assert lerp(200, 100, 1) == 200
+    # 200 + ((100 - 200)·255 + 128) >> 8 = 200 + (-25372 >> 8) = 200 - 100 = 100
+    assert lerp(200, 100, 255) == 100
+    # The full weight 256 gives b exactly: 10 + (245·256 + 128) >> 8 = 255
+    assert lerp(10, 255, 256) == 255
+
+
+def test_banks_hold_every_texel_once():
+    image = np.random.default_rng(1).integers(0, 256, (8, 8, 3), dtype=np.uint8)
+    texture = Texture(image, 0)
+    banks, bases = texture_banks(texture)
+    for d, level in enumerate(texture.levels):
+        n = level.shape[0]
+        for j in range(n):
+            for i in range(n):
+                word = banks[d % 2, (i & 1) | ((j & 1) << 1)][
+                    bases[d] + (j >> 1) * (n // 2) + (i >> 1)]
+                assert word == _packed(level[j, i])
+
+
+@pytest.mark.parametrize("size, texel_exp, seed", [(4, -4, 1), (16, 0, 2), (32, 8, 3)])
+def test_colour_stage_matches_golden(size, texel_exp, seed):
+    rng = np.random.default_rng(seed)
+    texture = Texture(rng.integers(0, 256, (size, size, 3), dtype=np.uint8), texel_exp)
+    faces = (6, 10)
+    raw, vy = random_answers(rng, 300, faces)
+    colour = random_registers(rng, faces)
+    want = shade(raw, colour, texture, F, vy)
+    got = rtl_shade(texture, faces, raw, colour, vy)
+    for name in COLOUR_FIELDS:
+        np.testing.assert_array_equal(got[name], want[name], err_msg=name)
+
+
+def test_colour_stage_full_size_texture():
+    rng = np.random.default_rng(4)
+    texture = Texture(default_texture_image(), 2)
+    raw, vy = random_answers(rng, 200, (6,))
+    colour = random_registers(rng, (6,))
+    want = shade(raw, colour, texture, F, vy)
+    got = rtl_shade(texture, (6,), raw, colour, vy)
+    for name in COLOUR_FIELDS:
+        np.testing.assert_array_equal(got[name], want[name], err_msg=name)
