@@ -45,6 +45,7 @@ import numpy as np
 from .bound import frame_bounds
 from .frame import Frame
 from .scene import check_pitch
+from .shading import shade
 
 
 __all__ = ["FrameRegisters", "ObjectSlab", "object_slabs", "frame_registers", "view_vectors", "rotate", "dot_normal",
@@ -84,6 +85,8 @@ class FrameRegisters:
         The smallest lambda whose point keeps the accuracy rule, ``Formats.lam``, at least 1.
     objects : tuple of tuples of ObjectSlab
         Per object, its slabs in order.
+    colour : golden.shading.ColourRegisters or None
+        The colour stage's, where the processor has one.
     """
     a: tuple
     eye: tuple
@@ -95,6 +98,7 @@ class FrameRegisters:
     d0s: tuple
     lam_min: int
     objects: tuple = ()
+    colour: object = None
 
 
 @dataclass(frozen=True)
@@ -294,8 +298,10 @@ def intersect(formats, eye, lam, vg):
         ((np.asarray(lam, dtype=np.int64)[..., None] * vg) >> formats.p_shift)
 
 
-def trace_fixed_raw(regs, formats, rows, cols):
-    """Every pixel field of the pixels rows x cols, as the hardware drives them (integers)."""
+def trace_fixed_raw(regs, formats, rows, cols, texture=None):
+    """Every pixel field of the pixels rows x cols, as the hardware drives them (integers);
+    with the colour stage's ``texture`` (``regs.colour`` then holds its registers), its
+    ``golden.shading.COLOUR_FIELDS`` too."""
     vg = rotate(formats, regs.a, view_vectors(regs, rows, cols))
     zero = np.zeros(vg.shape[:-1], dtype=np.int64)
     units = [(*plane_unit(formats, n, f, vg), zero) if kind == "plane"
@@ -316,10 +322,14 @@ def trace_fixed_raw(regs, formats, rows, cols):
     oor = met & ~hit
     lam = np.where(hit, lam, 0)
     point = np.where(hit[..., None], intersect(formats, regs.eye, lam, vg), 0)
-    return {"hit": hit, "oor": oor,
-            "surface": np.where(met & (index < surfaces), index, 0).astype(np.int16),
-            "object": np.where(met & (index >= surfaces), index - surfaces + 1, 0),
-            "face": np.where(met, pick(faces), 0), "lam": lam, "x": point[..., 0], "y": point[..., 1], "z": point[..., 2]}
+    raw = {"hit": hit, "oor": oor,
+           "surface": np.where(met & (index < surfaces), index, 0).astype(np.int16),
+           "object": np.where(met & (index >= surfaces), index - surfaces + 1, 0),
+           "face": np.where(met, pick(faces), 0), "lam": lam,
+           "x": point[..., 0], "y": point[..., 1], "z": point[..., 2]}
+    if texture is not None:
+        raw.update(shade(raw, regs.colour, texture, formats, vg[..., 1]))
+    return raw
 
 
 def decode(raw, formats, surfaces):

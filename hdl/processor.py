@@ -8,7 +8,9 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.formats import Formats
+from golden.shading import Texture
 
+from .colour import ColourStage
 from .delay import Delay
 from .intersect import Intersect
 from .nearest import NearestHit
@@ -30,8 +32,9 @@ def face_bits(slabs):
     return max((ObjectUnit.face_bits(s) for s in slabs), default=1)
 
 
-def output_layout(formats, surfaces, slabs=()):
-    """The processor's per-cycle output: the raster's sync signals and the pixel's result."""
+def output_layout(formats, surfaces, slabs=(), colour=False):
+    """The processor's per-cycle output: the raster's sync signals and the pixel's result,
+    and its colour (red, green, blue) with a colour stage."""
     return data.StructLayout({
         "tag": RasterTag,
         "hit": 1,
@@ -41,6 +44,7 @@ def output_layout(formats, surfaces, slabs=()):
         "face": face_bits(slabs),
         "lam": shape_of(formats.lam),
         "p": data.ArrayLayout(shape_of(formats.point), 3),
+        **({"rgb": data.ArrayLayout(8, 3)} if colour else {}),
     })
 
 
@@ -81,6 +85,9 @@ class Processor(wiring.Component):
     object_horizontal : bool
         Slab 0 of every object unit is horizontal, G = V_y without multipliers, as a box's
         top and bottom and a runway's plane are (default False).
+    texture : golden.shading.Texture or None
+        With a texture, a colour stage (``hdl.colour.ColourStage``) after eq. 20 gives every
+        pixel its colour, ``out.rgb``, and the other fields wait for it (default None).
 
     Members
     -------
@@ -94,11 +101,12 @@ class Processor(wiring.Component):
         A committed register set waits for the next frame.
     unknown_writes : Out(16)
         Writes to unknown register addresses so far.
-    out : Out(output_layout(formats, surfaces, slabs))
+    out : Out(output_layout(formats, surfaces, slabs, colour=texture is not None))
     """
 
     def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
-                 horizontal=0, spheres=0, objects=0, slabs=3, object_horizontal=False):
+                 horizontal=0, spheres=0, objects=0, slabs=3, object_horizontal=False,
+                 texture=None):
         formats = Formats() if formats is None else formats
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surface units must be a positive integer, "
@@ -122,15 +130,18 @@ class Processor(wiring.Component):
         if not isinstance(object_horizontal, bool):
             raise ValueError(f"object_horizontal must be True or False, "
                              f"not {object_horizontal!r}")
+        if texture is not None and not isinstance(texture, Texture):
+            raise ValueError(f"texture must be a golden.shading.Texture or None, "
+                             f"not {texture!r}")
         self._formats = formats
         self._parameters = dict(formats=formats, surfaces=surfaces, counter_bits=counter_bits,
                                 rotation=rotation, horizontal=horizontal, spheres=spheres,
                                 objects=objects, slabs=slabs,
-                                object_horizontal=object_horizontal)
+                                object_horizontal=object_horizontal, texture=texture)
         kinds = ("sphere",) * spheres + ("horizontal",) * horizontal + \
             ("plane",) * (surfaces - spheres - horizontal)
         self._map = RegisterMap(formats, kinds, counter_bits, rotation, slabs,
-                                object_horizontal)
+                                object_horizontal, colour=texture is not None)
         self._view = ViewUnit(self._map)
         self._surface_units = [SphereUnit(formats) if kind == "sphere"
                                else SurfaceUnit(formats, kind) for kind in kinds]
@@ -138,6 +149,10 @@ class Processor(wiring.Component):
         self._nearest = NearestHit(surfaces=surfaces, q_bits=formats.lam.width,
                                    objects=objects, face_bits=face_bits(slabs))
         self._intersect = Intersect(formats)
+        self._texture = texture
+        self._colour = None if texture is None else ColourStage(
+            formats, texture, tuple(2 * n for n in slabs),
+            object_bits=NearestHit.object_bits(objects), face_bits=face_bits(slabs))
         super().__init__({
             "reg_addr": In(self._map.addr_bits),
             "reg_data": In(self._map.data_bits),
@@ -145,7 +160,7 @@ class Processor(wiring.Component):
             "run": In(1),
             "pending": Out(1),
             "unknown_writes": Out(16),
-            "out": Out(output_layout(formats, surfaces, slabs)),
+            "out": Out(output_layout(formats, surfaces, slabs, colour=texture is not None)),
         })
 
     @property
@@ -157,6 +172,11 @@ class Processor(wiring.Component):
         """The constructor's arguments, defaults filled in: two processors with equal
         parameters elaborate to the same hardware."""
         return dict(self._parameters)
+
+    @property
+    def texture(self):
+        """The colour stage's texture, or None without one."""
+        return self._texture
 
     @property
     def register_map(self):
@@ -173,7 +193,8 @@ class Processor(wiring.Component):
         for name, latency in (("view unit", self._view.latency),
                               ("surface units", self._units_latency),
                               ("nearest hit", self._nearest.latency),
-                              ("eq. 20", self._intersect.latency)):
+                              ("eq. 20", self._intersect.latency),
+                              *((("colour", self._colour.latency),) if self._colour else ())):
             stages.append((name, start, latency))
             start += latency
         return stages
@@ -289,12 +310,42 @@ class Processor(wiring.Component):
             result_delay.i.lam.eq(nearest.best_q),
             tag_delay.i.eq(raster.tag),
             self.out.tag.eq(tag_delay.o),
-            self.out.hit.eq(result_delay.o.hit),
-            self.out.oor.eq(result_delay.o.oor),
-            self.out.surface.eq(result_delay.o.surface),
-            self.out.object.eq(result_delay.o.object),
-            self.out.face.eq(result_delay.o.face),
-            self.out.lam.eq(result_delay.o.lam),
-            self.out.p.eq(intersect.p),
         ]
+        answer = data.StructLayout({**{name: field.shape for name, field in result},
+                                    "p": intersect.p.shape()})
+        if self._colour is None:
+            m.d.comb += [getattr(self.out, name).eq(getattr(result_delay.o, name))
+                         for name, _ in result]
+            m.d.comb += self.out.p.eq(intersect.p)
+            return m
+
+        # The colour stage takes the answer and V_y beside it; the answer waits for the colour.
+        m.submodules.colour = colour = self._colour
+        m.submodules.vy_delay = vy_delay = Delay(view.vg[1].shape(), intersect.latency)
+        m.submodules.answer_delay = answer_delay = Delay(answer, colour.latency)
+        m.d.comb += [
+            vy_delay.i.eq(vg_delay.o[1]),
+            colour.vy.eq(vy_delay.o),
+            colour.hit.eq(result_delay.o.hit),
+            colour.oor.eq(result_delay.o.oor),
+            colour.object.eq(result_delay.o.object),
+            colour.face.eq(result_delay.o.face),
+            colour.lam.eq(result_delay.o.lam),
+            colour.x.eq(intersect.p[0]),
+            colour.z.eq(intersect.p[2]),
+            *(getattr(answer_delay.i, name).eq(getattr(result_delay.o, name))
+              for name, _ in result),
+            answer_delay.i.p.eq(intersect.p),
+            *(getattr(self.out, name).eq(getattr(answer_delay.o, name)) for name, _ in result),
+            self.out.p.eq(answer_delay.o.p),
+            self.out.rgb.eq(colour.rgb),
+        ]
+        for name in ("lod_offset", "haze_offset", "haze_on", "sky_scale", "sky_horizon",
+                     "sky_zenith", "haze"):
+            m.d.comb += getattr(colour, name).eq(active[name])
+        first = 0
+        for j, slabs in enumerate(self._map.slabs):
+            for f in range(2 * slabs):
+                m.d.comb += colour.face_rgb[first + f].eq(active[f"rgb{j}_{f}"])
+            first += 2 * slabs
         return m

@@ -13,6 +13,7 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.frames import TIMING_REGISTERS
+from golden.shading import OFFSET_BITS, SKY_SCALE_BITS
 
 from .shapes import shape_of
 
@@ -40,6 +41,9 @@ class RegisterMap:
         Per object unit (``hdl.solid.ObjectUnit``, after the surface units), its slabs.
     object_horizontal : bool
         Slab 0 of every object unit is horizontal: it has no normal register.
+    colour : bool
+        The processor has a colour stage (``hdl.colour.ColourStage``): its registers, and a
+        colour for every face of every object unit, packed (r << 16) | (g << 8) | b.
     """
     formats: object
     surface_kinds: tuple
@@ -47,6 +51,7 @@ class RegisterMap:
     rotation: str = "canonical"
     slabs: tuple = ()
     object_horizontal: bool = False
+    colour: bool = False
 
     TIMING = TIMING_REGISTERS
 
@@ -94,6 +99,13 @@ class RegisterMap:
                 fields += [(f"o{j}_{s}_hi", offset), (f"o{j}_{s}_lo", offset)]
             fields += [(f"o{j}_closed", unsigned(2 * slabs))]
         fields += [("lam_min", shape_of(fm.lam))]
+        if self.colour:
+            fields += [("lod_offset", signed(OFFSET_BITS)), ("haze_offset", signed(OFFSET_BITS)),
+                       ("haze_on", unsigned(1)), ("sky_scale", unsigned(SKY_SCALE_BITS)),
+                       ("sky_horizon", unsigned(24)), ("sky_zenith", unsigned(24)),
+                       ("haze", unsigned(24))]
+            fields += [(f"rgb{j}_{f}", unsigned(24)) for j, slabs in enumerate(self.slabs)
+                       for f in range(2 * slabs)]
         fields += [(name, unsigned(self.counter_bits)) for name in self.TIMING]
         return fields
 

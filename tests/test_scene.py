@@ -166,7 +166,7 @@ BAD = [
     (_set(("surface",), [dict(kind="horizontal", height_m=0.0, d_m=1.0)]),
      "surface[0].d_m = 1.0: unknown field; surface[0] has height_m, kind"),
     (_set(("wind",), dict(speed=3)),
-     "wind = {'speed': 3}: unknown field; a scene has aircraft, eye, object, screen, surface, timing"),
+     "wind = {'speed': 3}: unknown field; a scene has aircraft, eye, object, screen, shading, surface, timing"),
 ]
 
 

@@ -5,13 +5,14 @@ compared cycle for cycle. Cycle t is the state after t clock edges; inputs set a
 taken at the edge that ends it (``golden.frames``).
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from golden.fixed import frame_registers
 from golden.frames import COMMIT_LEAD, START_CYCLES, frame_sets, frame_starts
 from golden.scene import SceneError
+from golden.shading import ShadingError, colour_registers
 
 from .registers import check_timing, register_values, register_writes
 
@@ -80,6 +81,24 @@ class Program:
         return [self.sets[i] for i in sets]
 
 
+def _frame_registers(processor, scene):
+    """The golden registers of ``scene``, the colour stage's among them where ``processor``
+    has one, whose texture must be the scene's."""
+    regs = frame_registers(scene, processor.formats)
+    if processor.texture is None:
+        return regs
+    if scene.shading.texture != processor.texture:
+        raise SceneError(f"shading.texture: the scene's texture ({scene.shading.texture.source}, "
+                         f"{scene.shading.texture.size} texels of {scene.shading.texture.texel_m:g}"
+                         f" m) is not the one this processor's colour stage holds "
+                         f"({processor.texture.source}, {processor.texture.size} texels of "
+                         f"{processor.texture.texel_m:g} m)")
+    try:
+        return replace(regs, colour=colour_registers(scene, processor.formats))
+    except ShadingError as e:
+        raise SceneError(str(e)) from None
+
+
 def program_for(processor, scenes):
     """The host program that draws ``scenes``, one frame each, back to back, with ``run`` held
     high until the last frame's last cycle.
@@ -101,7 +120,7 @@ def program_for(processor, scenes):
                              f"video timing")
     check_timing(processor, timing)
     regmap = processor.register_map
-    sets = tuple(frame_registers(scene, processor.formats) for scene in scenes)
+    sets = tuple(_frame_registers(processor, scene) for scene in scenes)
     values = [register_values(regmap, regs, timing) for regs in sets]
     commit = (regmap.commit_address, 0)
     first = register_writes(regmap, values[0]) + [commit]

@@ -78,6 +78,8 @@ def register_values(register_map, regs, timing):
         values[f"d0_{k}"] = regs.d0s[k] if drawn else 0
     values.update(_object_values(register_map, regs.objects))
     values["lam_min"] = regs.lam_min
+    if register_map.colour:
+        values.update(_colour_values(register_map, regs.colour))
     values.update(timing_registers(timing))
     return {name: values[name] for name, _ in register_map.fields}
 
@@ -109,6 +111,24 @@ def _object_values(register_map, objects):
             if slab:
                 closed |= (slab.hi << (2 * s)) | (slab.lo << (2 * s + 1))
         values[f"o{j}_closed"] = closed
+    return values
+
+
+def _packed(rgb):
+    r, g, b = rgb
+    return (r << 16) | (g << 8) | b
+
+
+def _colour_values(register_map, colour):
+    """The colour stage's registers; the faces of units beyond the scene's objects black."""
+    values = dict(lod_offset=colour.lod_offset, haze_offset=colour.haze_offset,
+                  haze_on=int(colour.haze_on), sky_scale=colour.sky_scale,
+                  sky_horizon=_packed(colour.sky_horizon), sky_zenith=_packed(colour.sky_zenith),
+                  haze=_packed(colour.haze))
+    for j, slabs in enumerate(register_map.slabs):
+        faces = colour.faces[j] if j < len(colour.faces) else ()
+        for f in range(2 * slabs):
+            values[f"rgb{j}_{f}"] = _packed(faces[f]) if f < len(faces) else 0
     return values
 
 

@@ -6,6 +6,7 @@ import numpy as np
 
 from golden.fixed import PIXEL_FIELDS, trace_fixed_raw
 from golden.frames import SYNC_FIELDS, sync_signals
+from golden.shading import COLOUR_FIELDS
 
 from .stream import Stream
 
@@ -35,11 +36,11 @@ class Expected:
         return (frame, *divmod(int(cycle - self.starts[frame]), self.timing.h_total))
 
 
-def expected_stream(program, formats, latency, progress=None):
-    """:class:`Expected` for ``program`` on a processor of ``latency`` cycles: the raster's
-    sync signals on every cycle, and the golden model's frames, each drawn with the register
-    set in force in it (``golden.frames``). ``progress(done, total)`` is called after each
-    frame."""
+def expected_stream(program, formats, latency, progress=None, texture=None):
+    """:class:`Expected` for ``program`` on a processor of ``latency`` cycles, with a colour
+    stage holding ``texture`` if it is given: the raster's sync signals on every cycle, and the
+    golden model's frames, each drawn with the register set in force in it
+    (``golden.frames``). ``progress(done, total)`` is called after each frame."""
     timing = program.timing
     starts = np.array(program.frame_starts(), dtype=np.int64)
     sync = sync_signals(timing, starts + latency, program.cycles)
@@ -49,10 +50,11 @@ def expected_stream(program, formats, latency, progress=None):
     # A frame the run ends before it is drawn in full is not checked.
     complete = cycles[:, -1, -1] < program.cycles
     shape = (int(complete.sum()), timing.height, timing.width)
-    pixels = {name: np.empty(shape, dtype=np.int64) for name in PIXEL_FIELDS}
+    fields = PIXEL_FIELDS + (COLOUR_FIELDS if texture is not None else ())
+    pixels = {name: np.empty(shape, dtype=np.int64) for name in fields}
     for n, regs in enumerate(program.frames()[:shape[0]]):
-        raw = trace_fixed_raw(regs, formats, rows, cols)
-        for name in PIXEL_FIELDS:
+        raw = trace_fixed_raw(regs, formats, rows, cols, texture)
+        for name in fields:
             pixels[name][n] = raw[name]
         if progress is not None:
             progress(n + 1, shape[0])
@@ -72,18 +74,19 @@ class Comparison:
         return self.mismatches == 0
 
 
-def _rows(got, cycles):
-    """The pixel fields of ``got`` at ``cycles``: a :class:`Stream` unpacks only those."""
+def _rows(got, cycles, fields):
+    """The pixel ``fields`` of ``got`` at ``cycles``: a :class:`Stream` unpacks only those."""
     if isinstance(got, Stream):
         return got.rows(cycles)
-    return {name: np.asarray(got[name])[cycles] for name in PIXEL_FIELDS}
+    return {name: np.asarray(got[name])[cycles] for name in fields}
 
 
-def compare(got, program, formats, latency, limit=20, progress=None, expected=None):
+def compare(got, program, formats, latency, limit=20, progress=None, expected=None,
+            texture=None):
     """Every sync field on every cycle, every pixel field on every active pixel. ``expected``
     is ``expected_stream``'s answer for the same arguments, if the caller has computed it."""
     if expected is None:
-        expected = expected_stream(program, formats, latency, progress)
+        expected = expected_stream(program, formats, latency, progress, texture)
     cycles = program.cycles
     active = expected.cycles.reshape(-1)
     differs = {}                    # field -> cycles at which it differs
@@ -92,8 +95,8 @@ def compare(got, program, formats, latency, limit=20, progress=None, expected=No
         differ = np.asarray(got[name][:cycles]) != expected.sync[name]
         differs[name] = np.flatnonzero(differ)
         bad |= differ[active]
-    at_active = _rows(got, active)
-    for name in PIXEL_FIELDS:
+    at_active = _rows(got, active, expected.pixels)
+    for name in expected.pixels:
         differ = at_active[name] != expected.pixels[name].reshape(-1)
         differs[name] = active[differ]
         bad |= differ
@@ -111,9 +114,10 @@ def compare(got, program, formats, latency, limit=20, progress=None, expected=No
 
 
 def frames_from_stream(got, timing):
-    """The frames as the hardware drew them, from its own output alone: after each
-    ``frame_start``, the next height·width active pixels in raster order. Incomplete frames are
-    dropped. Returns a list of dicts of (height, width) integer arrays."""
+    """The frames as the hardware drew them, from its own output alone (a :class:`Stream`):
+    after each ``frame_start``, the next height·width active pixels in raster order.
+    Incomplete frames are dropped. Returns a list of dicts of (height, width) integer arrays,
+    one per pixel field."""
     de = np.flatnonzero(got["de"])
     starts = np.flatnonzero(got["frame_start"] & got["de"])
     pixels = timing.height * timing.width
@@ -122,7 +126,7 @@ def frames_from_stream(got, timing):
         index = de[np.searchsorted(de, start):][:pixels]
         if len(index) < pixels:
             break
-        rows = _rows(got, index)
+        rows = got.rows(index)
         frames.append({name: rows[name].reshape(timing.height, timing.width)
-                       for name in PIXEL_FIELDS})
+                       for name in got.pixel_fields})
     return frames

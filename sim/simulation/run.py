@@ -4,8 +4,11 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
+import numpy as np
+
 from golden.fixed import decode
 from golden.scene import BUDGET_NS
+from golden.shading import COLOUR_FIELDS
 
 from ..host import program_for
 from .compare import compare, expected_stream, frames_from_stream
@@ -36,6 +39,7 @@ class SimResult:
     comparison: object
     frames: list          # decoded golden.frame.Frame per frame the hardware completed
     stream: dict          # unpacked output fields per cycle
+    images: list          # with a colour stage, the RGB (height, width, 3) uint8 of each frame
 
 
 def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None,
@@ -58,7 +62,7 @@ def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_windo
                               vcd_window=vcd_window)
         start = time.perf_counter()
         expected = expected_stream(program, processor.formats, processor.latency,
-                                   progress=progress)
+                                   progress=progress, texture=processor.texture)
         golden_seconds = time.perf_counter() - start
         words, seconds = running.result()
     start = time.perf_counter()
@@ -66,8 +70,10 @@ def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_windo
     comparison = compare(stream, program, processor.formats, processor.latency,
                          expected=expected)
     compare_seconds = time.perf_counter() - start
-    frames = [decode(raw, processor.formats, len(program.sets[0].kinds))
-              for raw in frames_from_stream(stream, program.timing)]
+    drawn = frames_from_stream(stream, program.timing)
+    frames = [decode(raw, processor.formats, len(program.sets[0].kinds)) for raw in drawn]
+    images = [np.stack([raw[name] for name in COLOUR_FIELDS], axis=-1).astype(np.uint8)
+              for raw in drawn] if processor.texture is not None else []
     timing = program.timing
     report = {
         "backend": backend,
@@ -87,4 +93,4 @@ def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_windo
         "compare_seconds": compare_seconds,
         "first_mismatches": comparison.first,
     }
-    return SimResult(report, comparison, frames, stream)
+    return SimResult(report, comparison, frames, stream, images)

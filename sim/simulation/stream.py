@@ -4,11 +4,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from golden.fixed import PIXEL_FIELDS
 from golden.frames import SYNC_FIELDS
 from golden.qformat import from_unsigned
+from golden.shading import COLOUR_FIELDS
 
 
-__all__ = ["words_per_cycle", "pack_ints", "Stream", "unpack"]
+__all__ = ["words_per_cycle", "pack_ints", "Stream", "pixel_fields", "unpack"]
 
 
 def words_per_cycle(layout):
@@ -38,7 +40,7 @@ def _bits(words, offset, width):
 
 class Stream(Mapping):
     """The fields of the processor's output layout over an (N, words) uint64 array: a mapping
-    of int64 arrays, ``golden.frames.SYNC_FIELDS`` and ``golden.fixed.PIXEL_FIELDS``, each
+    of int64 arrays, ``golden.frames.SYNC_FIELDS`` and :attr:`pixel_fields`, each
     unpacked when first asked for. ``rows(cycles)`` is the stream of some cycles only: a
     comparison needs the pixel fields at the active pixels alone."""
 
@@ -54,7 +56,16 @@ class Stream(Mapping):
         width = p.shape.elem_shape.width
         for i, name in enumerate("xyz"):
             self._fields[name] = (p.offset + i * width, width, True)
+        if "rgb" in layout.members:
+            for i, name in enumerate(COLOUR_FIELDS):
+                self._fields[name] = (layout["rgb"].offset + 8 * i, 8, False)
         self._cache = {}
+
+    @property
+    def pixel_fields(self):
+        """``golden.fixed.PIXEL_FIELDS``, and ``golden.shading.COLOUR_FIELDS`` with a colour
+        stage."""
+        return pixel_fields(self._layout)
 
     def _unpack(self, name, words):
         offset, width, signed = self._fields[name]
@@ -73,6 +84,11 @@ class Stream(Mapping):
 
     def __len__(self):
         return len(self._fields)
+
+
+def pixel_fields(layout):
+    """The pixel fields of a processor's output ``layout``."""
+    return PIXEL_FIELDS + (COLOUR_FIELDS if "rgb" in layout.members else ())
 
 
 def unpack(words, layout):

@@ -112,8 +112,11 @@ def build_key(processor, trace=None, family=None):
     elaborated for ``family`` (None: portable)."""
     parameters = processor.parameters
     parameters["formats"] = asdict(parameters["formats"])
+    texture = parameters["texture"]
+    parameters["texture"] = None if texture is None else hashlib.sha256(
+        repr(texture.key()).encode()).hexdigest()
     sources = [json.dumps(parameters, sort_keys=True), str(family), _sources_digest(),
-               HARNESS.read_text(), *(m.read_text() for m in MODELS.get(family, ())),
+               HARNESS.read_text(), Path(__file__).read_text(), *(m.read_text() for m in MODELS.get(family, ())),
                _verilator_version(), " ".join(_flags(trace))]
     return hashlib.sha256("\0".join(sources).encode()).hexdigest()[:20]
 
@@ -146,6 +149,33 @@ def _wrapper(text):
     return "\n".join(lines)
 
 
+#: A memory's initial block as Amaranth's Verilog writes it: one assignment per word.
+_MEMORY_INIT = re.compile(r"^  initial begin\n((?:    ([A-Za-z_][A-Za-z0-9_]*)\[\d+\] = "
+                          r"\d+'h[0-9a-fA-F]+;\n)+)  end\n", re.MULTILINE)
+
+
+def _memories_from_files(text):
+    """``text`` with every memory read by ``$readmemh`` from a .hex file of its own, and those
+    files ({name: text}): a 256 x 256 texture's mip levels are 140,000 assignments, minutes of
+    C++ compilation; a file read when the harness starts takes none. The harness runs in its
+    build directory, where the files are."""
+    files = {}
+
+    def replace(match):
+        words = re.findall(r"^    (\S+)\[(\d+)\] = \d+'h([0-9a-fA-F]+);$", match.group(1),
+                           re.MULTILINE)
+        name = match.group(2)
+        if any(w[0] != name for w in words):
+            return match.group(0)
+        values = ["0"] * (max(int(index) for _, index, _ in words) + 1)
+        for _, index, value in words:
+            values[int(index)] = value
+        files[f"{name}.hex"] = "\n".join(values) + "\n"
+        return f'  initial $readmemh("{name}.hex", {name});\n'
+
+    return _MEMORY_INIT.sub(replace, text), files
+
+
 def _trace_flag(vcd):
     suffix = Path(vcd).suffix
     if suffix not in TRACES:
@@ -168,7 +198,7 @@ def _check_fst_headers():
 def cached_build(root, key, files, arguments, executable):
     """Compile ``files`` ({name: text}) with ``verilator-cli`` and ``arguments`` into
     ``root/key/executable``, unless it is there already; returns (path, whether this call
-    built it).
+    built it). Files of other suffixes than .v and .cpp are only written beside it.
 
     Concurrent callers (pytest-xdist workers) take a lock per key and build into a private
     directory renamed into place when complete, so none sees a partial build.
@@ -192,7 +222,8 @@ def cached_build(root, key, files, arguments, executable):
             for name, text in files.items():
                 (work / name).write_text(text)
             command = [verilator_command(), *arguments, "-Mdir", "obj_dir", "-o",
-                       f"../{executable}", *files]
+                       f"../{executable}", *(name for name in files
+                                             if name.endswith((".v", ".cpp")))]
             with open(work / "build.log", "w") as log:
                 result = subprocess.run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
             if result.returncode != 0:
@@ -229,7 +260,8 @@ def verilator_build(processor, trace=None, family=None):
     from amaranth.back import verilog
     text = verilog.convert(processor, name=TOP,
                            platform=None if family is None else Family(family))
-    files = {f"{SIM_TOP}.v": _wrapper(text), f"{TOP}.v": text}
+    text, memories = _memories_from_files(text)
+    files = {f"{SIM_TOP}.v": _wrapper(text), f"{TOP}.v": text, **memories}
     files.update({model.name: model.read_text() for model in MODELS.get(family, ())})
     files[HARNESS.name] = HARNESS.read_text()
     path, built = cached_build(BUILD_ROOT, key, files, _flags(trace), f"V{TOP}")
@@ -270,20 +302,20 @@ def run_verilator(processor, program, vcd=None, vcd_window=None, family=None):
         if not 0 <= first <= last or first >= program.cycles:
             raise ValueError(f"waveform window {(first, last)!r}: must have 0 <= first <= last "
                              f"and first below the run's {program.cycles} cycles")
-        vcd = Path(vcd)
+        vcd = Path(vcd).resolve()
         vcd.parent.mkdir(parents=True, exist_ok=True)
         half_ps = round(program.timing.period_ns * 500)     # the builds' timescale is 1 ps
         trace_args = [str(vcd), str(first), str(last), str(half_ps)]
     else:
         trace = None
-    executable = verilator_build(processor, trace, family).executable
+    executable = verilator_build(processor, trace, family).executable.resolve()
     words = words_per_cycle(processor.out.shape())
     with tempfile.TemporaryDirectory(prefix="cpproc-verilator-") as tmp:
         program_file, output_file = Path(tmp) / "program.bin", Path(tmp) / "out.bin"
         _program_words(program).tofile(program_file)
         start = time.perf_counter()
         result = subprocess.run([executable, program_file, output_file, *trace_args],
-                                capture_output=True, text=True)
+                                capture_output=True, text=True, cwd=executable.parent)
         elapsed = time.perf_counter() - start
         if result.returncode != 0:
             raise RuntimeError(f"Verilator harness failed (exit status {result.returncode}): "
