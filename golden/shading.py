@@ -43,7 +43,7 @@ __all__ = ["WEIGHT_BITS", "LOG_FRAC", "HAZE_LOG_RANGE", "HAZE_ENTRIES", "HAZE_TA
            "SKY_SCALE_BITS", "SKY_VY_BITS", "OFFSET_BITS", "sky_pre", "TEXTURE_SIZES", "TEXEL_EXPONENTS", "COLOUR_FIELDS", "Texture",
            "Shading", "ShadingError", "ColourRegisters", "colour_registers", "mitchell_log2",
            "lerp", "default_texture_image", "shade", "face_colours", "OBJECT_COLOURS", "SUN",
-           "render_float", "psnr"]
+           "render_float", "psnr", "REFERENCE_SAMPLES", "filtering_psnr"]
 
 
 WEIGHT_BITS = 8
@@ -451,3 +451,29 @@ def psnr(image, reference, where=None):
         error = error[np.asarray(where, dtype=bool)]
     mse = float(np.mean(error))
     return math.inf if mse == 0 else 10 * math.log10(255.0 ** 2 / mse)
+
+
+#: The rays per pixel side of the reference that filtered frames are measured against.
+REFERENCE_SAMPLES = 8
+
+
+def filtering_psnr(scene, image):
+    """How well ``image`` (the hardware's or the fixed model's frame of ``scene``) filters the
+    texture, against the float reference supersampled ``REFERENCE_SAMPLES`` x
+    ``REFERENCE_SAMPLES``, beside point sampling (the float reference's one ray per pixel):
+    {"filtered_db", "point_db", "gain_db"}, each over the whole frame, and the same over the
+    ground where the texture is minified (the pixel's footprint lambda·pitch beyond a texel),
+    where point sampling aliases ("..._minified_db"); and the reference image itself."""
+    from .reference import trace_float
+    reference = render_float(scene, REFERENCE_SAMPLES)
+    point = render_float(scene, 1)
+    frame = trace_float(scene)
+    minified = frame.hit & (frame.surface < len(scene.surfaces)) & \
+        (np.nan_to_num(frame.lam) * scene.pixel_pitch_m > scene.shading.texture.texel_m)
+    figures = {}
+    for suffix, where in (("", None), ("_minified", minified)):
+        filtered, sampled = psnr(image, reference, where), psnr(point, reference, where)
+        figures.update({f"filtered{suffix}_db": filtered, f"point{suffix}_db": sampled,
+                        f"gain{suffix}_db": filtered - sampled})
+    figures["minified_pixels"] = int(minified.sum())
+    return figures, reference

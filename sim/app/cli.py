@@ -11,7 +11,7 @@ from pathlib import Path
 from golden.accuracy import (REACH_HORIZON, REACH_LAMBDA, measure, object_scenes, random_scenes,
                              sweep_scenes)
 from golden.bound import RULE_FOOTPRINT, RULE_PX
-from golden.fixed import frame_registers, trace_fixed
+from golden.fixed import trace_fixed
 from golden.formats import Formats
 from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
 from golden.reference import trace_float
@@ -225,7 +225,8 @@ def hardware_from_arguments(args, scene):
     try:
         return Processor(Formats(), surfaces=surfaces, rotation=args.rotation,
                          horizontal=args.horizontal, spheres=spheres, objects=len(slabs),
-                         slabs=slabs, object_horizontal=flat)
+                         slabs=slabs, object_horizontal=flat,
+                         texture=None if args.no_colour else scene.shading.texture)
     except ValueError as e:
         raise CommandError(e) from None
 
@@ -248,13 +249,16 @@ def add_hardware_arguments(parser):
     parser.add_argument("--slabs", type=int, default=None, metavar="S",
                         help="slabs of every object unit (default: each of the scene's objects' "
                              "own, and the largest of them, or 3, for further units)")
+    parser.add_argument("--no-colour", action="store_true",
+                        help="the processor without its colour stage: it outputs the geometry "
+                             "alone, and the pictures are drawn by the host")
 
 
 def _refuse_undrawable(processor, scene):
     """Refuse a scene the processor cannot draw, as the simulator would."""
-    from ..host import check_timing, register_values
+    from ..host import check_timing, frame_registers_for, register_values
     check_timing(processor, scene.timing)
-    register_values(processor.register_map, frame_registers(scene, processor.formats),
+    register_values(processor.register_map, frame_registers_for(processor, scene),
                     scene.timing)
 
 
@@ -309,8 +313,14 @@ def cmd_sim(args):
         written = write_outputs(result, scene, args.out)
         if args.backend == "verilator":
             from ..simulation.verilator_backend import verilator_build
-            shutil.copyfile(verilator_build(processor).verilog, Path(args.out) / "cpproc.v")
-            written.append("cpproc.v (the Verilog simulated)")
+            verilog = verilator_build(processor).verilog
+            shutil.copyfile(verilog, Path(args.out) / "cpproc.v")
+            memories = sorted(verilog.parent.glob("*.hex"))
+            for memory in memories:
+                shutil.copyfile(memory, Path(args.out) / memory.name)
+            written.append("cpproc.v (the Verilog simulated" +
+                           (f", with the {len(memories)} .hex files its memories read)"
+                            if memories else ")"))
     print(summary(result.report))
     print(f"wrote {args.out}/: {', '.join(written)}")
     return 0 if result.report["mismatches"] == 0 else 1
@@ -351,7 +361,7 @@ def cmd_fly(args):
                       progress=Progress("golden model"))
     print(summary(result.report))
     with _writing("--out", args.out):
-        write_animation(result.frames, scenes, _output_path(args.out))
+        write_animation(result, scenes, _output_path(args.out))
     print(f"wrote {args.out}: {len(result.frames)} frames")
     return 0 if result.report["mismatches"] == 0 else 1
 

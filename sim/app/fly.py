@@ -45,12 +45,16 @@ def _wrap(angle_deg):
     return (angle_deg + 180.0) % 360.0 - 180.0
 
 
-def write_animation(frames, scenes, path, fps=15):
-    """An animated GIF of the decoded hardware frames."""
-    progress = Progress("rendering")
-    images = []
-    for frame, scene in zip(frames, scenes):
-        images.append(Image.fromarray(render(frame, scene), "RGB"))
-        progress(len(images), len(frames))
+def write_animation(result, scenes, path, fps=15):
+    """An animated GIF of a run's frames: the hardware's own colours where it has a colour
+    stage, else drawn by the host from the decoded frames."""
+    if result.images:
+        images = [Image.fromarray(image, "RGB") for image in result.images]
+    else:
+        progress = Progress("rendering")
+        images = []
+        for frame, scene in zip(result.frames, scenes):
+            images.append(Image.fromarray(render(frame, scene), "RGB"))
+            progress(len(images), len(result.frames))
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps),
                    loop=0)

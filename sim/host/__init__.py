@@ -1,8 +1,8 @@
 """The host driver: the register values for a scene, the write-and-commit protocol, and the
 programs of writes and ``run`` that the simulators replay."""
 
-from .program import Program, program_for
+from .program import Program, frame_registers_for, program_for
 from .registers import check_timing, register_values, register_writes
 
 
-__all__ = ["Program", "program_for", "check_timing", "register_values", "register_writes"]
+__all__ = ["Program", "program_for", "frame_registers_for", "check_timing", "register_values", "register_writes"]

@@ -17,7 +17,7 @@ from golden.shading import ShadingError, colour_registers
 from .registers import check_timing, register_values, register_writes
 
 
-__all__ = ["Program", "program_for"]
+__all__ = ["Program", "program_for", "frame_registers_for"]
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ class Program:
         return [self.sets[i] for i in sets]
 
 
-def _frame_registers(processor, scene):
+def frame_registers_for(processor, scene):
     """The golden registers of ``scene``, the colour stage's among them where ``processor``
     has one, whose texture must be the scene's."""
     regs = frame_registers(scene, processor.formats)
@@ -120,7 +120,7 @@ def program_for(processor, scenes):
                              f"video timing")
     check_timing(processor, timing)
     regmap = processor.register_map
-    sets = tuple(_frame_registers(processor, scene) for scene in scenes)
+    sets = tuple(frame_registers_for(processor, scene) for scene in scenes)
     values = [register_values(regmap, regs, timing) for regs in sets]
     commit = (regmap.commit_address, 0)
     first = register_writes(regmap, values[0]) + [commit]
