@@ -48,19 +48,25 @@ class SceneError(ValueError):
     """A scene that cannot be drawn; the message names the field, the value and what is allowed."""
 
 
-#: Standard video modes: active size, totals, pixel clock, and the sync pulses as
-#: [start, stop) in columns and lines, counted from the first active pixel.
+#: Standard video modes (VESA DMT and CEA-861): active size, totals, pixel clock, the sync
+#: pulses as [start, stop) in columns and lines, counted from the first active pixel, and
+#: whether each pulse is high (positive) on the wire.
 MODES = {
     "640x480@60":   dict(width=640,  height=480,  h_total=800,  v_total=525,
-                         pixel_clock_mhz=25.175, hsync=(656, 752),   vsync=(490, 492)),
+                         pixel_clock_mhz=25.175, hsync=(656, 752),   vsync=(490, 492),
+                         sync_high=(False, False)),
     "800x600@60":   dict(width=800,  height=600,  h_total=1056, v_total=628,
-                         pixel_clock_mhz=40.0,   hsync=(840, 968),   vsync=(601, 605)),
+                         pixel_clock_mhz=40.0,   hsync=(840, 968),   vsync=(601, 605),
+                         sync_high=(True, True)),
     "1024x768@60":  dict(width=1024, height=768,  h_total=1344, v_total=806,
-                         pixel_clock_mhz=65.0,   hsync=(1048, 1184), vsync=(771, 777)),
+                         pixel_clock_mhz=65.0,   hsync=(1048, 1184), vsync=(771, 777),
+                         sync_high=(False, False)),
     "1280x720@60":  dict(width=1280, height=720,  h_total=1650, v_total=750,
-                         pixel_clock_mhz=74.25,  hsync=(1390, 1430), vsync=(725, 730)),
+                         pixel_clock_mhz=74.25,  hsync=(1390, 1430), vsync=(725, 730),
+                         sync_high=(True, True)),
     "1920x1080@60": dict(width=1920, height=1080, h_total=2200, v_total=1125,
-                         pixel_clock_mhz=148.5,  hsync=(2008, 2052), vsync=(1084, 1089)),
+                         pixel_clock_mhz=148.5,  hsync=(2008, 2052), vsync=(1084, 1089),
+                         sync_high=(True, True)),
 }
 
 DEFAULT_SCENE_TOML = """\
@@ -101,6 +107,7 @@ class Timing:
     hsync: tuple
     vsync: tuple
     mode: str = None
+    sync_high: tuple = (False, False)
 
     @property
     def period_ns(self):
@@ -438,8 +445,17 @@ def _parse_timing(fields, width, height):
                                             f"{height} <= start < stop <= {v_total}",
                              height, v_total)
              if fields.has("vsync_lines") else (height, height + 1))
-    fields.done(["h_total", "v_total", "pixel_clock_mhz", "hsync_px", "vsync_lines"])
-    return Timing(width, height, h_total, v_total, clock, hsync, vsync)
+    sync_high = []
+    for name in ("hsync_positive", "vsync_positive"):
+        value = fields.raw(name, "") if fields.has(name) else False
+        if not isinstance(value, bool):
+            raise SceneError(f"{fields.name(name)} = {_fmt(value)}: must be true (the pulse is "
+                             f"high on the wire) or false (low, the default)")
+        sync_high.append(value)
+    fields.done(["h_total", "v_total", "pixel_clock_mhz", "hsync_px", "vsync_lines",
+                 "hsync_positive", "vsync_positive"])
+    return Timing(width, height, h_total, v_total, clock, hsync, vsync,
+                  sync_high=tuple(sync_high))
 
 
 def _parse_surface(fields):

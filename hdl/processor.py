@@ -9,6 +9,7 @@ from amaranth.lib.wiring import In, Out
 
 from golden.formats import Formats
 from golden.shading import Texture
+from golden.tmds import LANES, SYMBOL_BITS
 
 from .colour import ColourStage
 from .delay import Delay
@@ -20,6 +21,7 @@ from .shapes import shape_of
 from .solid import ObjectUnit
 from .sphere import SphereUnit
 from .surface import ANSWER, SurfaceUnit, answer_members
+from .tmds import DVIEncoder
 from .view import ROTATIONS, ViewUnit
 
 
@@ -32,9 +34,10 @@ def face_bits(slabs):
     return max((ObjectUnit.face_bits(s) for s in slabs), default=1)
 
 
-def output_layout(formats, surfaces, slabs=(), colour=False):
+def output_layout(formats, surfaces, slabs=(), colour=False, video=False):
     """The processor's per-cycle output: the raster's sync signals and the pixel's result,
-    and its colour (red, green, blue) with a colour stage."""
+    its colour (red, green, blue) with a colour stage, and the three TMDS lanes' symbols with
+    a DVI output."""
     return data.StructLayout({
         "tag": RasterTag,
         "hit": 1,
@@ -45,6 +48,7 @@ def output_layout(formats, surfaces, slabs=(), colour=False):
         "lam": shape_of(formats.lam),
         "p": data.ArrayLayout(shape_of(formats.point), 3),
         **({"rgb": data.ArrayLayout(8, 3)} if colour else {}),
+        **({"tmds": data.ArrayLayout(SYMBOL_BITS, LANES)} if video else {}),
     })
 
 
@@ -88,6 +92,11 @@ class Processor(wiring.Component):
     texture : golden.shading.Texture or None
         With a texture, a colour stage (``hdl.colour.ColourStage``) after eq. 20 gives every
         pixel its colour, ``out.rgb``, and the other fields wait for it (default None).
+    video : None or "dvi"
+        With ``"dvi"`` (and a texture), ``out.tmds`` holds the three TMDS lanes' symbols
+        (``hdl.tmds.DVIEncoder``, lane 0 blue with the sync pulses at the polarity of the
+        ``sync_high`` register): the encoding of the output ``video_latency`` cycles
+        earlier; nothing else waits for it (default None).
 
     Members
     -------
@@ -101,12 +110,12 @@ class Processor(wiring.Component):
         A committed register set waits for the next frame.
     unknown_writes : Out(16)
         Writes to unknown register addresses so far.
-    out : Out(output_layout(formats, surfaces, slabs, colour=texture is not None))
+    out : Out(output_layout(formats, surfaces, slabs, texture is not None, video == "dvi"))
     """
 
     def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
                  horizontal=0, spheres=0, objects=0, slabs=3, object_horizontal=False,
-                 texture=None):
+                 texture=None, video=None):
         formats = Formats() if formats is None else formats
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surface units must be a positive integer, "
@@ -133,15 +142,21 @@ class Processor(wiring.Component):
         if texture is not None and not isinstance(texture, Texture):
             raise ValueError(f"texture must be a golden.shading.Texture or None, "
                              f"not {texture!r}")
+        if video not in (None, "dvi"):
+            raise ValueError(f"video must be None or 'dvi', not {video!r}")
+        if video is not None and texture is None:
+            raise ValueError("a DVI output needs the colour stage: give a texture")
         self._formats = formats
         self._parameters = dict(formats=formats, surfaces=surfaces, counter_bits=counter_bits,
                                 rotation=rotation, horizontal=horizontal, spheres=spheres,
                                 objects=objects, slabs=slabs,
-                                object_horizontal=object_horizontal, texture=texture)
+                                object_horizontal=object_horizontal, texture=texture,
+                                video=video)
         kinds = ("sphere",) * spheres + ("horizontal",) * horizontal + \
             ("plane",) * (surfaces - spheres - horizontal)
         self._map = RegisterMap(formats, kinds, counter_bits, rotation, slabs,
-                                object_horizontal, colour=texture is not None)
+                                object_horizontal, colour=texture is not None,
+                                video=video is not None)
         self._view = ViewUnit(self._map)
         self._surface_units = [SphereUnit(formats) if kind == "sphere"
                                else SurfaceUnit(formats, kind) for kind in kinds]
@@ -153,6 +168,7 @@ class Processor(wiring.Component):
         self._colour = None if texture is None else ColourStage(
             formats, texture, tuple(2 * n for n in slabs),
             object_bits=NearestHit.object_bits(objects), face_bits=face_bits(slabs))
+        self._dvi = DVIEncoder() if video == "dvi" else None
         super().__init__({
             "reg_addr": In(self._map.addr_bits),
             "reg_data": In(self._map.data_bits),
@@ -160,7 +176,8 @@ class Processor(wiring.Component):
             "run": In(1),
             "pending": Out(1),
             "unknown_writes": Out(16),
-            "out": Out(output_layout(formats, surfaces, slabs, colour=texture is not None)),
+            "out": Out(output_layout(formats, surfaces, slabs, texture is not None,
+                                     video == "dvi")),
         })
 
     @property
@@ -177,6 +194,11 @@ class Processor(wiring.Component):
     def texture(self):
         """The colour stage's texture, or None without one."""
         return self._texture
+
+    @property
+    def video_latency(self):
+        """Cycles by which ``out.tmds`` follows the rest of ``out``; None without DVI."""
+        return None if self._dvi is None else self._dvi.latency
 
     @property
     def register_map(self):
@@ -348,4 +370,14 @@ class Processor(wiring.Component):
             for f in range(2 * slabs):
                 m.d.comb += colour.face_rgb[first + f].eq(active[f"rgb{j}_{f}"])
             first += 2 * slabs
+        if self._dvi is not None:
+            # A pulse is high on the wire where its bit of sync_high is set, else low.
+            m.submodules.dvi = dvi = self._dvi
+            m.d.comb += [
+                dvi.rgb.eq(self.out.rgb),
+                dvi.de.eq(self.out.tag.de),
+                dvi.hsync.eq(~(self.out.tag.hsync ^ active["sync_high"][0])),
+                dvi.vsync.eq(~(self.out.tag.vsync ^ active["sync_high"][1])),
+                self.out.tmds.eq(dvi.lanes),
+            ]
         return m

@@ -44,6 +44,9 @@ class RegisterMap:
     colour : bool
         The processor has a colour stage (``hdl.colour.ColourStage``): its registers, and a
         colour for every face of every object unit, packed (r << 16) | (g << 8) | b.
+    video : bool
+        The processor has a DVI output: ``sync_high``, bit 0 set where the hsync pulse is high
+        on the wire, bit 1 the vsync pulse's.
     """
     formats: object
     surface_kinds: tuple
@@ -52,6 +55,7 @@ class RegisterMap:
     slabs: tuple = ()
     object_horizontal: bool = False
     colour: bool = False
+    video: bool = False
 
     TIMING = TIMING_REGISTERS
 
@@ -107,6 +111,8 @@ class RegisterMap:
             fields += [(f"rgb{j}_{f}", unsigned(24)) for j, slabs in enumerate(self.slabs)
                        for f in range(2 * slabs)]
         fields += [(name, unsigned(self.counter_bits)) for name in self.TIMING]
+        if self.video:
+            fields += [("sync_high", unsigned(2))]
         return fields
 
     @property

@@ -196,6 +196,9 @@ def hardware_from_arguments(args, scene):
         raise CommandError(f"--surfaces {args.surfaces}: the scene has {len(scene.surfaces)} "
                            f"surfaces, each drawn by a unit of its own; give at least "
                            f"{len(scene.surfaces)}, or leave it out")
+    if args.video != "none" and args.no_colour:
+        raise CommandError(f"--video {args.video}: needs the colour stage; leave out "
+                           f"--no-colour")
     surfaces = args.surfaces if args.surfaces is not None else max(2, len(scene.surfaces))
     # Without --spheres, the scene's spheres, as many as there are units: a scene with more
     # surfaces than units is refused with the scene's message.
@@ -226,7 +229,8 @@ def hardware_from_arguments(args, scene):
         return Processor(Formats(), surfaces=surfaces, rotation=args.rotation,
                          horizontal=args.horizontal, spheres=spheres, objects=len(slabs),
                          slabs=slabs, object_horizontal=flat,
-                         texture=None if args.no_colour else scene.shading.texture)
+                         texture=None if args.no_colour else scene.shading.texture,
+                         video=None if args.video == "none" else args.video)
     except ValueError as e:
         raise CommandError(e) from None
 
@@ -252,6 +256,8 @@ def add_hardware_arguments(parser):
     parser.add_argument("--no-colour", action="store_true",
                         help="the processor without its colour stage: it outputs the geometry "
                              "alone, and the pictures are drawn by the host")
+    parser.add_argument("--video", choices=("none", "dvi"), default="none",
+                        help="dvi: a DVI output, TMDS-encoded lanes (default none)")
 
 
 def _refuse_undrawable(processor, scene):
@@ -276,8 +282,11 @@ def cmd_sim(args):
     from ..simulation import simulate_program
     from .outputs import summary, write_outputs
     from .progress import Progress
-    if args.frames < 1:
-        raise CommandError(f"--frames {args.frames}: must be at least 1")
+    frames = args.frames if args.frames is not None else 1 + (args.video != "none")
+    if frames < 1 + (args.video != "none"):
+        raise CommandError(f"--frames {frames}: must be at least 1" if args.video == "none"
+                           else f"--frames {frames}: --video {args.video} needs at least 2, "
+                                f"a frame after the first vsync pulse on the wire")
     if args.out == "":
         raise CommandError("--out '': must name a directory")
     _refuse_unwritable("--out", args.out, directory=True)
@@ -301,16 +310,16 @@ def cmd_sim(args):
                                f"with 0 <= FIRST < LAST")
         window = (first, last)
     scene = _load_scene(args)
-    _refuse_long_run(args.frames, scene.timing)
+    _refuse_long_run(frames, scene.timing)
     processor = hardware_from_arguments(args, scene)
-    program = program_for(processor, [scene] * args.frames)
+    program = program_for(processor, [scene] * frames)
     if window is not None and window[1] > program.cycles:
         raise CommandError(f"--vcd-window {args.vcd_window!r}: must be FIRST:LAST cycles with "
                            f"0 <= FIRST < LAST <= {program.cycles}, the cycles of this run")
     result = simulate_program(processor, program, args.backend, vcd=args.vcd,
                               vcd_window=window, progress=Progress("golden model"))
     with _writing("--out", args.out):
-        written = write_outputs(result, scene, args.out)
+        written = write_outputs(result, scene, args.out, video=args.video == "dvi")
         if args.backend == "verilator":
             from ..simulation.verilator_backend import verilator_build
             verilog = verilator_build(processor).verilog
@@ -323,7 +332,8 @@ def cmd_sim(args):
                             if memories else ")"))
     print(summary(result.report))
     print(f"wrote {args.out}/: {', '.join(written)}")
-    return 0 if result.report["mismatches"] == 0 else 1
+    video_ok = result.report.get("dvi", {"ok": True})["ok"]
+    return 0 if result.report["mismatches"] == 0 and video_ok else 1
 
 
 def cmd_verilog(args):
@@ -473,8 +483,8 @@ def build_parser():
                      help=f"simulator (default: {DEFAULT_BACKEND})")
     sim.add_argument("--out", default="build/sim", metavar="DIR",
                      help="output directory (default: build/sim)")
-    sim.add_argument("--frames", type=int, default=1, metavar="N",
-                     help="frames to run back to back (default 1)")
+    sim.add_argument("--frames", type=int, default=None, metavar="N",
+                     help="frames to run back to back (default 1; with --video dvi, 2)")
     sim.add_argument("--vcd", metavar="FILE", help="write a waveform")
     sim.add_argument("--vcd-window", metavar="FIRST:LAST",
                      help="only these cycles in the waveform")

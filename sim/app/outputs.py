@@ -11,16 +11,16 @@ from golden.shading import REFERENCE_SAMPLES, filtering_psnr
 from .render import render, render_diff, save_png
 
 
-__all__ = ["write_outputs", "summary"]
+__all__ = ["write_outputs", "write_video", "summary"]
 
 
-def write_outputs(result, scene, out_dir):
+def write_outputs(result, scene, out_dir, video=False):
     """DIR/frame.npz and frame.png (the last frame the hardware completed, if it completed
     one; stale ones are removed), diff.png and report.json. frame.png is the hardware's own
     colours where it has a colour stage, and the report then holds the PSNR of its filtering
     (``golden.shading.filtering_psnr``) and DIR/reference.png the frame it is measured
-    against; without one, the host draws frame.png from the geometry. Returns the names
-    written."""
+    against; without one, the host draws frame.png from the geometry. With ``video``,
+    :func:`write_video`'s files too. Returns the names written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
@@ -40,10 +40,57 @@ def write_outputs(result, scene, out_dir):
         else:
             save_png(render(frame, scene), out_dir / "frame.png")
             written.append("frame.png")
+    if video:
+        written += write_video(result, scene, out_dir)
     mismatch = np.any(result.comparison.mismatch_map, axis=0)
     save_png(render_diff(mismatch), out_dir / "diff.png")
     (out_dir / "report.json").write_text(json.dumps(result.report, indent=2) + "\n")
     return written + ["diff.png", "report.json"]
+
+
+def write_video(result, scene, out_dir):
+    """DIR/tmds.npz, the three TMDS lanes' symbols on every pixel clock from the start of the
+    first vsync pulse on the wire, and DIR/decoded.png, the last frame decoded from them by
+    ``sim.video.dvi`` (which knows nothing of the encoder); the decoder's findings go into the
+    report's "dvi". Returns the names written."""
+    from ..video import dvi
+    lanes = np.stack([result.stream[f"tmds{i}"] for i in range(3)], axis=-1).astype(np.uint16)
+    decoded = dvi.decode(lanes)
+    # The first vsync pulse's start on the wire: the pulse is the level it has the shorter time.
+    vsync = decoded.vsync if scene.timing.sync_high[1] else ~decoded.vsync
+    starts = np.flatnonzero(vsync[1:] & ~vsync[:-1]) + 1
+    first = int(starts[0]) if len(starts) else 0
+    lanes = lanes[first:]
+    np.savez_compressed(Path(out_dir) / "tmds.npz", lanes=lanes,
+                        pixel_clock_mhz=scene.timing.pixel_clock_mhz)
+    decoded = dvi.decode(lanes)
+    report = {"first_cycle": first, "cycles": int(len(lanes)), "errors": decoded.errors,
+              "max_disparity": int(np.abs(decoded.disparity).max()),
+              "disparity_bound": dvi.DISPARITY_BOUND}
+    written = ["tmds.npz"]
+    try:
+        timing = dvi.recover_timing(decoded)
+    except dvi.DecodeError as e:
+        report.update(timing=None, timing_error=str(e), standard=False, matches_frame=False)
+    else:
+        t = scene.timing
+        report["timing"] = timing.__dict__ | {"hsync": list(timing.hsync),
+                                               "vsync": list(timing.vsync)}
+        report["standard"] = (timing.width, timing.height, timing.h_total, timing.v_total,
+                              tuple(timing.hsync), tuple(timing.vsync), timing.hsync_active_high,
+                              timing.vsync_active_high) == (
+            t.width, t.height, t.h_total, t.v_total, tuple(t.hsync), tuple(t.vsync),
+            *t.sync_high)
+        pictures = dvi.frames(decoded, timing)
+        report["frames"] = len(pictures)
+        report["matches_frame"] = bool(pictures) and bool(result.images) and \
+            np.array_equal(pictures[-1], result.images[-1])
+        if pictures:
+            save_png(pictures[-1], Path(out_dir) / "decoded.png")
+            written.append("decoded.png (decoded from the lanes)")
+    report["ok"] = not report["errors"] and report["standard"] and report["matches_frame"]
+    result.report["dvi"] = report
+    return written
 
 
 def summary(report):
@@ -66,6 +113,20 @@ def summary(report):
                      f"{q['point_db']:.1f} dB (gain {q['gain_db']:+.1f} dB); where the texture "
                      f"is minified, {q['filtered_minified_db']:.1f} against "
                      f"{q['point_minified_db']:.1f} dB ({q['gain_minified_db']:+.1f} dB)")
+    if "dvi" in r:
+        v = r["dvi"]
+        timing = v["timing"]
+        lines.append(
+            f"DVI: {'PASS' if v['ok'] else 'FAIL'}: "
+            + (f"{timing['width']}x{timing['height']} in {timing['h_total']}x{timing['v_total']}, "
+               f"hsync {'+' if timing['hsync_active_high'] else '-'} "
+               f"vsync {'+' if timing['vsync_active_high'] else '-'} "
+               f"({'the standard timing' if v['standard'] else 'NOT the scene timing'}), "
+               if timing else f"no timing ({v['timing_error']}), ")
+            + f"{len(v['errors'])} symbol errors, disparity within ±{v['max_disparity']} "
+              f"(bound ±{v['disparity_bound']}), decoded frame "
+              f"{'equals' if v['matches_frame'] else 'DIFFERS from'} frame.png")
+        lines += [f"  {e}" for e in v["errors"][:5]]
     for m in r["first_mismatches"][:10]:
         lines.append(f"  mismatch at cycle {m['cycle']} (frame {m['frame']}, row {m['row']}, "
                      f"col {m['col']}): {m['field']} = {m['got']}, expected {m['expected']}")

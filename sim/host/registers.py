@@ -81,6 +81,7 @@ def register_values(register_map, regs, timing):
     if register_map.colour:
         values.update(_colour_values(register_map, regs.colour))
     values.update(timing_registers(timing))
+    values["sync_high"] = int(timing.sync_high[0]) | (int(timing.sync_high[1]) << 1)
     return {name: values[name] for name, _ in register_map.fields}
 
 

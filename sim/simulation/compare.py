@@ -7,6 +7,7 @@ import numpy as np
 from golden.fixed import PIXEL_FIELDS, trace_fixed_raw
 from golden.frames import SYNC_FIELDS, sync_signals
 from golden.shading import COLOUR_FIELDS
+from golden.tmds import encode
 
 from .stream import Stream
 
@@ -20,12 +21,15 @@ class Expected:
     each pixel field of every frame checked, (frames, height, width); ``cycles``, the output
     cycle of each of those pixels, (frames, height, width); ``starts``, the output cycle of
     pixel (0, 0) of every frame, those the run ends before they are drawn in full included;
-    ``timing``, the video timing."""
+    ``timing``, the video timing; ``lanes``, with a DVI output, each TMDS lane's symbol
+    (``tmds0`` to ``tmds2``) on every cycle from ``lanes_from``, the encoder's latency."""
     sync: dict
     pixels: dict
     cycles: np.ndarray
     starts: np.ndarray
     timing: object
+    lanes: dict = None
+    lanes_from: int = 0
 
     def position(self, cycle):
         """(frame, row, col) of the raster position, blanking included, that the output shows
@@ -36,11 +40,13 @@ class Expected:
         return (frame, *divmod(int(cycle - self.starts[frame]), self.timing.h_total))
 
 
-def expected_stream(program, formats, latency, progress=None, texture=None):
+def expected_stream(program, formats, latency, progress=None, texture=None,
+                    video_latency=None):
     """:class:`Expected` for ``program`` on a processor of ``latency`` cycles, with a colour
-    stage holding ``texture`` if it is given: the raster's sync signals on every cycle, and the
-    golden model's frames, each drawn with the register set in force in it
-    (``golden.frames``). ``progress(done, total)`` is called after each frame."""
+    stage holding ``texture`` if it is given and a DVI output of ``video_latency`` cycles if
+    that is: the raster's sync signals on every cycle, the golden model's frames, each drawn
+    with the register set in force in it (``golden.frames``), and the TMDS lanes.
+    ``progress(done, total)`` is called after each frame."""
     timing = program.timing
     starts = np.array(program.frame_starts(), dtype=np.int64)
     sync = sync_signals(timing, starts + latency, program.cycles)
@@ -58,7 +64,29 @@ def expected_stream(program, formats, latency, progress=None, texture=None):
             pixels[name][n] = raw[name]
         if progress is not None:
             progress(n + 1, shape[0])
-    return Expected(sync, pixels, cycles[complete], starts + latency, timing)
+    expected = Expected(sync, pixels, cycles[complete], starts + latency, timing)
+    if video_latency is not None:
+        expected.lanes = _expected_lanes(expected, program.cycles, starts, video_latency)
+        expected.lanes_from = video_latency
+    return expected
+
+
+def _expected_lanes(expected, cycles, raster_starts, video_latency):
+    """``golden.tmds.encode`` of the output's colour and sync on every cycle, the sync pulses
+    at the timing's polarity from the first frame's registers on (the reset bank's zeros, low
+    pulses, before), ``video_latency`` cycles later."""
+    rgb = np.zeros((cycles, 3), dtype=np.int64)
+    active = expected.cycles.reshape(-1)
+    for i, name in enumerate(COLOUR_FIELDS):
+        rgb[active, i] = expected.pixels[name].reshape(-1)
+    high = np.zeros((cycles, 2), dtype=bool)
+    if len(raster_starts):
+        high[raster_starts[0]:] = expected.timing.sync_high
+    pins = [~(expected.sync[name] ^ high[:, i]) for i, name in enumerate(("hsync", "vsync"))]
+    lanes = encode(rgb, expected.sync["de"], *pins)
+    shifted = np.zeros_like(lanes)
+    shifted[video_latency:] = lanes[:cycles - video_latency]
+    return {f"tmds{i}": shifted[:, i] for i in range(lanes.shape[1])}
 
 
 @dataclass
@@ -82,11 +110,12 @@ def _rows(got, cycles, fields):
 
 
 def compare(got, program, formats, latency, limit=20, progress=None, expected=None,
-            texture=None):
-    """Every sync field on every cycle, every pixel field on every active pixel. ``expected``
-    is ``expected_stream``'s answer for the same arguments, if the caller has computed it."""
+            texture=None, video_latency=None):
+    """Every sync field on every cycle, every pixel field on every active pixel, every TMDS
+    lane on every cycle after its latency. ``expected`` is ``expected_stream``'s answer for the
+    same arguments, if the caller has computed it."""
     if expected is None:
-        expected = expected_stream(program, formats, latency, progress, texture)
+        expected = expected_stream(program, formats, latency, progress, texture, video_latency)
     cycles = program.cycles
     active = expected.cycles.reshape(-1)
     differs = {}                    # field -> cycles at which it differs
@@ -100,11 +129,15 @@ def compare(got, program, formats, latency, limit=20, progress=None, expected=No
         differ = at_active[name] != expected.pixels[name].reshape(-1)
         differs[name] = active[differ]
         bad |= differ
+    for name, want in (expected.lanes or {}).items():
+        differ = np.asarray(got[name][:cycles]) != want
+        differs[name] = np.flatnonzero(differ[expected.lanes_from:]) + expected.lanes_from
     diffs = sorted((int(t), name) for name, at in differs.items() for t in at[:limit])
     first = []
     for t, name in diffs[:limit]:
         frame, row, col = expected.position(t)
         want = expected.sync[name][t] if name in SYNC_FIELDS else \
+            expected.lanes[name][t] if name in (expected.lanes or {}) else \
             expected.pixels[name][frame, row, col]
         first.append(dict(cycle=t, frame=int(frame), row=int(row), col=int(col), field=name,
                           got=int(got[name][t]), expected=int(want)))

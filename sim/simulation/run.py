@@ -62,7 +62,8 @@ def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_windo
                               vcd_window=vcd_window)
         start = time.perf_counter()
         expected = expected_stream(program, processor.formats, processor.latency,
-                                   progress=progress, texture=processor.texture)
+                                   progress=progress, texture=processor.texture,
+                                   video_latency=processor.video_latency)
         golden_seconds = time.perf_counter() - start
         words, seconds = running.result()
     start = time.perf_counter()

@@ -3,6 +3,7 @@
 from collections.abc import Mapping
 
 import numpy as np
+from amaranth.hdl import Shape
 
 from golden.fixed import PIXEL_FIELDS
 from golden.frames import SYNC_FIELDS
@@ -59,6 +60,11 @@ class Stream(Mapping):
         if "rgb" in layout.members:
             for i, name in enumerate(COLOUR_FIELDS):
                 self._fields[name] = (layout["rgb"].offset + 8 * i, 8, False)
+        if "tmds" in layout.members:
+            tmds = layout["tmds"]
+            width = Shape.cast(tmds.shape.elem_shape).width
+            for i in range(tmds.shape.length):
+                self._fields[f"tmds{i}"] = (tmds.offset + width * i, width, False)
         self._cache = {}
 
     @property
