@@ -156,3 +156,67 @@ def test_object_units_follow_the_scene_or_the_options():
     assert parameters(["--slabs", "6"], airfield) == (4, (6, 6, 6, 6), True)
     assert parameters([], default_scene()) == (0, (), False)
     assert parameters(["--objects", "2"], default_scene()) == (2, (3, 3), False)
+
+
+def test_texture_writes_every_level(tmp_path, capsys):
+    assert main(["texture", "--out", str(tmp_path)]) == 0
+    texture = default_scene().shading.texture
+    from PIL import Image
+    level = np.asarray(Image.open(tmp_path / "level0.png"))
+    for d in range(1, len(texture.levels)):
+        coarser = np.asarray(Image.open(tmp_path / f"level{d}.png"))
+        n = coarser.shape[0]
+        # Each texel the rounded mean of the four below it, computed here in float.
+        means = level.astype(np.float64).reshape(n, 2, n, 2, 3).mean(axis=(1, 3))
+        np.testing.assert_array_equal(coarser, np.floor(means + 0.5))
+        level = coarser
+    assert level.shape == (2, 2, 3)
+    assert "8 block RAMs of 17,476 and 4,369 words" in capsys.readouterr().out
+
+
+DVI_SCENE = SMALL_SCENE.replace("h_total = 40\nv_total = 27\npixel_clock_mhz = 25.0",
+                                "h_total = 44\nv_total = 30\npixel_clock_mhz = 25.0\n"
+                                "hsync_px = [34, 38]\nvsync_lines = [26, 28]\n"
+                                "hsync_positive = true")
+
+
+def test_sim_video_dvi_decodes_to_the_frame(tmp_path, capsys):
+    scene = tmp_path / "small.toml"
+    scene.write_text(DVI_SCENE)
+    out = tmp_path / "out"
+    assert main(["sim", str(scene), "--backend", "amaranth", "--video", "dvi",
+                 "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["mismatches"] == 0 and report["frames"] == 2
+    dvi = report["dvi"]
+    assert dvi["ok"] and dvi["standard"] and dvi["matches_frame"] and not dvi["errors"]
+    assert dvi["timing"]["hsync"] == [34, 38] and dvi["timing"]["vsync"] == [26, 28]
+    assert dvi["timing"]["hsync_active_high"] and not dvi["timing"]["vsync_active_high"]
+    with np.load(out / "tmds.npz") as data:
+        lanes = data["lanes"]
+    assert lanes.shape[1] == 3 and lanes.shape[0] >= 44 * 30
+    from PIL import Image
+    np.testing.assert_array_equal(np.asarray(Image.open(out / "decoded.png")),
+                                  np.asarray(Image.open(out / "frame.png")))
+    assert "DVI: PASS" in capsys.readouterr().out
+
+
+def test_sim_video_dvi_catches_a_wrong_symbol(tmp_path, monkeypatch):
+    # One lane's symbols of the hardware stream flipped in one bit: the comparison with
+    # golden.tmds must count it.
+    import sim.simulation.run
+    real = sim.simulation.run.unpack
+
+    def corrupt(words, layout):
+        words = words.copy()
+        offset = layout["tmds"].offset + 3
+        words[500:510, offset // 64] ^= np.uint64(1 << (offset % 64))
+        return real(words, layout)
+    monkeypatch.setattr(sim.simulation.run, "unpack", corrupt)
+    scene = tmp_path / "small.toml"
+    scene.write_text(DVI_SCENE)
+    assert main(["sim", str(scene), "--backend", "amaranth", "--video", "dvi",
+                 "--out", str(tmp_path / "out")]) == 1
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["mismatches"] == 10
+    assert {m["field"] for m in report["first_mismatches"]} == {"tmds0"}

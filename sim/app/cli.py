@@ -336,6 +336,26 @@ def cmd_sim(args):
     return 0 if result.report["mismatches"] == 0 and video_ok else 1
 
 
+def cmd_texture(args):
+    from hdl.colour import texture_banks
+    if args.out == "":
+        raise CommandError("--out '': must name a directory")
+    _refuse_unwritable("--out", args.out, directory=True)
+    texture = _load_scene(args).shading.texture
+    out = Path(args.out)
+    with _writing("--out", args.out):
+        out.mkdir(parents=True, exist_ok=True)
+        for d, level in enumerate(texture.levels):
+            save_png(level, out / f"level{d}.png")
+    banks, _ = texture_banks(texture)
+    words = sorted({len(bank) for bank in banks.values()}, reverse=True)
+    print(f"wrote {args.out}/level0.png .. level{len(texture.levels) - 1}.png: "
+          f"{texture.source}, {texture.size}x{texture.size} texels of {texture.texel_m:g} m "
+          f"down to 2x2; the hardware holds them in 8 block RAMs of "
+          f"{' and '.join(f'{n:,}' for n in words)} words of 24 bits")
+    return 0
+
+
 def cmd_verilog(args):
     from amaranth.back import verilog
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", args.top):
@@ -515,6 +535,16 @@ def build_parser():
     verilog.add_argument("--top", default="cpproc", help="top module name (default cpproc)")
     add_hardware_arguments(verilog)
     verilog.set_defaults(run=cmd_verilog)
+
+    texture = commands.add_parser(
+        "texture", help="write the texture's mip levels as the hardware holds them",
+        description="Write every mip level of the scene's texture (its [shading] texture, or "
+                    "the built-in one) as DIR/level0.png (the image) to levelN.png (2x2), "
+                    "each texel the rounded mean of four of the level before, as the colour "
+                    "stage's block RAMs hold them.")
+    _scene_argument(texture)
+    texture.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    texture.set_defaults(run=cmd_texture)
 
     _add_synth_command(commands)
     for command in commands.choices.values():

@@ -1,0 +1,151 @@
+"""golden.shading: the texture and its levels, Mitchell's logarithm, the haze table, the
+[shading] table's checks, and the filtering's measured gain, against hand-worked values and
+independent computations."""
+
+import math
+import re
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from golden.fixed import frame_registers, trace_fixed_raw
+from golden.formats import Formats
+from golden.scene import DEFAULT_SCENE_TOML, SceneError, default_scene, load_scene
+from golden.shading import (HAZE_ENTRIES, HAZE_LOG_RANGE, HAZE_TABLE, LOG_FRAC, COLOUR_FIELDS,
+                            ShadingError, Texture, colour_registers, filtering_psnr,
+                            mitchell_log2, render_float)
+
+
+F = Formats()
+
+
+def test_mip_levels_are_rounded_means():
+    image = np.zeros((4, 4, 3), dtype=np.uint8)
+    image[0, 0], image[0, 1], image[1, 0], image[1, 1] = (1, 0, 255), (2, 0, 255), \
+        (2, 1, 254), (2, 1, 255)
+    texture = Texture(image, 0)
+    assert [level.shape[0] for level in texture.levels] == [4, 2]
+    # (1 + 2 + 2 + 2 + 2) >> 2 = 2; (0 + 0 + 1 + 1 + 2) >> 2 = 1; (255·3 + 254 + 2) >> 2 = 255
+    assert texture.levels[1][0, 0].tolist() == [2, 1, 255]
+
+
+def test_levels_of_the_default_texture_against_float_means():
+    texture = default_scene().shading.texture
+    for finer, coarser in zip(texture.levels, texture.levels[1:]):
+        blocks = finer.astype(np.float64).reshape(coarser.shape[0], 2, coarser.shape[0], 2, 3)
+        np.testing.assert_array_equal(coarser, np.floor(blocks.mean(axis=(1, 3)) + 0.5))
+
+
+@pytest.mark.parametrize("x, log", [(0, 0), (1, 0), (2, 32), (3, 48), (5, 72), (255, 7 * 32 + 31),
+                                    (1 << 36, 36 * 32)])
+def test_mitchell_log2_hand_worked(x, log):
+    # e = floor(log2 x), then the LOG_FRAC = 5 bits after the leading one: 3 = 0b11 -> 1.10000,
+    # 5 = 0b101 -> 2.01000 = 2 + 8/32, 255 -> 7.11111.
+    assert LOG_FRAC == 5
+    assert int(mitchell_log2(x)) == log
+
+
+def test_mitchell_log2_is_within_its_bound():
+    x = np.unique(np.geomspace(1, 2.0 ** 40, 5000).astype(np.int64))
+    error = np.log2(x) - mitchell_log2(x) / 32
+    # Mitchell's approximation undershoots by at most 0.0861, truncation by 1/32 more.
+    assert error.min() >= 0 and error.max() < 0.0861 + 1 / 32
+
+
+def test_haze_table():
+    assert len(HAZE_TABLE) == HAZE_ENTRIES == 12 * 32
+    assert all(a <= b for a, b in zip(HAZE_TABLE, HAZE_TABLE[1:]))
+    # From under 1/256 of haze at haze_m / 512 to all of it at 8·haze_m.
+    assert HAZE_TABLE[0] <= 1 and HAZE_TABLE[-1] == 256
+    # At distance = haze_m, log2 = 0: entry 9·32, 256·(1 - e^-1) = 161.8 a step either way.
+    i = -HAZE_LOG_RANGE[0] * 32
+    assert HAZE_TABLE[i - 1] <= round(256 * (1 - math.exp(-1))) <= HAZE_TABLE[i]
+
+
+@pytest.mark.parametrize("shape, message", [
+    ((8, 4, 3), "t.png: a texture of 8x4 texels; it must be square, a power of two from 4 to "
+                "256 on a side"),
+    ((6, 6, 3), "t.png: a texture of 6x6 texels; it must be square, a power of two from 4 to "
+                "256 on a side"),
+    ((512, 512, 3), "t.png: a texture of 512x512 texels; it must be square, a power of two "
+                    "from 4 to 256 on a side"),
+])
+def test_texture_refuses_sizes(shape, message):
+    with pytest.raises(ShadingError, match=f"^{re.escape(message)}$"):
+        Texture(np.zeros(shape, dtype=np.uint8), 0, "t.png")
+
+
+def _scene_with(tmp_path, shading):
+    path = tmp_path / "scene.toml"
+    path.write_text(DEFAULT_SCENE_TOML + "\n[shading]\n" + shading)
+    return path
+
+
+def test_shading_table(tmp_path):
+    image = np.random.default_rng(3).integers(0, 256, (16, 16, 3), dtype=np.uint8)
+    Image.fromarray(image).save(tmp_path / "ground.png")
+    scene = load_scene(_scene_with(tmp_path, 'texture = "ground.png"\ntexel_m = 0.5\n'
+                                               'haze_m = 0\nhaze = [1, 2, 3]\n'))
+    shading = scene.shading
+    np.testing.assert_array_equal(shading.texture.levels[0], image)
+    assert shading.texture.texel_exp == -1 and shading.haze_m == 0 and shading.haze == (1, 2, 3)
+    assert not colour_registers(scene, F).haze_on
+
+
+@pytest.mark.parametrize("shading, message", [
+    ("texel_m = 3.0", "shading.texel_m = 3.0: must be a power of two from 0.0625 to 256 metres "
+                      "(the hardware shifts X and Z by it)"),
+    ("texel_m = 512.0", "shading.texel_m = 512.0: must be a power of two from 0.0625 to 256 "
+                        "metres"),
+    ("texel_m = nan", "shading.texel_m = nan: must be a power of two from 0.0625 to 256 metres"),
+    ('texture = "missing.png"', "shading.texture = '{dir}/missing.png': no such file"),
+    ('texture = "notes.txt"', "shading.texture = '{dir}/notes.txt': not an image; it must be "
+                              "a PNG"),
+    ('texture = "photo.jpg"', "shading.texture = '{dir}/photo.jpg': a JPEG image; it must be a "
+                              "PNG"),
+    ('texture = "odd.png"', "odd.png: a texture of 6x6 texels; it must be square, a power of "
+                            "two from 4 to 256 on a side"),
+    ("haze_m = -1", "shading.haze_m = -1: must be 0 (no haze) or a finite number of metres from "
+                    "1 to 1e6"),
+    ("haze_m = 0.5", "shading.haze_m = 0.5: must be 0 (no haze) or a finite number of metres "
+                     "from 1 to 1e6"),
+    ("sky_zenith = [0, 0, 256]", "shading.sky_zenith = [0, 0, 256]: must be 3 integers, red, "
+                                 "green and blue, each 0 to 255"),
+    ("haze = [1.5, 0, 0]", "shading.haze = [1.5, 0, 0]: must be 3 integers, red, green and "
+                           "blue, each 0 to 255"),
+    ("fog = 1", "shading.fog = 1: unknown field; shading has haze, haze_m, sky_horizon, "
+                "sky_zenith, texel_m, texture"),
+])
+def test_shading_table_refuses(tmp_path, shading, message):
+    (tmp_path / "notes.txt").write_text("not a picture")
+    Image.fromarray(np.zeros((8, 8, 3), dtype=np.uint8)).save(tmp_path / "photo.jpg")
+    Image.fromarray(np.zeros((6, 6, 3), dtype=np.uint8)).save(tmp_path / "odd.png")
+    path = _scene_with(tmp_path, shading + "\n")
+    message = f"{path}: " + message.format(dir=tmp_path)
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
+        load_scene(path)
+
+
+def test_point_sampling_of_a_flat_texture_is_its_colour():
+    scene = default_scene()
+    flat = Texture(np.full((4, 4, 3), 77, dtype=np.uint8), 2)
+    from dataclasses import replace
+    scene = replace(scene, shading=replace(scene.shading, texture=flat, haze_m=0.0))
+    image = render_float(scene, 1)
+    frame_hit = image[-1]                      # the bottom row is all ground
+    np.testing.assert_allclose(frame_hit, 77.0)
+
+
+def test_filtering_gains_six_db_on_the_default_scene():
+    # The fixed model's frame is the hardware's, bit for bit (tests/test_colour.py and
+    # cpproc sim); the issue asks for 6 dB over point sampling.
+    scene = default_scene()
+    regs = frame_registers(scene, F)
+    from dataclasses import replace
+    regs = replace(regs, colour=colour_registers(scene, F))
+    raw = trace_fixed_raw(regs, F, np.arange(scene.height_px), np.arange(scene.width_px),
+                          scene.shading.texture)
+    image = np.stack([raw[name] for name in COLOUR_FIELDS], axis=-1)
+    figures, _ = filtering_psnr(scene, image)
+    assert figures["gain_db"] >= 6 and figures["gain_minified_db"] >= 6
