@@ -9,15 +9,20 @@ Every surface is textured by its hit point's (X, Z); an object's face has a colo
 Per pixel, in integers (``LOG_FRAC`` fraction bits on every logarithm, ``WEIGHT_BITS`` on the
 bilinear weights and blends):
 
-1. log2 by Mitchell's rule: L(x) = e·2**LOG_FRAC + the LOG_FRAC bits after x's leading one,
-   e = floor(log2 x); L(0) = 0.
-2. The level of detail: lod = L(lambda) - L(|V_y|) + ``lod_offset``, log2 of the footprint
-   lambda·pitch stretched by the grazing angle over level ground, |V|/|V_y| (|V| taken as the
-   centre ray's), in texels. Clamped to [0, (levels - 1)·2**LOG_FRAC]: the level d is its
-   integer part, the trilinear weight t its fraction.
+1. log2 by a table: L(x) = e·2**LOG_FRAC + LOG_TABLE[k], e = floor(log2 x) and k the
+   ``LOG_MANTISSA_BITS`` bits after x's leading one; L(0) = 0. Within 1/32 of log2 x.
+2. The level of detail: lod = L(lambda) - (L(|V_y|) >> 1) + ``lod_offset``, log2 of the
+   footprint lambda·pitch in texels, stretched by the square root of the grazing angle's
+   stretch over level ground, |V|/|V_y| (|V| taken as the centre ray's): the level whose texels
+   have the footprint's area, between blurring across the ray and aliasing along it. Clamped to
+   [0, (levels - 1)·2**LOG_FRAC]: the level d is its integer part, the trilinear weight t its
+   fraction. Below level 0 the texture is magnified by 2**m, m = min(-lod >> LOG_FRAC,
+   ``MAGNIFY_LIMIT``).
 3. At level d (n = size >> d texels a side): s = (x >> (pos_frac + texel_exp - WEIGHT_BITS + d))
    - 2**(WEIGHT_BITS - 1), the texel coordinate less half a texel; i0 = (s >> WEIGHT_BITS) mod n,
-   i1 = (i0 + 1) mod n, the weight f = s mod 2**WEIGHT_BITS; the same for z. Bilinear:
+   i1 = (i0 + 1) mod n, the weight f = :func:`sharpen`(s mod 2**WEIGHT_BITS, m), which is the
+   plain bilinear weight unless magnified, and there the texels' edges as a pixel's box
+   filter sees them; the same for z. Bilinear:
    lerp(lerp(T[j0][i0], T[j0][i1], fx), lerp(T[j1][i0], T[j1][i1], fx), fz), where
    lerp(a, b, w) = a + (((b - a)·w + 2**(bits - 1)) >> bits) per channel, bits = WEIGHT_BITS.
 4. Trilinear: lerp of levels d and d + 1 by t, bits = LOG_FRAC (t = 0 at the last level).
@@ -41,13 +46,21 @@ import numpy as np
 
 __all__ = ["WEIGHT_BITS", "LOG_FRAC", "HAZE_LOG_RANGE", "HAZE_ENTRIES", "HAZE_TABLE", "SKY_SHIFT",
            "SKY_SCALE_BITS", "SKY_VY_BITS", "OFFSET_BITS", "sky_pre", "TEXTURE_SIZES", "TEXEL_EXPONENTS", "COLOUR_FIELDS", "Texture",
-           "Shading", "ShadingError", "ColourRegisters", "colour_registers", "mitchell_log2",
+           "Shading", "ShadingError", "ColourRegisters", "colour_registers", "log2_fixed",
            "lerp", "default_texture_image", "shade", "face_colours", "OBJECT_COLOURS", "SUN",
            "render_float", "psnr", "REFERENCE_SAMPLES", "filtering_psnr"]
 
 
 WEIGHT_BITS = 8
 LOG_FRAC = 5
+#: The bits after a logarithm's leading one that its fraction's table reads.
+LOG_MANTISSA_BITS = 6
+#: log2(1 + m) for the middle of each of those bins, LOG_FRAC bits, at most 2**LOG_FRAC - 1.
+LOG_TABLE = tuple(min((1 << LOG_FRAC) - 1,
+                      round((1 << LOG_FRAC) * math.log2(1 + (k + 0.5) / (1 << LOG_MANTISSA_BITS))))
+                  for k in range(1 << LOG_MANTISSA_BITS))
+#: The most octaves of magnification the weights are sharpened for.
+MAGNIFY_LIMIT = 7
 #: log2(distance / haze_m) from the first entry of the haze table to beyond its last.
 HAZE_LOG_RANGE = (-9, 3)
 HAZE_ENTRIES = (HAZE_LOG_RANGE[1] - HAZE_LOG_RANGE[0]) << LOG_FRAC
@@ -144,9 +157,10 @@ class Texture:
 
 
 def default_texture_image(size=256):
-    """The built-in texture: fields in stripes of crops between roads, and a runway along Z
+    """The built-in texture: fields in stripes of crops between roads, and a runway along X
     through the origin with its centreline, edge lines and threshold bars (texel (0, 0) is the
-    origin's; with 4 m texels, 45 m wide and 800 m long)."""
+    origin's; with 4 m texels, 44 m wide and 800 m long, repeated every 1024 m as the texture
+    tiles)."""
     i = np.arange(size)
     col, row = np.meshgrid(i, i)
     # Fields: a 4 x 4 grid of blocks, each with its own crop and furrow direction.
@@ -155,23 +169,23 @@ def default_texture_image(size=256):
     crops = np.array([[96, 140, 60], [150, 140, 80], [70, 110, 50], [130, 160, 70],
                       [160, 120, 80], [90, 130, 70], [120, 150, 60], [110, 100, 60]])
     rgb = crops[(field * 5) % len(crops)].astype(np.int64)
-    along = np.where(field % 2 == 0, col, row)
-    furrow = (along // max(1, size // 128)) % 2
+    furrows = np.where(field % 2 == 0, col, row)
+    furrow = (furrows // max(1, size // 128)) % 2
     rgb = rgb - 25 * furrow[..., None]
     # Roads on the blocks' edges, 2 texels wide.
     road = ((row % block) < 2) | ((col % block) < 2)
     rgb[road] = (120, 118, 112)
-    # The runway: 11 texels wide centred on column 0 (wrapping), rows -100..99.
+    # The runway: 11 texels wide centred on row 0 (wrapping), columns -100..99.
     half_w, half_l = size * 11 // 512, size * 100 // 256
-    dx = (col + size // 2) % size - size // 2
-    dz = (row + size // 2) % size - size // 2
-    runway = (np.abs(dx) <= half_w // 1) & (dz >= -half_l) & (dz < half_l)
+    across = (row + size // 2) % size - size // 2
+    along = (col + size // 2) % size - size // 2
+    runway = (np.abs(across) <= half_w) & (along >= -half_l) & (along < half_l)
     rgb[runway] = (70, 70, 74)
     white = (255, 255, 250)
-    rgb[runway & (np.abs(dx) == half_w)] = white
-    rgb[runway & (dx == 0) & ((dz // 6) % 2 == 0) & (np.abs(dz) < half_l - 12)] = white
-    bars = runway & (np.abs(dx) < half_w - 1) & (dx % 2 == 0) & \
-        ((dz < -half_l + 6) | (dz >= half_l - 6))
+    rgb[runway & (np.abs(across) == half_w)] = white
+    rgb[runway & (across == 0) & ((along // 6) % 2 == 0) & (np.abs(along) < half_l - 12)] = white
+    bars = runway & (np.abs(across) < half_w - 1) & (across % 2 == 0) & \
+        ((along < -half_l + 6) | (along >= half_l - 6))
     rgb[bars] = white
     return np.clip(rgb, 0, 255).astype(np.uint8)
 
@@ -304,8 +318,8 @@ def colour_registers(scene, formats):
     """
     shading = scene.shading
     centre = _centre_distance(scene)
-    footprint = scene.pixel_pitch_m * centre / shading.texture.texel_m
-    lod_offset = round((math.log2(footprint) - formats.lam.frac_bits + formats.vg.frac_bits) *
+    lod_offset = round((math.log2(scene.pixel_pitch_m / shading.texture.texel_m) -
+                        formats.lam.frac_bits + (math.log2(centre) + formats.vg.frac_bits) / 2) *
                        (1 << LOG_FRAC))
     haze_on = shading.haze_m > 0
     haze_offset = round((math.log2(centre / shading.haze_m) - formats.lam.frac_bits -
@@ -330,12 +344,22 @@ def colour_registers(scene, formats):
                            shading.sky_zenith, shading.haze, tuple(faces))
 
 
-def mitchell_log2(x):
+def log2_fixed(x):
     """L(x) of step 1, element-wise on non-negative int64 below 2**53."""
     x = np.asarray(x, dtype=np.int64)
     e = np.frexp(np.maximum(x, 1).astype(np.float64))[1].astype(np.int64) - 1
-    frac = ((x - (np.int64(1) << e)) << LOG_FRAC) >> e
-    return np.where(x > 0, (e << LOG_FRAC) + frac, 0)
+    shift = e - LOG_MANTISSA_BITS
+    mantissa = np.where(shift >= 0, x >> np.maximum(shift, 0), x << np.maximum(-shift, 0)) & \
+        ((1 << LOG_MANTISSA_BITS) - 1)
+    return np.where(x > 0, (e << LOG_FRAC) + np.asarray(LOG_TABLE)[mantissa], 0)
+
+
+def sharpen(f, magnify):
+    """Step 3's weight at a magnification of 2**magnify: clamp(((f - 2**(WEIGHT_BITS - 1))
+    << magnify) + 2**(WEIGHT_BITS - 1), 0, 2**WEIGHT_BITS)."""
+    half = 1 << (WEIGHT_BITS - 1)
+    return np.clip(((np.asarray(f, dtype=np.int64) - half) << magnify) + half, 0,
+                   1 << WEIGHT_BITS)
 
 
 def lerp(a, b, w, bits=WEIGHT_BITS):
@@ -344,8 +368,9 @@ def lerp(a, b, w, bits=WEIGHT_BITS):
     return a + (((np.asarray(b, dtype=np.int64) - a) * w + (1 << (bits - 1))) >> bits)
 
 
-def _bilinear(texture, formats, x, z, d):
-    """Step 3 at level ``d`` (per pixel): (..., 3) int64."""
+def _bilinear(texture, formats, x, z, d, magnify):
+    """Step 3 at level ``d`` (per pixel), the weights sharpened by ``magnify``: (..., 3)
+    int64."""
     shift = formats.pos.frac_bits + texture.texel_exp - WEIGHT_BITS + d
     n = np.int64(texture.size) >> d
     flat = np.concatenate([level.reshape(-1, 3) for level in texture.levels]).astype(np.int64)
@@ -357,7 +382,7 @@ def _bilinear(texture, formats, x, z, d):
     mask = (1 << WEIGHT_BITS) - 1
     i0, j0 = (sx >> WEIGHT_BITS) & (n - 1), (sz >> WEIGHT_BITS) & (n - 1)
     i1, j1 = (i0 + 1) & (n - 1), (j0 + 1) & (n - 1)
-    fx, fz = (sx & mask)[..., None], (sz & mask)[..., None]
+    fx, fz = sharpen(sx & mask, magnify)[..., None], sharpen(sz & mask, magnify)[..., None]
 
     def texel(i, j):
         return flat[base + j * n + i]
@@ -374,12 +399,14 @@ def shade(raw, colour, texture, formats, vy):
     lam = np.asarray(raw["lam"], dtype=np.int64)
     vy = np.asarray(vy, dtype=np.int64)
     levels = len(texture.levels)
-    log_lam = mitchell_log2(lam)
-    lod = np.clip(log_lam - mitchell_log2(np.abs(vy)) + colour.lod_offset, 0,
-                  (levels - 1) << LOG_FRAC)
+    log_lam = log2_fixed(lam)
+    lod = log_lam - (log2_fixed(np.abs(vy)) >> 1) + colour.lod_offset
+    magnify = np.clip(-lod >> LOG_FRAC, 0, MAGNIFY_LIMIT)
+    lod = np.clip(lod, 0, (levels - 1) << LOG_FRAC)
     d, t = lod >> LOG_FRAC, (lod & ((1 << LOG_FRAC) - 1))[..., None]
-    near = _bilinear(texture, formats, raw["x"], raw["z"], d)
-    far = _bilinear(texture, formats, raw["x"], raw["z"], np.minimum(d + 1, levels - 1))
+    near = _bilinear(texture, formats, raw["x"], raw["z"], d, magnify)
+    far = _bilinear(texture, formats, raw["x"], raw["z"], np.minimum(d + 1, levels - 1),
+                    magnify)
     ground = lerp(near, far, t, LOG_FRAC)
     obj = np.asarray(raw["object"])
     for j, faces in enumerate(colour.faces):
@@ -412,7 +439,6 @@ def render_float(scene, samples=1, band_rays=1 << 18):
     n = texture.size
     offsets = ((np.arange(samples) + 0.5) / samples - 0.5) * scene.pixel_pitch_m
     attitude = scene.attitude()
-    eye = scene.eye_position()
     image = np.empty((scene.height_px, scene.width_px, 3))
     band = max(1, band_rays // (scene.width_px * samples * samples))
     for first in range(0, scene.height_px, band):

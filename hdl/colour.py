@@ -6,8 +6,9 @@ from amaranth.lib import data, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from golden.shading import (HAZE_ENTRIES, HAZE_TABLE, LOG_FRAC, OFFSET_BITS, SKY_SCALE_BITS,
-                            SKY_SHIFT, WEIGHT_BITS, sky_pre)
+from golden.shading import (HAZE_ENTRIES, HAZE_TABLE, LOG_FRAC, LOG_MANTISSA_BITS, LOG_TABLE,
+                            MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, SKY_SHIFT, WEIGHT_BITS,
+                            sky_pre)
 
 from .shapes import shape_of
 
@@ -129,7 +130,7 @@ class ColourStage(wiring.Component):
         })
 
     #: Stages from the inputs to ``rgb``.
-    LATENCY = 19
+    LATENCY = 20
 
     @property
     def latency(self):
@@ -140,12 +141,11 @@ class ColourStage(wiring.Component):
         p = _Pipe(m)
         fm, tex = self._formats, self._texture
         levels, size_bits = len(tex.levels), tex.size_bits
-        weight_mask = (1 << WEIGHT_BITS) - 1
 
         for name in ("hit", "oor", "object", "face"):
             p.put(name, getattr(self, name), 0)
 
-        # Stages 1-3: |V_y|, the leading ones, Mitchell's logarithms.
+        # Stages 1-4: |V_y|; the leading ones; the bits after them; the logarithms.
         lam = p.reg("lam", self.lam.shape(), self.lam, 1)
         vy_abs = p.reg("vy_abs", unsigned(fm.vg.width), Mux(self.vy < 0, -self.vy, self.vy), 1)
         logs = {}
@@ -155,65 +155,82 @@ class ColourStage(wiring.Component):
             for i in range(width):
                 with m.If(value[i]):
                     m.d.comb += lead.eq(i)
-            p.reg(f"{name}_e", lead.shape(), lead, 2)
+            e = p.reg(f"{name}_e", lead.shape(), lead, 2)
             normalize = Signal(range(width), name=f"{name}_normalize")
             normal = Signal(width, name=f"{name}_normal")
-            m.d.comb += [normalize.eq(width - 1 - p.at(f"{name}_e", 2)),
+            m.d.comb += [normalize.eq(width - 1 - e),
                          normal.eq(p.at(name if name == "lam" else "vy_abs", 2) << normalize)]
-            log = Cat(normal[width - 1 - LOG_FRAC:width - 1], p.at(f"{name}_e", 2))
-            logs[name] = p.reg(f"{name}_log", unsigned(len(log)), log, 3)
+            mantissa = p.reg(f"{name}_mantissa", LOG_MANTISSA_BITS,
+                             normal[width - 1 - LOG_MANTISSA_BITS:width - 1], 3)
+            fraction = Signal(LOG_FRAC, name=f"{name}_fraction")
+            with m.Switch(mantissa):
+                for k, entry in enumerate(LOG_TABLE):
+                    with m.Case(k):
+                        m.d.comb += fraction.eq(entry)
+            log = Cat(fraction, p.at(f"{name}_e", 3))
+            logs[name] = p.reg(f"{name}_log", unsigned(len(log)), log, 4)
 
-        # Stage 4: the level of detail and the haze index; stage 5: their clamps.
+        # Stage 5: the level of detail and the haze index; stage 6: their clamps, and the
+        # octaves of magnification below level 0.
         lod = p.reg("lod", signed(OFFSET_BITS + 2),
-                    logs["lam"] - logs["vy"] + self.lod_offset, 4)
+                    logs["lam"] - (logs["vy"] >> 1) + self.lod_offset, 5)
         haze_index = p.reg("haze_index", signed(OFFSET_BITS + 2),
-                           logs["lam"] + self.haze_offset, 4)
+                           logs["lam"] + self.haze_offset, 5)
         top = (levels - 1) << LOG_FRAC
         lod_c = p.reg("lod_c", unsigned(top.bit_length()),
-                      Mux(lod < 0, 0, Mux(lod > top, top, lod)), 5)
+                      Mux(lod < 0, 0, Mux(lod > top, top, lod)), 6)
+        below = (-lod) >> LOG_FRAC
+        p.reg("magnify", range(MAGNIFY_LIMIT + 1),
+              Mux(lod >= 0, 0, Mux(below > MAGNIFY_LIMIT, MAGNIFY_LIMIT, below)), 6)
         h_addr = p.reg("h_addr", range(HAZE_ENTRIES),
                        Mux(haze_index < 0, 0, Mux(haze_index > HAZE_ENTRIES - 1,
-                                                   HAZE_ENTRIES - 1, haze_index)), 5)
-        level = p.put("level", lod_c[LOG_FRAC:], 5)
-        p.put("t", lod_c[:LOG_FRAC], 5)
+                                                   HAZE_ENTRIES - 1, haze_index)), 6)
+        level = p.put("level", lod_c[LOG_FRAC:], 6)
+        p.put("t", lod_c[:LOG_FRAC], 6)
         # The second level is d + 1; at the last level, where its weight is 0, d - 1 stands
         # in, from the same banks as d + 1 would be.
-        p.put("level2", Mux(level == levels - 1, level - 1, level + 1)[:len(level)], 5)
+        p.put("level2", Mux(level == levels - 1, level - 1, level + 1)[:len(level)], 6)
 
         m.submodules.haze_rom = haze_rom = Memory(shape=unsigned(WEIGHT_BITS + 1),
                                                   depth=HAZE_ENTRIES, init=HAZE_TABLE)
         haze_read = haze_rom.read_port(domain="sync")
         m.d.comb += haze_read.addr.eq(h_addr)
-        p.put("h", Mux(self.haze_on, haze_read.data, 0), 6)
+        p.put("h", Mux(self.haze_on, haze_read.data, 0), 7)
 
-        # Stage 6: the texel coordinates less half a texel, both axes, both levels.
+        # Stage 7: the texel coordinates less half a texel, both axes, both levels.
         shift0 = fm.pos.frac_bits + tex.texel_exp - WEIGHT_BITS
         span = WEIGHT_BITS + size_bits
         for axis, value in (("x", self.x), ("z", self.z)):
             p.put(f"{axis}_slice", value[shift0:shift0 + span], 0)
             for k, lv in ((1, "level"), (2, "level2")):
-                s = (p.at(f"{axis}_slice", 5) >> p.at(lv, 5)) - (1 << (WEIGHT_BITS - 1))
-                p.reg(f"s{axis}{k}", unsigned(span), s[:span], 6)
+                s = (p.at(f"{axis}_slice", 6) >> p.at(lv, 6)) - (1 << (WEIGHT_BITS - 1))
+                p.reg(f"s{axis}{k}", unsigned(span), s[:span], 7)
 
-        # Stage 7: the texels' indices (i0, i1) and the weights.
+        # Stage 8: the texels' indices (i0, i1) and the weights; stage 9: the weights
+        # sharpened where the texture is magnified.
+        half = 1 << (WEIGHT_BITS - 1)
         for k, lv in ((1, "level"), (2, "level2")):
             mask = Signal(size_bits, name=f"mask{k}")
-            with m.Switch(p.at(lv, 6)):
+            with m.Switch(p.at(lv, 7)):
                 for d in range(levels):
                     with m.Case(d):
                         m.d.comb += mask.eq((1 << (size_bits - d)) - 1)
             for axis in "xz":
-                s = p.at(f"s{axis}{k}", 6)
+                s = p.at(f"s{axis}{k}", 7)
                 i0 = s[WEIGHT_BITS:] & mask
-                p.reg(f"{axis}0_{k}", unsigned(size_bits), i0, 7)
-                p.reg(f"{axis}1_{k}", unsigned(size_bits), (i0 + 1)[:size_bits] & mask, 7)
-                p.reg(f"f{axis}{k}", unsigned(WEIGHT_BITS), s[:WEIGHT_BITS], 7)
+                p.reg(f"{axis}0_{k}", unsigned(size_bits), i0, 8)
+                p.reg(f"{axis}1_{k}", unsigned(size_bits), (i0 + 1)[:size_bits] & mask, 8)
+                f = p.reg(f"f{axis}{k}_raw", unsigned(WEIGHT_BITS), s[:WEIGHT_BITS], 8)
+                sharp = Signal(signed(WEIGHT_BITS + MAGNIFY_LIMIT + 2), name=f"f{axis}{k}_sharp")
+                m.d.comb += sharp.eq(((f - half) << p.at("magnify", 8)) + half)
+                p.reg(f"f{axis}{k}", unsigned(WEIGHT_BITS + 1),
+                      Mux(sharp < 0, 0, Mux(sharp > 2 * half, 2 * half, sharp)), 9)
 
-        # Stage 7 to 8: the banks' addresses, read; the data is there at stage 8.
+        # Stage 8 to 9: the banks' addresses, read; the data is there at stage 9.
         banks, bases = texture_banks(tex)
         words = {}
         for k, lv in ((1, "level"), (2, "level2")):
-            x0, x1, z0, z1 = (p.at(f"{a}{e}_{k}", 7) for a, e in
+            x0, x1, z0, z1 = (p.at(f"{a}{e}_{k}", 8) for a, e in
                               (("x", 0), ("x", 1), ("z", 0), ("z", 1)))
             for bank in range(4):
                 a, c = bank & 1, bank >> 1
@@ -221,7 +238,7 @@ class ColourStage(wiring.Component):
                 j = Mux(z0[0] == c, z0, z1)
                 addr = Signal(range(max(len(banks[0, 0]), len(banks[1, 0]), 2)),
                               name=f"addr{k}_{bank}")
-                with m.Switch(p.at(lv, 7)):
+                with m.Switch(p.at(lv, 8)):
                     for d, base in enumerate(bases):
                         with m.Case(d):
                             m.d.comb += addr.eq(base + ((j >> 1) << (size_bits - 1 - d)) +
@@ -235,15 +252,15 @@ class ColourStage(wiring.Component):
                 m.submodules[f"tex{parity}_{bank}"] = mem
                 port = mem.read_port(domain="sync")
                 # Level d's banks are its parity's; level 2's the other's.
-                d = p.at("level", 7)
+                d = p.at("level", 8)
                 m.d.comb += port.addr.eq(Mux(d[0] == parity, words[1, bank], words[2, bank]))
                 data_by_parity[parity, bank] = port.data
 
-        # Stage 9: the texels in place, c[ij] of texel (i_i, j_j), for both levels.
-        d8 = p.at("level", 8)
+        # Stage 10: the texels in place, c[ij] of texel (i_i, j_j), for both levels.
+        d9 = p.at("level", 9)
         for k in (1, 2):
-            parity = d8[0] if k == 1 else ~d8[0]
-            xa, za = p.at(f"x0_{k}", 8)[0], p.at(f"z0_{k}", 8)[0]
+            parity = d9[0] if k == 1 else ~d9[0]
+            xa, za = p.at(f"x0_{k}", 9)[0], p.at(f"z0_{k}", 9)[0]
             for ci in (0, 1):
                 for cj in (0, 1):
                     a, c = xa ^ ci, za ^ cj
@@ -254,7 +271,7 @@ class ColourStage(wiring.Component):
                             for par in (0, 1):
                                 with m.Case(b | (par << 2)):
                                     m.d.comb += word.eq(data_by_parity[par, b])
-                    p.reg(f"c{k}_{ci}{cj}", 24, word, 9)
+                    p.reg(f"c{k}_{ci}{cj}", 24, word, 10)
 
         def lerp(name, a, b, w, bits, stage):
             """a + (((b - a)·w + 2**(bits - 1)) >> bits) per channel of 24-bit a and b, valid
@@ -271,18 +288,18 @@ class ColourStage(wiring.Component):
                 out.append(total[:8])
             return p.reg(name, 24, Cat(out[2], out[1], out[0]), stage)
 
-        # Stages 10-15: the bilinear blends of both levels, then the trilinear one.
+        # Stages 11-16: the bilinear blends of both levels, then the trilinear one.
         for k in (1, 2):
-            top_ = lerp(f"top{k}", p.at(f"c{k}_00", 9), p.at(f"c{k}_10", 9),
-                        p.at(f"fx{k}", 9), WEIGHT_BITS, 11)
-            bottom = lerp(f"bottom{k}", p.at(f"c{k}_01", 9), p.at(f"c{k}_11", 9),
-                          p.at(f"fx{k}", 9), WEIGHT_BITS, 11)
-            lerp(f"bilinear{k}", top_, bottom, p.at(f"fz{k}", 11), WEIGHT_BITS, 13)
-        ground = lerp("trilinear", p.at("bilinear1", 13), p.at("bilinear2", 13),
-                      p.at("t", 13), LOG_FRAC, 15)
+            top_ = lerp(f"top{k}", p.at(f"c{k}_00", 10), p.at(f"c{k}_10", 10),
+                        p.at(f"fx{k}", 10), WEIGHT_BITS, 12)
+            bottom = lerp(f"bottom{k}", p.at(f"c{k}_01", 10), p.at(f"c{k}_11", 10),
+                          p.at(f"fx{k}", 10), WEIGHT_BITS, 12)
+            lerp(f"bilinear{k}", top_, bottom, p.at(f"fz{k}", 12), WEIGHT_BITS, 14)
+        ground = lerp("trilinear", p.at("bilinear1", 14), p.at("bilinear2", 14),
+                      p.at("t", 14), LOG_FRAC, 16)
 
-        # Stage 16: an object's face colour, or the texture.
-        obj, face = p.at("object", 15), p.at("face", 15)
+        # Stage 17: an object's face colour, or the texture.
+        obj, face = p.at("object", 16), p.at("face", 16)
         colour = Signal(24, name="surface_colour")
         m.d.comb += colour.eq(ground)
         first = 0
@@ -291,10 +308,10 @@ class ColourStage(wiring.Component):
                 with m.If((obj == j + 1) & (face == f)):
                     m.d.comb += colour.eq(self.face_rgb[first + f])
             first += count
-        p.reg("colour", 24, colour, 16)
+        p.reg("colour", 24, colour, 17)
 
-        # Stages 17-18: the haze.
-        hazed = lerp("hazed", p.at("colour", 16), self.haze, p.at("h", 16), WEIGHT_BITS, 18)
+        # Stages 18-19: the haze.
+        hazed = lerp("hazed", p.at("colour", 17), self.haze, p.at("h", 17), WEIGHT_BITS, 19)
 
         # The sky beside them: the gradient's weight (stages 1-3), its blend (4-5).
         pre = sky_pre(fm)
@@ -305,12 +322,12 @@ class ColourStage(wiring.Component):
         full = 1 << WEIGHT_BITS
         sky_w = p.reg("sky_w", unsigned(WEIGHT_BITS + 1),
                       Mux(sky_raw < 0, 0, Mux(sky_raw > full, full, sky_raw)), 3)
-        sky = lerp("sky", self.sky_horizon, self.sky_zenith, sky_w, WEIGHT_BITS, 5)
+        lerp("sky", self.sky_horizon, self.sky_zenith, sky_w, WEIGHT_BITS, 5)
 
-        # Stage 19: the ground, the haze colour out of range, or the sky.
+        # Stage 20: the ground, the haze colour out of range, or the sky.
         final = Signal(24, name="final")
-        m.d.comb += final.eq(Mux(p.at("hit", 18), hazed,
-                                 Mux(p.at("oor", 18), self.haze, p.at("sky", 18))))
+        m.d.comb += final.eq(Mux(p.at("hit", 19), hazed,
+                                 Mux(p.at("oor", 19), self.haze, p.at("sky", 19))))
         out = p.reg("out", 24, final, self.LATENCY)
         m.d.comb += [self.rgb[0].eq(out[16:24]), self.rgb[1].eq(out[8:16]),
                      self.rgb[2].eq(out[0:8])]

@@ -14,7 +14,7 @@ from golden.formats import Formats
 from golden.scene import DEFAULT_SCENE_TOML, SceneError, default_scene, load_scene
 from golden.shading import (HAZE_ENTRIES, HAZE_LOG_RANGE, HAZE_TABLE, LOG_FRAC, COLOUR_FIELDS,
                             ShadingError, Texture, colour_registers, filtering_psnr,
-                            mitchell_log2, render_float)
+                            log2_fixed, render_float, sharpen)
 
 
 F = Formats()
@@ -37,20 +37,30 @@ def test_levels_of_the_default_texture_against_float_means():
         np.testing.assert_array_equal(coarser, np.floor(blocks.mean(axis=(1, 3)) + 0.5))
 
 
-@pytest.mark.parametrize("x, log", [(0, 0), (1, 0), (2, 32), (3, 48), (5, 72), (255, 7 * 32 + 31),
+@pytest.mark.parametrize("x, log", [(0, 0), (1, 0), (2, 32), (3, 51), (5, 75), (255, 255),
                                     (1 << 36, 36 * 32)])
-def test_mitchell_log2_hand_worked(x, log):
-    # e = floor(log2 x), then the LOG_FRAC = 5 bits after the leading one: 3 = 0b11 -> 1.10000,
-    # 5 = 0b101 -> 2.01000 = 2 + 8/32, 255 -> 7.11111.
+def test_log2_hand_worked(x, log):
+    # e = floor(log2 x), and the 6 bits after the leading one index round(32·log2(1 + (k +
+    # 0.5)/64)): 3 = 0b11, k = 0b100000 = 32, 32·log2(1.5078) = 18.96 -> 19, L = 32 + 19;
+    # 5 = 0b101, k = 0b010000 = 16, 32·log2(1.2578) = 10.59 -> 11, L = 64 + 11; 255, k = 63,
+    # 32·log2(1.9922) = 31.8, at most 31: L = 7·32 + 31.
     assert LOG_FRAC == 5
-    assert int(mitchell_log2(x)) == log
+    assert int(log2_fixed(x)) == log
 
 
-def test_mitchell_log2_is_within_its_bound():
+def test_log2_is_within_its_bound():
     x = np.unique(np.geomspace(1, 2.0 ** 40, 5000).astype(np.int64))
-    error = np.log2(x) - mitchell_log2(x) / 32
-    # Mitchell's approximation undershoots by at most 0.0861, truncation by 1/32 more.
-    assert error.min() >= 0 and error.max() < 0.0861 + 1 / 32
+    error = np.log2(x) - log2_fixed(x) / 32
+    # Half a bin of 1/64 in the mantissa (0.0113 in log2), the table's rounding (1/64) and
+    # its top entry held at 31/32: within one step of 1/32.
+    assert np.abs(error).max() < 1 / 32
+
+
+@pytest.mark.parametrize("f, magnify, sharp", [(200, 0, 200), (200, 1, 272 - 16), (100, 2, 16),
+                                               (10, 3, 0), (128, 7, 128)])
+def test_sharpen_hand_worked(f, magnify, sharp):
+    # ((200 - 128) << 1) + 128 = 272, clamped to 256; ((100 - 128) << 2) + 128 = 16.
+    assert int(sharpen(f, magnify)) == min(sharp, 256)
 
 
 def test_haze_table():
