@@ -25,7 +25,7 @@ __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry
            "sphere_power", "Scene", "MODES",
            "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M", "PLANE_CLEARANCE_M",
            "BUDGET_NS", "SCREEN_LIMIT_PX", "SURFACE_LIMIT", "PIXEL_CLOCK_LIMIT_MHZ",
-           "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "default_scene", "resized",
+           "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "check_scene", "default_scene", "resized",
            "attitude_matrix"]
 
 
@@ -390,11 +390,17 @@ def parse_scene(document, source="<scene>"):
 
     scene = Scene(position, yaw, pitch, roll, offset, width, height, pixel_pitch, center,
                   timing, surfaces, source, objects, shading)
+    check_scene(scene)
+    return scene
+
+
+def check_scene(scene):
+    """The checks of a whole scene, beyond its fields': for a scene built from another (a
+    flight path's frames)."""
     _check_view_vectors(scene)
     check_pitch(scene, Formats())
     _check_eye_off_the_surfaces(scene)
     _check_eye_outside_the_objects(scene)
-    return scene
 
 
 def check_pitch(scene, formats):

@@ -82,3 +82,17 @@ def test_pending_bank_size_matches():
     size = Processor().register_map.layout.size
     assert re.search(rf"copy of the registers: {size} flip-flops for the canonical form with "
                      rf"K = 2", DOC.read_text())
+
+
+def test_colour_table_matches_the_stage():
+    from golden.shading import default_texture_image, Texture
+    from hdl.colour import ColourStage
+    text = DOC.read_text().split("## The colour stage", 1)[1].split("\n## ", 1)[0]
+    rows = re.findall(r"^\| (\d+) → (\d+) \|.*\| (\d+) \|$", text, re.M)
+    assert [int(a) for a, _, _ in rows[1:]] == [int(b) for _, b, _ in rows[:-1]]
+    assert all(int(b) - int(a) == int(n) for a, b, n in rows)
+    latency = ColourStage.LATENCY
+    assert int(rows[-1][1]) == latency
+    processor = Processor(texture=Texture(default_texture_image(4), 0))
+    assert f"its latency is {latency} cycles, the processor's {processor.latency} with it" \
+        in text

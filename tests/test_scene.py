@@ -144,8 +144,12 @@ BAD = [
      "timing.hsync_px = [600, 700]: must be [start, stop] columns with 640 <= start < stop <= "
      "800"),
     (_set(("timing",), dict(h_total=800, v_total=525, pixel_clock_mhz=25.0, vsync=[480, 482])),
-     "timing.vsync = [480, 482]: unknown field; timing has h_total, hsync_px, pixel_clock_mhz, "
-     "v_total, vsync_lines"),
+     "timing.vsync = [480, 482]: unknown field; timing has h_total, hsync_positive, hsync_px, "
+     "pixel_clock_mhz, v_total, vsync_lines, vsync_positive"),
+    (_set(("timing",), dict(h_total=800, v_total=525, pixel_clock_mhz=25.0,
+                            hsync_positive="yes")),
+     "timing.hsync_positive = 'yes': must be true (the pulse is high on the wire) or false "
+     "(low, the default)"),
     (_set(("surface",), []), "surface = []: at least one [[surface]] table is required"),
     (_set(("surface",), [dict(kind="cone")]),
      "surface[0].kind = 'cone': must be one of 'horizontal', 'plane', 'sphere'"),

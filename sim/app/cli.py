@@ -386,7 +386,11 @@ def cmd_fly(args):
     _refuse_unwritable("--out", args.out)
     scene = _load_scene(args)
     _refuse_long_run(args.frames, scene.timing)
-    scenes = flight_path(scene, args.frames)
+    if args.path is not None:
+        from golden.path import load_path
+        scenes = load_path(args.path).scenes(scene, args.frames)
+    else:
+        scenes = flight_path(scene, args.frames)
     result = simulate(hardware_from_arguments(args, scene), scenes, backend=args.backend,
                       progress=Progress("golden model"))
     print(summary(result.report))
@@ -512,8 +516,9 @@ def build_parser():
     sim.set_defaults(run=cmd_sim)
 
     fly = commands.add_parser("fly", help="a fly-through drawn by the hardware model",
-                              description="Fly the aircraft along a path (forward, climbing, "
-                                          "banking into a turn and out), draw every frame on "
+                              description="Fly the aircraft along a path (a flight path file, "
+                                          "or forward, climbing, banking into a turn and out), "
+                                          "draw every frame on "
                                           "the hardware model, check each against the golden "
                                           "model, and write an animated GIF. Exit status 1 on "
                                           "any mismatch.")
@@ -522,6 +527,10 @@ def build_parser():
                      help="frames (default 30)")
     fly.add_argument("--out", default="build/fly.gif", metavar="FILE.gif",
                      help="the animation (default build/fly.gif)")
+    fly.add_argument("--path", default=None, metavar="FILE",
+                     help="fly this flight path (CSV or TOML of time, position and attitude, "
+                          "golden/path.py), its frames evenly spaced in time, instead of the "
+                          "built-in one")
     fly.add_argument("--backend", choices=sorted(BACKENDS), default=DEFAULT_BACKEND,
                      help=f"simulator (default: {DEFAULT_BACKEND})")
     add_hardware_arguments(fly)
