@@ -3,6 +3,8 @@ programs of writes and ``run`` that the simulators replay."""
 
 from .program import Program, frame_registers_for, program_for
 from .registers import check_timing, register_values, register_writes
+from .serial import SerialRun, frame_packets, serial_bits, serial_program
 
 
-__all__ = ["Program", "program_for", "frame_registers_for", "check_timing", "register_values", "register_writes"]
+__all__ = ["Program", "program_for", "frame_registers_for", "check_timing", "register_values", "register_writes",
+           "SerialRun", "frame_packets", "serial_bits", "serial_program"]

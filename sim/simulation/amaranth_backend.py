@@ -32,13 +32,21 @@ def replay(processor, program, sample, reset_at=(), vcd=None, vcd_window=None):
         reset = domain.rst
     samples = []
 
+    serial = "rx" in processor.signature.members
+
     async def host(ctx):
         for t in range(program.cycles):
             write = writes.get(t)
-            if write is not None:
-                ctx.set(processor.reg_addr, write[0])
-                ctx.set(processor.reg_data, write[1])
-            ctx.set(processor.reg_we, write is not None)
+            if serial:
+                # A serial core (hdl.link.SerialProcessor): a write sets the rx pin to its
+                # data's bit 0 from its cycle on, as in the Verilator harness.
+                if write is not None:
+                    ctx.set(processor.rx, write[1] & 1)
+            else:
+                if write is not None:
+                    ctx.set(processor.reg_addr, write[0])
+                    ctx.set(processor.reg_data, write[1])
+                ctx.set(processor.reg_we, write is not None)
             ctx.set(processor.run, int(run[t]))
             if reset is not None:
                 ctx.set(reset, t in reset_at)

@@ -51,14 +51,16 @@ def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None,
 
 
 def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_window=None,
-                     progress=None):
+                     progress=None, drive=None):
     """Replay the host's ``program`` on ``backend`` and compare with the golden model.
 
     The golden model computes its frames while the backend runs, in a thread of its own: the
     Verilator backend waits on its harness, a process of its own, so the two share no core.
-    ``progress(done, total)`` is called as the golden model finishes each frame."""
+    ``progress(done, total)`` is called as the golden model finishes each frame. ``drive`` is
+    the program the backend replays instead, if it differs: a serial core's rx pin
+    (``sim.host.serial_program``), whose register-port ``program`` the golden model draws."""
     with ThreadPoolExecutor(max_workers=1) as pool:
-        running = pool.submit(BACKENDS[backend], processor, program, vcd=vcd,
+        running = pool.submit(BACKENDS[backend], processor, drive or program, vcd=vcd,
                               vcd_window=vcd_window)
         start = time.perf_counter()
         expected = expected_stream(program, processor.formats, processor.latency,

@@ -117,12 +117,18 @@ def build_key(processor, trace=None, family=None):
         repr(texture.key()).encode()).hexdigest()
     sources = [json.dumps(parameters, sort_keys=True), str(family), _sources_digest(),
                HARNESS.read_text(), Path(__file__).read_text(), *(m.read_text() for m in MODELS.get(family, ())),
-               _verilator_version(), " ".join(_flags(trace))]
+               _verilator_version(), " ".join(_flags(trace, _serial(processor)))]
     return hashlib.sha256("\0".join(sources).encode()).hexdigest()[:20]
 
 
-def _flags(trace):
-    return FLAGS + ((trace,) if trace else ())
+def _flags(trace, serial=False):
+    """Verilator's options: a waveform's, and with ``serial`` the harness's variant that drives
+    a serial core's rx pin (``hdl.link.SerialProcessor``) instead of the register port."""
+    return FLAGS + ((trace,) if trace else ()) + (("-CFLAGS", "-DSERIAL_RX") if serial else ())
+
+
+def _serial(processor):
+    return "rx" in processor.signature.members
 
 
 def _wrapper(text):
@@ -264,7 +270,8 @@ def verilator_build(processor, trace=None, family=None):
     files = {f"{SIM_TOP}.v": _wrapper(text), f"{TOP}.v": text, **memories}
     files.update({model.name: model.read_text() for model in MODELS.get(family, ())})
     files[HARNESS.name] = HARNESS.read_text()
-    path, built = cached_build(BUILD_ROOT, key, files, _flags(trace), f"V{TOP}")
+    path, built = cached_build(BUILD_ROOT, key, files, _flags(trace, _serial(processor)),
+                               f"V{TOP}")
     return VerilatorBuild(path, built=built)
 
 

@@ -122,15 +122,24 @@ int main(int argc, char** argv) {
 #endif
 
     top->clk = 0;
+#ifdef SERIAL_RX
+    // A processor behind its serial bridge: each write sets the rx pin to its data's bit 0
+    // from its cycle on; the line idles high.
+    top->rx = 1;
+#else
     top->reg_we = 0;
     top->reg_addr = 0;
     top->reg_data = 0;
+#endif
     top->run = 0;
 
     std::vector<std::uint64_t> buffer(CHUNK * Out::count);
     std::size_t filled = 0;
     std::uint64_t w = 0, r = 0;
     for (std::uint64_t t = 0; t < cycles; ++t) {
+#ifdef SERIAL_RX
+        for (; w < n_writes && writes[3 * w] == t; ++w) top->rx = writes[3 * w + 2] & 1;
+#else
         // Several writes in one cycle: the last one wins, as in the Amaranth backend.
         bool write = false;
         for (; w < n_writes && writes[3 * w] == t; ++w) {
@@ -139,6 +148,7 @@ int main(int argc, char** argv) {
             write = true;
         }
         top->reg_we = write;
+#endif
         for (; r < n_runs && runs[2 * r] == t; ++r) top->run = runs[2 * r + 1] != 0;
         top->clk = 0;
         top->eval();
