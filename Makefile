@@ -2,7 +2,8 @@
 # make test   the whole test suite
 # make bench  speed, results in docs/benchmarks.md
 # make synth  synthesis for every target, form and formats point; results in docs/
-# make pictures  the airfield drawn by the hardware (Verilator), for the README: docs/airfield.png
+# make pictures  the README's frames drawn by the hardware (Verilator) and the colour stage's PSNR
+#                on every example scene: docs/colour.png, docs/airfield.png, docs/colour.md
 # Each target creates .venv and installs the project into it when missing or stale.
 
 PYTHON ?= python3
@@ -35,8 +36,7 @@ synth: $(STAMP)
 	$(BIN)/python -m sim.fpga.sweep --out build/synth --docs docs
 
 pictures: $(STAMP)
-	$(BIN)/cpproc sim scenes/airfield.toml --backend verilator --out build/airfield
-	cp build/airfield/frame.png docs/airfield.png
+	$(BIN)/python -m sim.reports.pictures --docs docs
 
 clean:
 	rm -rf build

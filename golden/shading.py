@@ -11,10 +11,10 @@ bilinear weights and blends):
 
 1. log2 by a table: L(x) = e·2**LOG_FRAC + LOG_TABLE[k], e = floor(log2 x) and k the
    ``LOG_MANTISSA_BITS`` bits after x's leading one; L(0) = 0. Within 1/32 of log2 x.
-2. The level of detail: lod = L(lambda) - (L(|V_y|) >> 1) + ``lod_offset``, log2 of the
-   footprint lambda·pitch in texels, stretched by the square root of the grazing angle's
-   stretch over level ground, |V|/|V_y| (|V| taken as the centre ray's): the level whose texels
-   have the footprint's area, between blurring across the ray and aliasing along it. Clamped to
+2. The level of detail: lod = L(lambda) - (L(|V_y|) - (L(|V_y|) >> 2)) + ``lod_offset``, log2
+   of the footprint lambda·pitch in texels, stretched by the grazing angle's stretch over level
+   ground, |V|/|V_y| (|V| taken as the centre ray's), to the power 3/4: between the footprint's
+   area (1/2), which aliases along the ray, and its long axis (1), which blurs across it. Clamped to
    [0, (levels - 1)·2**LOG_FRAC]: the level d is its integer part, the trilinear weight t its
    fraction. Below level 0 the texture is magnified by 2**m, m = min(-lod >> LOG_FRAC,
    ``MAGNIFY_LIMIT``).
@@ -319,7 +319,7 @@ def colour_registers(scene, formats):
     shading = scene.shading
     centre = _centre_distance(scene)
     lod_offset = round((math.log2(scene.pixel_pitch_m / shading.texture.texel_m) -
-                        formats.lam.frac_bits + (math.log2(centre) + formats.vg.frac_bits) / 2) *
+                        formats.lam.frac_bits + (math.log2(centre) + formats.vg.frac_bits) * 3 / 4) *
                        (1 << LOG_FRAC))
     haze_on = shading.haze_m > 0
     haze_offset = round((math.log2(centre / shading.haze_m) - formats.lam.frac_bits -
@@ -400,7 +400,8 @@ def shade(raw, colour, texture, formats, vy):
     vy = np.asarray(vy, dtype=np.int64)
     levels = len(texture.levels)
     log_lam = log2_fixed(lam)
-    lod = log_lam - (log2_fixed(np.abs(vy)) >> 1) + colour.lod_offset
+    log_vy = log2_fixed(np.abs(vy))
+    lod = log_lam - (log_vy - (log_vy >> 2)) + colour.lod_offset
     magnify = np.clip(-lod >> LOG_FRAC, 0, MAGNIFY_LIMIT)
     lod = np.clip(lod, 0, (levels - 1) << LOG_FRAC)
     d, t = lod >> LOG_FRAC, (lod & ((1 << LOG_FRAC) - 1))[..., None]

@@ -173,7 +173,7 @@ class ColourStage(wiring.Component):
         # Stage 5: the level of detail and the haze index; stage 6: their clamps, and the
         # octaves of magnification below level 0.
         lod = p.reg("lod", signed(OFFSET_BITS + 2),
-                    logs["lam"] - (logs["vy"] >> 1) + self.lod_offset, 5)
+                    logs["lam"] - (logs["vy"] - (logs["vy"] >> 2)) + self.lod_offset, 5)
         haze_index = p.reg("haze_index", signed(OFFSET_BITS + 2),
                            logs["lam"] + self.haze_offset, 5)
         top = (levels - 1) << LOG_FRAC

@@ -1,3 +1,5 @@
+# amaranth: UnusedElaboratable=no
+# (A processor whose Verilator build is cached is never elaborated.)
 """The ``cpproc`` command."""
 
 import argparse
