@@ -25,7 +25,8 @@ __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry
            "sphere_power", "Scene", "MODES",
            "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M", "PLANE_CLEARANCE_M",
            "BUDGET_NS", "SCREEN_LIMIT_PX", "SURFACE_LIMIT", "PIXEL_CLOCK_LIMIT_MHZ",
-           "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "check_scene", "default_scene", "resized",
+           "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "check_scene", "default_scene",
+           "resized",
            "attitude_matrix"]
 
 

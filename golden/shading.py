@@ -45,10 +45,12 @@ import numpy as np
 
 
 __all__ = ["WEIGHT_BITS", "LOG_FRAC", "HAZE_LOG_RANGE", "HAZE_ENTRIES", "HAZE_TABLE", "SKY_SHIFT",
-           "SKY_SCALE_BITS", "SKY_VY_BITS", "OFFSET_BITS", "sky_pre", "TEXTURE_SIZES", "TEXEL_EXPONENTS", "COLOUR_FIELDS", "Texture",
-           "Shading", "ShadingError", "ColourRegisters", "colour_registers", "log2_fixed",
-           "lerp", "default_texture_image", "shade", "face_colours", "OBJECT_COLOURS", "SUN",
-           "render_float", "psnr", "REFERENCE_SAMPLES", "filtering_psnr"]
+           "SKY_SCALE_BITS", "SKY_VY_BITS", "OFFSET_BITS", "sky_pre", "TEXTURE_SIZES",
+           "TEXEL_EXPONENTS", "COLOUR_FIELDS", "Texture", "Shading", "ShadingError",
+           "ColourRegisters", "colour_registers", "log2_fixed", "lerp", "default_texture_image",
+           "shade", "face_colours", "OBJECT_COLOURS", "SUN", "render_float", "psnr",
+           "REFERENCE_SAMPLES", "filtering_psnr", "LOG_MANTISSA_BITS", "LOG_TABLE",
+           "MAGNIFY_LIMIT", "sharpen"]
 
 
 WEIGHT_BITS = 8
@@ -318,9 +320,9 @@ def colour_registers(scene, formats):
     """
     shading = scene.shading
     centre = _centre_distance(scene)
+    stretch = (math.log2(centre) + formats.vg.frac_bits) * 3 / 4
     lod_offset = round((math.log2(scene.pixel_pitch_m / shading.texture.texel_m) -
-                        formats.lam.frac_bits + (math.log2(centre) + formats.vg.frac_bits) * 3 / 4) *
-                       (1 << LOG_FRAC))
+                        formats.lam.frac_bits + stretch) * (1 << LOG_FRAC))
     haze_on = shading.haze_m > 0
     haze_offset = round((math.log2(centre / shading.haze_m) - formats.lam.frac_bits -
                          HAZE_LOG_RANGE[0]) * (1 << LOG_FRAC)) if haze_on else 0
