@@ -308,10 +308,10 @@ class ColourStage(wiring.Component):
                 with m.If((obj == j + 1) & (face == f)):
                     m.d.comb += colour.eq(self.face_rgb[first + f])
             first += count
-        p.reg("colour", 24, colour, 17)
+        p.reg("shaded", 24, colour, 17)
 
         # Stages 18-19: the haze.
-        hazed = lerp("hazed", p.at("colour", 17), self.haze, p.at("h", 17), WEIGHT_BITS, 19)
+        hazed = lerp("hazed", p.at("shaded", 17), self.haze, p.at("h", 17), WEIGHT_BITS, 19)
 
         # The sky beside them: the gradient's weight (stages 1-3), its blend (4-5).
         pre = sky_pre(fm)
