@@ -130,7 +130,7 @@ class ColourStage(wiring.Component):
         })
 
     #: Stages from the inputs to ``rgb``.
-    LATENCY = 20
+    LATENCY = 21
 
     @property
     def latency(self):
@@ -254,13 +254,15 @@ class ColourStage(wiring.Component):
                 # Level d's banks are its parity's; level 2's the other's.
                 d = p.at("level", 8)
                 m.d.comb += port.addr.eq(Mux(d[0] == parity, words[1, bank], words[2, bank]))
-                data_by_parity[parity, bank] = port.data
+                # The words registered as they leave the banks: a tall bank is several
+                # block RAMs whose outputs a multiplexer joins, slow from the RAM's clock.
+                data_by_parity[parity, bank] = p.reg(f"word{parity}_{bank}", 24, port.data, 10)
 
-        # Stage 10: the texels in place, c[ij] of texel (i_i, j_j), for both levels.
-        d9 = p.at("level", 9)
+        # Stage 11: the texels in place, c[ij] of texel (i_i, j_j), for both levels.
+        d10 = p.at("level", 10)
         for k in (1, 2):
-            parity = d9[0] if k == 1 else ~d9[0]
-            xa, za = p.at(f"x0_{k}", 9)[0], p.at(f"z0_{k}", 9)[0]
+            parity = d10[0] if k == 1 else ~d10[0]
+            xa, za = p.at(f"x0_{k}", 10)[0], p.at(f"z0_{k}", 10)[0]
             for ci in (0, 1):
                 for cj in (0, 1):
                     a, c = xa ^ ci, za ^ cj
@@ -271,7 +273,7 @@ class ColourStage(wiring.Component):
                             for par in (0, 1):
                                 with m.Case(b | (par << 2)):
                                     m.d.comb += word.eq(data_by_parity[par, b])
-                    p.reg(f"c{k}_{ci}{cj}", 24, word, 10)
+                    p.reg(f"c{k}_{ci}{cj}", 24, word, 11)
 
         def lerp(name, a, b, w, bits, stage):
             """a + (((b - a)·w + 2**(bits - 1)) >> bits) per channel of 24-bit a and b, valid
@@ -288,18 +290,18 @@ class ColourStage(wiring.Component):
                 out.append(total[:8])
             return p.reg(name, 24, Cat(out[2], out[1], out[0]), stage)
 
-        # Stages 11-16: the bilinear blends of both levels, then the trilinear one.
+        # Stages 12-17: the bilinear blends of both levels, then the trilinear one.
         for k in (1, 2):
-            top_ = lerp(f"top{k}", p.at(f"c{k}_00", 10), p.at(f"c{k}_10", 10),
-                        p.at(f"fx{k}", 10), WEIGHT_BITS, 12)
-            bottom = lerp(f"bottom{k}", p.at(f"c{k}_01", 10), p.at(f"c{k}_11", 10),
-                          p.at(f"fx{k}", 10), WEIGHT_BITS, 12)
-            lerp(f"bilinear{k}", top_, bottom, p.at(f"fz{k}", 12), WEIGHT_BITS, 14)
-        ground = lerp("trilinear", p.at("bilinear1", 14), p.at("bilinear2", 14),
-                      p.at("t", 14), LOG_FRAC, 16)
+            top_ = lerp(f"top{k}", p.at(f"c{k}_00", 11), p.at(f"c{k}_10", 11),
+                        p.at(f"fx{k}", 11), WEIGHT_BITS, 13)
+            bottom = lerp(f"bottom{k}", p.at(f"c{k}_01", 11), p.at(f"c{k}_11", 11),
+                          p.at(f"fx{k}", 11), WEIGHT_BITS, 13)
+            lerp(f"bilinear{k}", top_, bottom, p.at(f"fz{k}", 13), WEIGHT_BITS, 15)
+        ground = lerp("trilinear", p.at("bilinear1", 15), p.at("bilinear2", 15),
+                      p.at("t", 15), LOG_FRAC, 17)
 
-        # Stage 17: an object's face colour, or the texture.
-        obj, face = p.at("object", 16), p.at("face", 16)
+        # Stage 18: an object's face colour, or the texture.
+        obj, face = p.at("object", 17), p.at("face", 17)
         colour = Signal(24, name="surface_colour")
         m.d.comb += colour.eq(ground)
         first = 0
@@ -308,10 +310,10 @@ class ColourStage(wiring.Component):
                 with m.If((obj == j + 1) & (face == f)):
                     m.d.comb += colour.eq(self.face_rgb[first + f])
             first += count
-        p.reg("shaded", 24, colour, 17)
+        p.reg("shaded", 24, colour, 18)
 
-        # Stages 18-19: the haze.
-        hazed = lerp("hazed", p.at("shaded", 17), self.haze, p.at("h", 17), WEIGHT_BITS, 19)
+        # Stages 19-20: the haze.
+        hazed = lerp("hazed", p.at("shaded", 18), self.haze, p.at("h", 18), WEIGHT_BITS, 20)
 
         # The sky beside them: the gradient's weight (stages 1-3), its blend (4-5).
         pre = sky_pre(fm)
@@ -324,10 +326,10 @@ class ColourStage(wiring.Component):
                       Mux(sky_raw < 0, 0, Mux(sky_raw > full, full, sky_raw)), 3)
         lerp("sky", self.sky_horizon, self.sky_zenith, sky_w, WEIGHT_BITS, 5)
 
-        # Stage 20: the ground, the haze colour out of range, or the sky.
+        # Stage 21: the ground, the haze colour out of range, or the sky.
         final = Signal(24, name="final")
-        m.d.comb += final.eq(Mux(p.at("hit", 19), hazed,
-                                 Mux(p.at("oor", 19), self.haze, p.at("sky", 19))))
+        m.d.comb += final.eq(Mux(p.at("hit", 20), hazed,
+                                 Mux(p.at("oor", 20), self.haze, p.at("sky", 20))))
         out = p.reg("out", 24, final, self.LATENCY)
         m.d.comb += [self.rgb[0].eq(out[16:24]), self.rgb[1].eq(out[8:16]),
                      self.rgb[2].eq(out[0:8])]
