@@ -7,6 +7,7 @@ import os
 import re
 import shutil
 import sys
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -435,6 +436,98 @@ def cmd_synth(args):
     return 0 if report["fits"] and fast else 1
 
 
+def cmd_board_build(args):
+    from ..fpga.board import BoardError, build_board, summary
+    from .board import board_scene
+    out = args.out if args.out is not None else str(Path("build", "board", "ulx3s-85f"))
+    if out == "":
+        raise CommandError("--out '': must name a directory")
+    _refuse_unwritable("--out", out, directory=True)
+    scene, mode = board_scene(args.scene, args.mode)
+    try:
+        report = build_board(scene, mode, out, baud=args.baud)
+    except ValueError as e:
+        raise CommandError(str(e)) from None
+    except BoardError as e:
+        raise CommandError(str(e)) from None
+    print(summary(report))
+    print(f"\nwrote {out}/cpproc.bit, report.json, summary.md")
+    return 0
+
+
+def cmd_board_fly(args):
+    from .board import board_scene, board_top, flight_packets, stream_packets
+    from .fly import flight_path
+    try:
+        import serial
+    except ImportError:
+        raise CommandError("board fly needs pyserial for the serial port: pip install "
+                           "pyserial (make installs it)") from None
+    if args.frames < 2:
+        raise CommandError(f"--frames {args.frames}: a flight needs at least 2 frames")
+    scene, mode = board_scene(args.scene, args.mode)
+    top = board_top(scene, mode, args.baud)
+    timing = scene.timing
+    fps = timing.pixel_clock_mhz * 1e6 / timing.frame_cycles
+    if args.path is not None:
+        from golden.path import load_path
+        path = load_path(args.path)
+        frames = max(2, int(path.duration_s * fps) + 1)
+        scenes = path.scenes(scene, frames)
+    else:
+        scenes = flight_path(scene, args.frames)
+    packets = flight_packets(top, scenes)
+    try:
+        port = serial.serial_for_url(args.port, baudrate=args.baud)
+    except (serial.SerialException, ValueError) as e:
+        raise CommandError(f"--port {args.port!r}: {e}") from None
+    start = time.monotonic()
+    with port:
+        written = stream_packets(port, packets, [n / fps for n in range(len(packets))])
+    print(f"streamed {len(packets)} frames, {written} bytes, to {args.port} at "
+          f"{args.baud} baud in {time.monotonic() - start:.1f} s ({fps:.2f} frames/s)")
+    return 0
+
+
+def _add_board_command(commands):
+    from .board import BOARD_MODES
+    board = commands.add_parser(
+        "board", help="the ULX3S bitstream, and flights streamed to it",
+        description="Build the ULX3S (LFE5U-85F) bitstream of the processor for a scene, or "
+                    "stream a flight's frame registers to the board over its serial port.")
+    actions = board.add_subparsers(dest="action", required=True, metavar="ACTION")
+    build = actions.add_parser(
+        "build", help="the bitstream and its timing report",
+        description="Synthesize, place and route the board's top level (PLL, processor with "
+                    "its colour stage, DVI on the GPDI port, the UART register bridge) with "
+                    "the YoWASP tools, nextpnr with no allow-fail flag; write DIR/cpproc.bit, "
+                    "report.json and summary.md. Exit status 2 if timing fails.")
+    fly = actions.add_parser(
+        "fly", help="stream a flight's registers to the board",
+        description="Stream each frame's registers, one packet a frame at the mode's frame "
+                    "rate, to the board over its serial port, for a flight path or the "
+                    "built-in fly-through.")
+    for parser in (build, fly):
+        parser.add_argument("scene", nargs="?", default=None, metavar="SCENE",
+                            help="scene file; the built-in default scene when omitted")
+        parser.add_argument("--mode", choices=BOARD_MODES, default=None,
+                            help="video mode (default: the scene's; another mode redraws the "
+                                 "scene on its screen with the same field of view)")
+        parser.add_argument("--baud", type=int, default=1_000_000,
+                            help="the serial line's rate (default 1000000)")
+        parser.set_defaults(command_parser=parser)
+    build.add_argument("--out", default=None, metavar="DIR",
+                       help="output directory (default build/board/ulx3s-85f)")
+    build.set_defaults(run=cmd_board_build)
+    fly.add_argument("--port", required=True, metavar="PORT",
+                     help="the serial port (/dev/ttyUSB0, COM3, or a pyserial URL)")
+    fly.add_argument("--path", default=None, metavar="FILE",
+                     help="a flight path (CSV or TOML, golden/path.py)")
+    fly.add_argument("--frames", type=int, default=600, metavar="N",
+                     help="frames of the built-in fly-through without --path (default 600)")
+    fly.set_defaults(run=cmd_board_fly)
+
+
 def _add_synth_command(commands):
     from ..fpga.synth import BUDGET_MHZ, TARGETS
     synth = commands.add_parser(
@@ -560,6 +653,7 @@ def build_parser():
     _add_synth_command(commands)
     for command in commands.choices.values():
         command.set_defaults(command_parser=command)
+    _add_board_command(commands)
     return parser
 
 

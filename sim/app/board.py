@@ -1,0 +1,75 @@
+"""``cpproc board``: the ULX3S bitstream, and a flight streamed to it over its serial port."""
+
+import time
+import tomllib
+
+from golden.scene import DEFAULT_SCENE_TOML, MODES, SceneError, load_scene, parse_scene, resized
+
+from ..host import frame_packets
+
+
+__all__ = ["BOARD_MODES", "board_scene", "board_top", "flight_packets", "stream_packets"]
+
+
+#: The modes the board's PLL reaches: 1920x1080@60's bit clock would exceed 400 MHz.
+BOARD_MODES = ("640x480@60", "1280x720@60")
+
+
+def board_scene(path, mode):
+    """The scene at ``path`` (None: the default) for the board in ``mode`` (None: the
+    scene's), and the mode: the scene itself where its timing is that mode, otherwise the scene
+    on the mode's screen with the same field of view.
+
+    Raises
+    ------
+    SceneError
+        If no mode is given and the scene's timing is not one the board draws.
+    """
+    scene = load_scene(path)
+    if mode is None:
+        if scene.timing.mode not in BOARD_MODES:
+            t = scene.timing
+            timing = t.mode or f"{t.h_total}x{t.v_total} at {t.pixel_clock_mhz:g} MHz"
+            raise SceneError(f"{scene.source}: timing: the scene's is {timing}; the board "
+                             f"draws {' and '.join(BOARD_MODES)}: give --mode, or the scene "
+                             f"timing.mode")
+        return scene, scene.timing.mode
+    if scene.timing.mode == mode:
+        return scene, mode
+    if path is None:
+        document, source = tomllib.loads(DEFAULT_SCENE_TOML), "<default>"
+    else:
+        with open(path, "rb") as f:
+            document, source = tomllib.load(f), str(path)
+    size = MODES[mode]
+    return parse_scene(resized(document, size["width"], size["height"], mode), source), mode
+
+
+def board_top(scene, mode, baud):
+    """The board's top level for ``scene``; ``hdl.board.top.ULX3STop``'s refusals as
+    SceneError."""
+    from hdl.board.top import ULX3STop
+    try:
+        return ULX3STop(scene, mode, baud=baud)
+    except ValueError as e:
+        raise SceneError(str(e)) from None
+
+
+def stream_packets(port, packets, times_s, clock=time.monotonic, sleep=time.sleep):
+    """Write each packet to ``port`` (a pyserial port) at its time, in seconds from the first;
+    returns the bytes written."""
+    start = clock()
+    written = 0
+    for data, t in zip(packets, times_s):
+        wait = start + t - clock()
+        if wait > 0:
+            sleep(wait)
+        written += port.write(data)
+    port.flush()
+    return written
+
+
+def flight_packets(top, scenes):
+    """The packets of ``scenes`` for the board's bridge, one a frame."""
+    packets, _ = frame_packets(top.processor, scenes, top.bridge.protocol)
+    return [data for _, data in packets]

@@ -1,0 +1,72 @@
+"""``cpproc board fly`` and ``board build``'s refusals, without a board: the packets streamed to
+a loopback port read back through the golden bridge model."""
+
+import re
+
+import pytest
+import serial
+
+from golden.bridge import parse
+from sim.app.board import board_scene, board_top, flight_packets, stream_packets
+from sim.app.cli import main
+from sim.app.fly import flight_path
+from sim.host import frame_packets
+
+
+def test_streamed_packets_are_the_bridge_model_accepts():
+    scene, mode = board_scene(None, None)
+    top = board_top(scene, mode, 1_000_000)
+    scenes = flight_path(scene, 4)
+    port = serial.serial_for_url("loop://", timeout=0.1)
+    slept = []
+    written = stream_packets(port, flight_packets(top, scenes), [0.0, 0.5, 1.0, 1.5],
+                             clock=lambda: 0.0, sleep=slept.append)
+    assert slept == [0.5, 1.0, 1.5]
+    data = port.read(written)
+    # Bytes back to back at the board's line rate, as the FT231X sends them.
+    byte_cycles = 10 * top.divisor
+    accepted, dropped = parse(top.bridge.protocol,
+                              [(i * byte_cycles, b) for i, b in enumerate(data)],
+                              top.bridge.timeout)
+    packets, _ = frame_packets(top.processor, scenes, top.bridge.protocol)
+    assert accepted == [writes for writes, _ in packets] and dropped == 0
+    assert len(accepted[0]) == top.processor.register_map.commit_address
+
+
+def test_board_fly_to_a_loopback_port(capsys):
+    assert main(["board", "fly", "--port", "loop://", "--frames", "3"]) == 0
+    assert re.search(r"^streamed 3 frames, \d+ bytes, to loop:// at 1000000 baud in "
+                     r"[\d.]+ s \(59\.94 frames/s\)$", capsys.readouterr().out, re.M)
+
+
+def test_board_fly_along_a_path(tmp_path, capsys):
+    path = tmp_path / "p.csv"
+    path.write_text("t_s, x_m, y_m, z_m, yaw_deg, pitch_deg, roll_deg\n"
+                    "0, 0, 300, 0, 30, -3, 5\n0.05, 10, 300, 0, 30, -3, 5\n")
+    assert main(["board", "fly", "--port", "loop://", "--path", str(path)]) == 0
+    # 0.05 s at 59.94 frames/s: frames at 0 to 0.05 s, 3 + 1.
+    assert "streamed 3 frames" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["board", "fly", "--port", "nosuch://x"],
+     "cpproc board: error: --port 'nosuch://x': invalid URL, protocol 'nosuch' not known"),
+    (["board", "fly", "--port", "loop://", "--frames", "1"],
+     "cpproc board: error: --frames 1: a flight needs at least 2 frames"),
+    (["board", "fly", "--port", "loop://", "--baud", "3000000"],
+     "cpproc board: error: a serial line of 3000000 baud is 3147321 baud from the 25.1786 MHz "
+     "pixel clock over 8, more than 2% off"),
+])
+def test_board_refusals(argv, message, capsys):
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip() == message
+
+
+def test_board_build_refuses_a_scene_without_a_mode(tmp_path, capsys):
+    from tests.test_cli import SMALL_SCENE
+    scene = tmp_path / "small.toml"
+    scene.write_text(SMALL_SCENE)
+    assert main(["board", "build", str(scene), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"cpproc board: error: {scene}: timing: the scene's is 40x27 at 25 MHz; the board "
+        f"draws 640x480@60 and 1280x720@60: give --mode, or the scene timing.mode")
