@@ -2,6 +2,7 @@
 # make test   the whole test suite
 # make bench  speed, results in docs/benchmarks.md
 # make synth  synthesis for every target, form and formats point; results in docs/
+# make board  the ULX3S bitstream of the default scene, build/board/ulx3s-85f/; its report in docs/board.md
 # make pictures  the README's frames drawn by the hardware (Verilator) and the colour stage's PSNR
 #                on every example scene: docs/colour.png, docs/airfield.png, docs/colour.md
 # Each target creates .venv and installs the project into it when missing or stale.
@@ -11,7 +12,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: sim test bench synth clean fuzz pictures
+.PHONY: sim test bench synth clean fuzz pictures board
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,6 +35,10 @@ bench: $(STAMP)
 
 synth: $(STAMP)
 	$(BIN)/python -m sim.fpga.sweep --out build/synth --docs docs
+
+board: $(STAMP)
+	$(BIN)/cpproc board build --out build/board/ulx3s-85f
+	cp build/board/ulx3s-85f/summary.md docs/board.md
 
 pictures: $(STAMP)
 	$(BIN)/python -m sim.reports.pictures --docs docs

@@ -140,16 +140,16 @@ def test_a_repeated_flow_reuses_its_report_and_a_changed_one_does_not(tmp_path):
 
 
 def test_abc9_failure_is_recognized_from_the_log(tmp_path):
-    from sim.fpga.synth import _abc9_failed
+    from sim.fpga.synth import abc9_failed
     log = tmp_path / "yosys.log"
     log.write_text("2.46. Executing ABC9 pass.\n...\n2.46.14.7. Executing ABC_OPS_REINTEGRATE "
                    "pass\nERROR: Assert `GetSize(conn.first) == GetSize(conn.second)' failed.\n")
-    assert _abc9_failed(log)
+    assert abc9_failed(log)
     log.write_text("2.46. Executing ABC9 pass.\n2.47. Executing OPT pass.\n")
-    assert not _abc9_failed(log)
+    assert not abc9_failed(log)
     log.write_text("2.10. Executing PROC pass.\nERROR: a syntax error\n")
-    assert not _abc9_failed(log)
-    assert not _abc9_failed(tmp_path / "missing.log")
+    assert not abc9_failed(log)
+    assert not abc9_failed(tmp_path / "missing.log")
 
 
 def test_unknown_target_and_bad_frequency(tmp_path):

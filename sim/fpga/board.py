@@ -28,7 +28,8 @@ from amaranth_boards.ulx3s import ULX3S_85F_Platform
 
 from hdl.board.top import ULX3STop
 
-from .synth import TARGETS, parse_utilisation_log, parse_yosys_stat
+from .synth import (TARGETS, abc9_failed, classic_lut_mapping, parse_utilisation_log,
+                    parse_yosys_stat)
 
 
 __all__ = ["BoardError", "TOOLS", "NAME", "build_board", "parse_clocks", "summary"]
@@ -105,7 +106,8 @@ def parse_clocks(log, report, clocks):
     Parameters
     ----------
     log : str
-        nextpnr's log: its last "Max frequency for clock" line of each clock counts.
+        nextpnr's log: the "Max frequency for clock" lines after "Routing complete." count
+        (those before are the placer's estimates).
     report : dict or None
         nextpnr's ``--report`` JSON; its ``fmax`` wins over the log where it is there.
     clocks : dict
@@ -122,13 +124,15 @@ def parse_clocks(log, report, clocks):
     """
     nets = {}
     cross = {}
+    routed = False
     for line in log.splitlines():
+        routed = routed or line.strip() == "Info: Routing complete."
         match = _FMAX.match(line.strip())
-        if match:
+        if match and routed:
             net, achieved, constraint = match.groups()
             nets[net] = {"achieved": float(achieved), "constraint": float(constraint)}
         match = _CROSS.match(line.strip())
-        if match:
+        if match and routed:
             start, end, delay = match.groups()
             cross[start, end] = float(delay)
     if report is not None and report.get("fmax"):
@@ -216,10 +220,24 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None):
     commands = json.loads((out_dir / f"{plan.script}.json").read_text())["commands"]
 
     nextpnr_failed = None
+    mapper = "abc9"
     for command in commands:
         name = command[0]
         code, output, seconds[name] = _run([tools[name], *command[1:]], out_dir, environ,
                                            deadline, timeout_s)
+        if code != 0 and name == "yosys" and abc9_failed(out_dir / f"{NAME}.rpt"):
+            # yosys 0.70's ABC9 assertion (sim.fpga.synth): the platform's script again, its
+            # LUT mapping by the classic ABC.
+            (out_dir / f"{NAME}.rpt").rename(out_dir / f"{NAME}-abc9.rpt")
+            script = out_dir / f"{NAME}.ys"
+            synth = f"synth_ecp5 -top {NAME}"
+            text = script.read_text()
+            line = next(x for x in text.splitlines() if x.split() == synth.split())
+            script.write_text(text.replace(line, classic_lut_mapping(synth, synth)))
+            mapper = f"abc (abc9 failed: see {NAME}-abc9.rpt)"
+            code, output, retry = _run([tools[name], *command[1:]], out_dir, environ,
+                                       deadline, timeout_s)
+            seconds[name] += retry
         if code != 0 and name != "nextpnr-ecp5":
             raise BoardError(f"{name} failed (see {out_dir}): {_first_error(output)}")
         if code != 0:
@@ -267,6 +285,7 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None):
         "cells": cells,
         "seconds": seconds,
         "tool_cache": cache,
+        "mapper": mapper,
     }
     (out_dir / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (out_dir / "summary.md").write_text(summary(report) + "\n")
@@ -315,7 +334,8 @@ def summary(report):
     if r["cells"]:
         kinds = TARGETS["ecp5-85k"].cells
         lines += ["", "yosys: " + ", ".join(f"{count} {'/'.join(kinds[category])}"
-                                            for category, count in r["cells"].items()) + "."]
+                                            for category, count in r["cells"].items()) +
+                  f"; LUTs mapped by {r['mapper']}."]
     s = r["seconds"]
     steps = ", ".join(f"{name} {s[name]:.1f} s" for name in s if name != "total")
     cache = ("warm: YoWASP's cache held the compiled tools" if r["tool_cache"] == "warm" else

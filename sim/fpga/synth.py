@@ -357,15 +357,14 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
 
     yosys = yosys_command(f"{synth} -top {TOP} -json netlist.json")
     code, output, seconds["yosys"] = _run(yosys, out_dir, deadline, timeout_s)
-    if code != 0 and spec.family == "ecp5" and _abc9_failed(out_dir / "yosys.log"):
+    if code != 0 and spec.family == "ecp5" and abc9_failed(out_dir / "yosys.log"):
         # An internal assertion of yosys's ABC9 flow (yosys 0.70, seen with the object units):
         # synth_ecp5's script with its LUT mapping, abc9, done by the classic ABC instead, and
         # the report says so.
         (out_dir / "yosys.log").rename(out_dir / "yosys-abc9.log")
         mapper = "abc (abc9 failed: see yosys-abc9.log)"
-        yosys = yosys_command(f"{synth} -top {TOP} -run begin:map_luts; "
-                              f"techmap -map +/lattice/latches_map.v; abc -lut 4; clean; "
-                              f"{synth} -top {TOP} -json netlist.json -run map_cells:")
+        yosys = yosys_command(classic_lut_mapping(f"{synth} -top {TOP}",
+                                                  f"{synth} -top {TOP} -json netlist.json"))
         code, output, retry = _run(yosys, out_dir, deadline, timeout_s)
         seconds["yosys"] += retry
     if code != 0:
@@ -442,7 +441,15 @@ def _previous_report(out_dir, text, target, freq_mhz, pixel_clock_mhz):
     return None
 
 
-def _abc9_failed(log):
+def classic_lut_mapping(synth, last):
+    """synth_ecp5's script (``synth``, its command with its options) with its LUT mapping done
+    by the classic ABC rather than ABC9, the rest of the script by ``last``: the way round
+    yosys 0.70's internal assertion in ABC9's ABC_OPS_REINTEGRATE that some designs hit."""
+    return (f"{synth} -run begin:map_luts; techmap -map +/lattice/latches_map.v; "
+            f"abc -lut 4; clean; {last} -run map_cells:")
+
+
+def abc9_failed(log):
     """Whether yosys stopped inside its ABC9 pass."""
     text = log.read_text(errors="replace") if log.exists() else ""
     last = text.rfind("Executing ABC9 pass")
