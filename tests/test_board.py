@@ -268,6 +268,8 @@ def test_a_sphere_after_a_plane_is_refused(default_doc):
 NEXTPNR_LOG = """\
 Info: Max frequency for clock '$glbnet$pll.pixel': 30.00 MHz (PASS at 25.18 MHz)
 Info: Max frequency for clock '$glbnet$pll.bit': 200.00 MHz (PASS at 125.89 MHz)
+Info: Max delay posedge $glbnet$pll.pixel -> posedge $glbnet$pll.bit  : 2.75 ns
+Info: Routing complete.
 Info: Max frequency for clock '$glbnet$pll.pixel': 41.50 MHz (PASS at 25.18 MHz)
 {level}: Max frequency for clock '$glbnet$pll.bit': {bit} MHz ({verdict} at 125.89 MHz)
 Info: Max delay <async>                    -> posedge $glbnet$pll.pixel: 4.39 ns
@@ -295,6 +297,15 @@ def test_clocks_are_read_from_the_log():
     assert cross == [{"from": "pixel", "to": "bit", "delay_ns": 1.75}]
 
 
+def test_the_placers_estimates_are_not_the_routed_fmax():
+    # nextpnr stopped while routing: only the placer's estimates are in its log.
+    log = NEXTPNR_LOG.format(level="ERROR", bit="120.00", verdict="FAIL")
+    placed = log[:log.index("Info: Routing complete.")]
+    clocks, cross = parse_clocks(placed, None, {"pixel": 25.1786, "bit": 125.893})
+    assert clocks == {"pixel": None, "bit": None}
+    assert cross == []
+
+
 def stand_in(path, body):
     """An executable Python script at ``path``."""
     path.write_text(f"#!{sys.executable}\nimport sys\n{body}")
@@ -302,19 +313,24 @@ def stand_in(path, body):
     return str(path)
 
 
-def stand_in_tools(tmp_path, monkeypatch, bit_mhz, verdict, code):
+def stand_in_tools(tmp_path, monkeypatch, bit_mhz, verdict, code, routed=True):
     """yosys, nextpnr-ecp5 and ecppack stand-ins, by the platform's environment variables:
-    nextpnr writes ``NEXTPNR_LOG`` and exits with ``code``, ecppack writes a bitstream."""
+    nextpnr writes ``NEXTPNR_LOG`` (up to the routing, unless ``routed``), prints its errors
+    and exits with ``code``; ecppack writes a bitstream."""
     tools = tmp_path / "tools"
     tools.mkdir()
     log = NEXTPNR_LOG.format(level="ERROR" if verdict == "FAIL" else "Info", bit=bit_mhz,
                              verdict=verdict)
+    if not routed:
+        log = log[:log.index("Info: Routing complete.")] + "ERROR: Failed to route.\n"
+    # nextpnr --quiet prints its errors alone.
+    errors = "".join(line for line in log.splitlines(True) if line.startswith("ERROR:"))
     monkeypatch.setenv("YOSYS", stand_in(tools / "yosys",
                                          "open('cpproc.json', 'w').write('{}')\n"))
     monkeypatch.setenv("NEXTPNR_ECP5", stand_in(
         tools / "nextpnr", f"open('cpproc.tim', 'w').write({log!r})\n"
                            f"open('cpproc.config', 'w').write('')\n"
-                           f"print({log.splitlines()[3]!r})\nsys.exit({code})\n"))
+                           f"print({errors!r}, end='')\nsys.exit({code})\n"))
     monkeypatch.setenv("ECPPACK", stand_in(tools / "ecppack",
                                            "open('cpproc.bit', 'wb').write(b'bit')\n"))
 
@@ -349,6 +365,15 @@ def test_met_timing_gives_the_bitstream_and_its_report(tmp_path, monkeypatch):
     assert "Timing met." in text
     assert "| PLLs (EHXPLLL) | 1 | 4 |" in text
     assert "(+142 ppm of the mode's 25.175 MHz)" in text
+
+
+def test_an_unrouted_design_is_not_a_timing_failure(tmp_path, monkeypatch):
+    stand_in_tools(tmp_path, monkeypatch, "120.00", "FAIL", 1, routed=False)
+    log = re.escape(str(tmp_path / "build" / "cpproc.tim"))
+    with pytest.raises(BoardError, match=rf"^nextpnr-ecp5 failed \(see {log}\): Failed to "
+                                         rf"route\.$"):
+        build_board(small_texture_scene(), "640x480@60", tmp_path / "build")
+    assert not (tmp_path / "build" / "report.json").exists()
 
 
 def test_a_missing_tool_is_a_one_line_error(tmp_path, monkeypatch):

@@ -74,8 +74,8 @@ class ULX3STop(wiring.Component):
     clock, the domain ``sync``, and the bit clock at five times it, the domain ``bit``; the pixel
     domain is held in reset until the PLL locks. In it run the processor
     (:func:`processor_for`), ``run`` high from reset, and the DVI encoder, fed the processor's
-    colour and sync with the mode's polarities (``golden.scene.MODES``' ``sync_high``). Four serializers
-    (:class:`Serializer`, ODDRX1F) send the three lanes and the clock lane
+    colour and sync with the mode's polarities (``sync_high`` of ``golden.scene.MODES``). Four
+    serializers (:class:`Serializer`, ODDRX1F) send the three lanes and the clock lane
     (:data:`CLOCK_SYMBOL`) on the GPDI connector's pairs.
 
     The register bridge (``hdl.bridge.RegisterBridge``) listens on the USB serial port's line
@@ -97,8 +97,8 @@ class ULX3STop(wiring.Component):
     scene : golden.scene.Scene
         Its timing must be the mode's.
     mode : str
-        A key of ``golden.scene.MODES`` whose pixel clock the PLL
-        reaches (at most 80 MHz: 1920x1080@60 is refused).
+        A key of ``golden.scene.MODES`` whose pixel clock the PLL reaches (at most 80 MHz:
+        1920x1080@60 is refused).
     baud : int
         The serial line's rate (default 1,000,000: an exact rate of the FT231X, 3 MHz / 3).
 
