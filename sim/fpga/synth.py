@@ -35,7 +35,8 @@ from hdl.platform import Family
 
 
 __all__ = ["BUDGET_MHZ", "Target", "TARGETS", "SynthError", "PortRegisters", "target_named",
-           "megahertz", "synthesize", "parse_yosys_stat", "parse_utilisation_log", "summary"]
+           "megahertz", "synthesize", "parse_yosys_stat", "parse_utilisation_log", "summary",
+           "first_error", "abc9_failed", "classic_lut_mapping"]
 
 
 #: The clock of the paper's real-time budget, one pixel per 50 ns.
@@ -193,7 +194,7 @@ def _run(command, cwd, deadline, timeout_s):
     return done.returncode, done.stdout + done.stderr, time.monotonic() - start
 
 
-def _first_error(text):
+def first_error(text):
     """The first ``ERROR:`` message of a tool's log, else its last line."""
     lines = [line.strip() for line in text.splitlines() if line.strip()]
     for line in lines:
@@ -368,7 +369,7 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
         code, output, retry = _run(yosys, out_dir, deadline, timeout_s)
         seconds["yosys"] += retry
     if code != 0:
-        raise SynthError(f"yosys failed (see {out_dir / 'yosys.log'}): {_first_error(output)}")
+        raise SynthError(f"yosys failed (see {out_dir / 'yosys.log'}): {first_error(output)}")
     cells, cells_by_type = parse_yosys_stat(json.loads((out_dir / "stat.json").read_text()),
                                             spec)
 
@@ -407,7 +408,7 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
         "fits": fits,
         "overused": [{"resource": name, "used": u["used"], "available": u["available"]}
                      for name, u in utilisation.items() if u["used"] > u["available"]],
-        "error": None if fits else _first_error(output),
+        "error": None if fits else first_error(output),
         "cells": cells,
         "port_register_bits": harness.register_bits,
         "cells_by_type": cells_by_type,
