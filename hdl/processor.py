@@ -1,13 +1,17 @@
-# amaranth: UnusedElaboratable=no
-# (The units are built in __init__ for their latencies; a processor that is only described,
-# for its latency, registers or build key, is never elaborated.)
-"""The special processor: one ray per pixel, one pixel per clock."""
+"""The special processor: one ray per pixel, one pixel per clock.
+
+A :class:`ProcessorConfig` describes a processor, its register map, latency and ports, without
+building any hardware; :func:`processor_for` chooses the one for a scene; and
+:class:`Processor` is the hardware a configuration describes.
+"""
 
 from amaranth.hdl import Module
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.formats import Formats
+from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
+from golden.scene import SURFACE_LIMIT
 from golden.shading import Texture
 from golden.tmds import LANES, SYMBOL_BITS
 
@@ -25,7 +29,7 @@ from .tmds import DVIEncoder
 from .view import ROTATIONS, ViewUnit
 
 
-__all__ = ["Processor", "output_layout", "face_bits"]
+__all__ = ["ProcessorConfig", "Processor", "processor_for", "output_layout", "face_bits"]
 
 
 def face_bits(slabs):
@@ -52,9 +56,9 @@ def output_layout(formats, surfaces, slabs=(), colour=False, video=False):
     })
 
 
-class Processor(wiring.Component):
-    """The top level: raster generator, view-vector unit, rotation, K surface units with their
-    dividers, nearest hit, and the eq. 20 unit, fed by the frame registers.
+class ProcessorConfig:
+    """A processor's parameters, and everything that follows from them without building it: its
+    register map, its stages and latency, and its ports.
 
     Each pixel is a hit (``hit``), out of range (``oor``: a surface is met but the accuracy
     rule cannot be guaranteed, or lambda is beyond its range) or sky (neither); see
@@ -66,6 +70,8 @@ class Processor(wiring.Component):
     the timing must leave the pipeline at least ``latency`` cycles of blanking after the last
     active pixel to drain; the host checks it.
 
+    Two configurations with equal parameters describe the same hardware, and compare equal.
+
     Parameters
     ----------
     formats : golden.formats.Formats
@@ -76,10 +82,11 @@ class Processor(wiring.Component):
     rotation : str
         The form of V_g = A·V_v, one of ``hdl.view.ROTATIONS`` (default ``"canonical"``).
     spheres : int
-        How many of the K surface units, the first ones, are sphere units (default 0).
+        How many of the K surface units, the first ones, are sphere units
+        (``hdl.sphere.SphereUnit``; default 0).
     horizontal : int
         How many of the units after the spheres are specialized to horizontal planes
-        (G = V_y, eq. 13); the others draw any plane (default 0).
+        (G = V_y, eq. 13); the others draw any plane (``hdl.surface.SurfaceUnit``; default 0).
     objects : int
         Object units (``hdl.solid.ObjectUnit``), convex solids and facets; their indices follow
         the surface units', and they win a tie with a surface (default 0).
@@ -98,19 +105,10 @@ class Processor(wiring.Component):
         ``sync_high`` register): the encoding of the output ``video_latency`` cycles
         earlier; nothing else waits for it (default None).
 
-    Members
-    -------
-    reg_addr, reg_data, reg_we : In
-        The frame-register write port, with its commit address (see ``RegisterFile``).
-    run : In(1)
-        Runs the raster; the first frame's pixel (0, 0) reaches the raster's counters
-        ``golden.frames.START_CYCLES`` cycles after the first cycle it is high, and a frame
-        that ends with it low is the last until it is high again.
-    pending : Out(1)
-        A committed register set waits for the next frame.
-    unknown_writes : Out(16)
-        Writes to unknown register addresses so far.
-    out : Out(output_layout(formats, surfaces, slabs, texture is not None, video == "dvi"))
+    Raises
+    ------
+    ValueError
+        If a parameter is out of its range.
     """
 
     def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
@@ -146,7 +144,6 @@ class Processor(wiring.Component):
             raise ValueError(f"video must be None or 'dvi', not {video!r}")
         if video is not None and texture is None:
             raise ValueError("a DVI output needs the colour stage: give a texture")
-        self._formats = formats
         self._parameters = dict(formats=formats, surfaces=surfaces, counter_bits=counter_bits,
                                 rotation=rotation, horizontal=horizontal, spheres=spheres,
                                 objects=objects, slabs=slabs,
@@ -157,48 +154,31 @@ class Processor(wiring.Component):
         self._map = RegisterMap(formats, kinds, counter_bits, rotation, slabs,
                                 object_horizontal, colour=texture is not None,
                                 video=video is not None)
-        self._view = ViewUnit(self._map)
-        self._surface_units = [SphereUnit(formats) if kind == "sphere"
-                               else SurfaceUnit(formats, kind) for kind in kinds]
-        self._object_units = [ObjectUnit(formats, n, object_horizontal) for n in slabs]
-        self._nearest = NearestHit(surfaces=surfaces, q_bits=formats.lam.width,
-                                   objects=objects, face_bits=face_bits(slabs))
-        self._intersect = Intersect(formats)
-        self._texture = texture
-        self._colour = None if texture is None else ColourStage(
-            formats, texture, tuple(2 * n for n in slabs),
-            object_bits=NearestHit.object_bits(objects), face_bits=face_bits(slabs))
-        self._dvi = DVIEncoder() if video == "dvi" else None
-        super().__init__({
-            "reg_addr": In(self._map.addr_bits),
-            "reg_data": In(self._map.data_bits),
-            "reg_we": In(1),
-            "run": In(1),
-            "pending": Out(1),
-            "unknown_writes": Out(16),
-            "out": Out(output_layout(formats, surfaces, slabs, texture is not None,
-                                     video == "dvi")),
-        })
+
+    def __eq__(self, other):
+        return isinstance(other, ProcessorConfig) and self.parameters == other.parameters
+
+    def __hash__(self):
+        return hash(repr(self))
+
+    def __repr__(self):
+        shown = ", ".join(f"{name}={value!r}" for name, value in self._parameters.items()
+                          if name not in ("formats", "texture"))
+        return f"ProcessorConfig({shown})"
 
     @property
     def formats(self):
-        return self._formats
+        return self._parameters["formats"]
 
     @property
     def parameters(self):
-        """The constructor's arguments, defaults filled in: two processors with equal
-        parameters elaborate to the same hardware."""
+        """The constructor's arguments, defaults filled in."""
         return dict(self._parameters)
 
     @property
     def texture(self):
         """The colour stage's texture, or None without one."""
-        return self._texture
-
-    @property
-    def video_latency(self):
-        """Cycles by which ``out.tmds`` follows the rest of ``out``; None without DVI."""
-        return None if self._dvi is None else self._dvi.latency
+        return self._parameters["texture"]
 
     @property
     def register_map(self):
@@ -208,32 +188,55 @@ class Processor(wiring.Component):
     def surfaces(self):
         return self._map.surfaces
 
-    def stages(self):
-        """(unit name, first stage, latency) in pipeline order, stages counted from the
-        raster's counters."""
-        stages, start = [], 0
-        for name, latency in (("view unit", self._view.latency),
-                              ("surface units", self._units_latency),
-                              ("nearest hit", self._nearest.latency),
-                              ("eq. 20", self._intersect.latency),
-                              *((("colour", self._colour.latency),) if self._colour else ())):
-            stages.append((name, start, latency))
-            start += latency
-        return stages
-
     @property
     def objects(self):
         return self._map.objects
 
     @property
-    def _units(self):
-        return self._surface_units + self._object_units
+    def face_bits(self):
+        return face_bits(self._map.slabs)
 
     @property
-    def _units_latency(self):
-        return max(unit.latency for unit in self._units)
+    def unit_latencies(self):
+        """Each surface unit's latency, then each object unit's."""
+        fm = self.formats
+        return tuple([SphereUnit.latency_for(fm) if kind == "sphere"
+                      else SurfaceUnit.latency_for(fm, kind)
+                      for kind in self._map.surface_kinds] +
+                     [ObjectUnit.latency_for(fm, n, self._map.object_horizontal)
+                      for n in self._map.slabs])
 
-    def _stage(self, name):
+    @property
+    def colour_parameters(self):
+        """The colour stage's arguments, None without one."""
+        if self.texture is None:
+            return None
+        return dict(formats=self.formats, texture=self.texture,
+                    faces=tuple(2 * n for n in self._map.slabs),
+                    object_bits=NearestHit.object_bits(self.objects), face_bits=self.face_bits)
+
+    @property
+    def nearest_parameters(self):
+        return dict(surfaces=self.surfaces, q_bits=self.formats.lam.width,
+                    objects=self.objects, face_bits=self.face_bits)
+
+    def stages(self):
+        """(unit name, first stage, latency) in pipeline order, stages counted from the
+        raster's counters."""
+        colour = self.colour_parameters
+        stages, start = [], 0
+        for name, latency in (("view unit", ViewUnit.latency_for(self._map)),
+                              ("surface units", max(self.unit_latencies)),
+                              ("nearest hit", NearestHit.latency_for(**self.nearest_parameters)),
+                              ("eq. 20", Intersect.latency_for(self.formats)),
+                              *((("colour", ColourStage.latency_for(**colour)),)
+                                if colour else ())):
+            stages.append((name, start, latency))
+            start += latency
+        return stages
+
+    def stage(self, name):
+        """The first stage of the unit ``name`` of :meth:`stages`."""
         return next(start for unit, start, _ in self.stages() if unit == name)
 
     @property
@@ -242,10 +245,151 @@ class Processor(wiring.Component):
         _, start, latency = self.stages()[-1]
         return start + latency
 
+    @property
+    def video_latency(self):
+        """Cycles by which ``out.tmds`` follows the rest of ``out``; None without DVI."""
+        return None if self._parameters["video"] is None else DVIEncoder.latency_for()
+
+    @property
+    def output_layout(self):
+        return output_layout(self.formats, self.surfaces, self._map.slabs,
+                             self.texture is not None, self._parameters["video"] == "dvi")
+
+    @property
+    def signature(self):
+        """The ports of the :class:`Processor` this configuration builds."""
+        return wiring.Signature({
+            "reg_addr": In(self._map.addr_bits),
+            "reg_data": In(self._map.data_bits),
+            "reg_we": In(1),
+            "run": In(1),
+            "pending": Out(1),
+            "unknown_writes": Out(16),
+            "out": Out(self.output_layout),
+        })
+
+    def build(self):
+        """The :class:`Processor` this configuration describes."""
+        return Processor(self)
+
+
+def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizontal=None,
+                  rotation="canonical", objects=None, slabs=None, colour=True, video=None,
+                  counter_bits=12):
+    """The configuration of the smallest processor that draws ``scene`` and the flights
+    through it, with any of its choices given explicitly instead.
+
+    By default: a surface unit for each of the scene's surfaces, its spheres first, then its
+    leading horizontal planes on units with G = V_y, the others on plane units; an object unit
+    for each of its objects with as many slabs as it has, slab 0 horizontal where every
+    object's is; and the scene's texture in a colour stage. A unit given beyond the scene's
+    (``surfaces``, ``objects``) draws planes, or has the largest object's slabs (3 without
+    objects), and is left empty by the host.
+
+    Parameters
+    ----------
+    scene : golden.scene.Scene
+    formats : golden.formats.Formats or None
+    surfaces, spheres, horizontal, objects : int or None
+        ``ProcessorConfig``'s, None for the scene's.
+    slabs : int or None
+        Slabs of every object unit, None for each object's own.
+    rotation, video, counter_bits
+        ``ProcessorConfig``'s.
+    colour : bool
+        With the colour stage, drawing the scene's texture (default True).
+
+    Raises
+    ------
+    ValueError
+        If the scene cannot be drawn by the processor asked for: fewer units than it has
+        surfaces or objects, fewer slabs than an object has, or a sphere after a plane (a
+        processor's sphere units come first); more units or slabs than the scene file
+        allows; or if ``ProcessorConfig`` refuses a parameter. A message about one of the
+        parameters above begins ``name = value:``.
+    """
+    kinds = [surface.kind for surface in scene.surfaces]
+    scene_spheres = kinds.count("sphere")
+    if kinds[:scene_spheres] != ["sphere"] * scene_spheres:
+        raise ValueError(f"the scene's surfaces are {', '.join(kinds)}: a processor's sphere "
+                         f"units come first, so its spheres must")
+    if surfaces is not None and not 1 <= surfaces <= SURFACE_LIMIT:
+        raise ValueError(f"surfaces = {surfaces}: must be a number of surface units, 1 to "
+                         f"{SURFACE_LIMIT}")
+    if surfaces is not None and surfaces < len(kinds):
+        raise ValueError(f"surfaces = {surfaces}: the scene has {len(kinds)} surfaces, each "
+                         f"drawn by a unit of its own; give at least {len(kinds)}, or leave "
+                         f"it out")
+    surfaces = len(kinds) if surfaces is None else surfaces
+    spheres = min(scene_spheres, surfaces) if spheres is None else spheres
+    if not 0 <= spheres <= surfaces:
+        raise ValueError(f"spheres = {spheres}: must be a number of sphere units in "
+                         f"[0, {surfaces}], no more than the surface units")
+    if horizontal is None:
+        horizontal = 0
+        while spheres + horizontal < len(kinds) and kinds[spheres + horizontal] == "horizontal":
+            horizontal += 1
+    if not 0 <= horizontal <= surfaces - spheres:
+        raise ValueError(f"horizontal = {horizontal}: must be a number of units in "
+                         f"[0, {surfaces - spheres}], the {surfaces} surface units less the "
+                         f"{spheres} sphere units")
+    needed = [len(obj.slabs) for obj in scene.objects]
+    if objects is not None and not len(needed) <= objects <= OBJECT_LIMIT:
+        raise ValueError(f"objects = {objects}: must be a number of object units, from the "
+                         f"scene's {len(needed)} objects to {OBJECT_LIMIT}")
+    if slabs is not None and not max(needed, default=1) <= slabs <= SLAB_LIMIT:
+        raise ValueError(f"slabs = {slabs}: must be a number of slabs per object unit, from "
+                         f"the scene's largest object's {max(needed, default=1)} to "
+                         f"{SLAB_LIMIT}")
+    objects = len(needed) if objects is None else objects
+    per_unit = tuple([slabs] * objects if slabs is not None else
+                     needed + [max(needed, default=3)] * (objects - len(needed)))
+    flat = bool(scene.objects) and all(obj.slabs[0].horizontal for obj in scene.objects)
+    return ProcessorConfig(formats, surfaces=surfaces, counter_bits=counter_bits,
+                           rotation=rotation, horizontal=horizontal, spheres=spheres,
+                           objects=objects, slabs=per_unit, object_horizontal=flat,
+                           texture=scene.shading.texture if colour else None, video=video)
+
+
+class Processor(wiring.Component):
+    """The top level: raster generator, view-vector unit, rotation, K surface units with their
+    dividers, object units, nearest hit, the eq. 20 unit, and with a texture the colour stage
+    and a DVI encoder, fed by the frame registers; as :class:`ProcessorConfig` describes.
+
+    Parameters
+    ----------
+    config : ProcessorConfig
+
+    Members
+    -------
+    reg_addr, reg_data, reg_we : In
+        The frame-register write port, with its commit address (see ``RegisterFile``).
+    run : In(1)
+        Runs the raster; the first frame's pixel (0, 0) reaches the raster's counters
+        ``golden.frames.START_CYCLES`` cycles after the first cycle it is high, and a frame
+        that ends with it low is the last until it is high again.
+    pending : Out(1)
+        A committed register set waits for the next frame.
+    unknown_writes : Out(16)
+        Writes to unknown register addresses so far.
+    out : Out(config.output_layout)
+    """
+
+    def __init__(self, config):
+        if not isinstance(config, ProcessorConfig):
+            raise ValueError(f"a processor is built from a ProcessorConfig, not {config!r}")
+        self._config = config
+        super().__init__(config.signature)
+
+    @property
+    def config(self):
+        return self._config
+
     def elaborate(self, platform):
         m = Module()
-        m.submodules.regs = regs = RegisterFile(self._map)
-        m.submodules.raster = raster = Raster(counter_bits=self._map.counter_bits)
+        config, regmap = self._config, self._config.register_map
+        m.submodules.regs = regs = RegisterFile(regmap)
+        m.submodules.raster = raster = Raster(counter_bits=regmap.counter_bits)
         active = regs.active
         m.d.comb += [
             regs.addr.eq(self.reg_addr),
@@ -259,120 +403,126 @@ class Processor(wiring.Component):
         for name in RegisterMap.TIMING:
             m.d.comb += getattr(raster, name).eq(active[name])
 
-        m.submodules.view = view = self._view
+        m.submodules.view = view = ViewUnit(regmap)
         m.d.comb += [
             view.first_col.eq(raster.first_col),
             view.first_row.eq(raster.first_row),
             view.regs.eq(active),
         ]
-
-        m.submodules.nearest = nearest = self._nearest
-        unit_out = data.StructLayout({**{name: member.shape for name, member in
-                                         answer_members(self._formats).items()},
-                                      "face": nearest.best_face.shape()})
-        surfaces = self.surfaces
-        for k, unit in enumerate(self._units):
-            m.submodules[f"surface{k}" if k < surfaces else f"object{k - surfaces}"] = unit
-            m.d.comb += unit.vg.eq(view.vg)
-            if k >= surfaces:
-                j = k - surfaces
-                for s in range(self._map.slabs[j]):
-                    if f"o{j}_{s}_n0" in self._map.addresses:
-                        for i in range(3):
-                            m.d.comb += unit.normal[s][i].eq(active[f"o{j}_{s}_n{i}"])
-                    m.d.comb += [unit.f_hi[s].eq(active[f"o{j}_{s}_hi"]),
-                                 unit.f_lo[s].eq(active[f"o{j}_{s}_lo"])]
-                m.d.comb += unit.closed.eq(active[f"o{j}_closed"])
-            else:
-                m.d.comb += unit.f.eq(active[f"f{k}"])
-            if "normal" in unit.signature.members and k < surfaces:
-                for i in range(3):
-                    m.d.comb += unit.normal[i].eq(active[f"n{k}_{i}"])
-            if "w" in unit.signature.members:
-                for i in range(3):
-                    m.d.comb += unit.w[i].eq(active[f"w{k}_{i}"])
-                m.d.comb += [unit.k.eq(active[f"k{k}"]), unit.d0.eq(active[f"d0_{k}"])]
-            m.submodules[f"align{k}"] = align = Delay(unit_out,
-                                                      self._units_latency - unit.latency)
-            for name in ANSWER:
-                m.d.comb += [getattr(align.i, name).eq(getattr(unit, name)),
-                             getattr(nearest, name)[k].eq(getattr(align.o, name))]
-            m.d.comb += [align.i.face.eq(unit.face if k >= surfaces else 0),
-                         nearest.face[k].eq(align.o.face)]
-
-        m.d.comb += nearest.q_min.eq(active["lam_min"])
+        nearest = self._units(m, view.vg, active)
 
         # V_g waits for its lambda; the pixel's index and hit wait for its point.
         m.submodules.vg_delay = vg_delay = Delay(
-            view.vg.shape(), self._stage("eq. 20") - self._stage("surface units"))
-        m.submodules.intersect = intersect = self._intersect
+            view.vg.shape(), config.stage("eq. 20") - config.stage("surface units"))
+        m.submodules.intersect = intersect = Intersect(config.formats)
         m.d.comb += [
             vg_delay.i.eq(view.vg),
             intersect.vg.eq(vg_delay.o),
             intersect.lam.eq(nearest.best_q),
             intersect.hit.eq(nearest.hit),
+            *(intersect.eye[i].eq(active[regmap.eye(i)]) for i in range(3)),
         ]
-        for i in range(3):
-            m.d.comb += intersect.eye[i].eq(active[f"eye{i}"])
 
         # The nearest's answer waits for P: the pixel's fields, straight from registers to the
         # output, with no logic in front of the routes that cross the die.
-        result = data.StructLayout({"hit": 1, "oor": 1, "surface": nearest.index.shape(),
-                                    "object": nearest.object.shape(),
-                                    "face": nearest.best_face.shape(),
-                                    "lam": nearest.best_q.shape()})
-        m.submodules.result_delay = result_delay = Delay(result, intersect.latency)
-        m.submodules.tag_delay = tag_delay = Delay(RasterTag, self.latency)
+        m.submodules.result_delay = result_delay = Delay(_result_layout(nearest),
+                                                         intersect.latency)
+        m.submodules.tag_delay = tag_delay = Delay(RasterTag, config.latency)
         m.d.comb += [
-            result_delay.i.hit.eq(nearest.hit),
-            result_delay.i.oor.eq(nearest.oor),
-            result_delay.i.surface.eq(nearest.index),
-            result_delay.i.object.eq(nearest.object),
-            result_delay.i.face.eq(nearest.best_face),
-            result_delay.i.lam.eq(nearest.best_q),
+            *(result_delay.i[name].eq(getattr(nearest, port))
+              for name, port in _RESULT_PORTS.items()),
             tag_delay.i.eq(raster.tag),
             self.out.tag.eq(tag_delay.o),
         ]
-        answer = data.StructLayout({**{name: field.shape for name, field in result},
-                                    "p": intersect.p.shape()})
-        if self._colour is None:
-            m.d.comb += [getattr(self.out, name).eq(getattr(result_delay.o, name))
-                         for name, _ in result]
+        if config.texture is None:
+            m.d.comb += [self.out[name].eq(result_delay.o[name]) for name in _RESULT_PORTS]
             m.d.comb += self.out.p.eq(intersect.p)
-            return m
+        else:
+            self._colour(m, active, result_delay.o, intersect.p, vg_delay.o[1])
+        return m
 
-        # The colour stage takes the answer and V_y beside it; the answer waits for the colour.
-        m.submodules.colour = colour = self._colour
-        m.submodules.vy_delay = vy_delay = Delay(view.vg[1].shape(), intersect.latency)
+    def _units(self, m, vg, active):
+        """The surface and object units, fed V_g and their registers, their answers aligned
+        into the nearest hit; returns the nearest hit."""
+        config, regmap = self._config, self._config.register_map
+        fm = config.formats
+        m.submodules.nearest = nearest = NearestHit(**config.nearest_parameters)
+        m.d.comb += nearest.q_min.eq(active["lam_min"])
+        unit_out = data.StructLayout({**{name: member.shape for name, member in
+                                         answer_members(fm).items()},
+                                      "face": nearest.best_face.shape()})
+        aligned = max(config.unit_latencies)
+        surfaces = config.surfaces
+        for k, latency in enumerate(config.unit_latencies):
+            if k < surfaces:
+                unit = self._surface_unit(m, k, active)
+            else:
+                unit = self._object_unit(m, k - surfaces, active)
+            m.d.comb += unit.vg.eq(vg)
+            m.submodules[f"align{k}"] = align = Delay(unit_out, aligned - latency)
+            m.d.comb += [
+                *(align.i[name].eq(getattr(unit, name)) for name in ANSWER),
+                *(getattr(nearest, name)[k].eq(align.o[name]) for name in ANSWER),
+                align.i.face.eq(unit.face if k >= surfaces else 0),
+                nearest.face[k].eq(align.o.face),
+            ]
+        return nearest
+
+    def _surface_unit(self, m, k, active):
+        regmap, fm = self._config.register_map, self._config.formats
+        kind = regmap.surface_kinds[k]
+        m.submodules[f"surface{k}"] = unit = \
+            SphereUnit(fm) if kind == "sphere" else SurfaceUnit(fm, kind)
+        m.d.comb += unit.f.eq(active[regmap.f(k)])
+        if kind == "plane":
+            m.d.comb += [unit.normal[i].eq(active[regmap.normal(k, i)]) for i in range(3)]
+        elif kind == "sphere":
+            m.d.comb += [unit.w[i].eq(active[regmap.w(k, i)]) for i in range(3)]
+            m.d.comb += [unit.k.eq(active[regmap.k(k)]), unit.d0.eq(active[regmap.d0(k)])]
+        return unit
+
+    def _object_unit(self, m, j, active):
+        regmap, fm = self._config.register_map, self._config.formats
+        m.submodules[f"object{j}"] = unit = ObjectUnit(fm, regmap.slabs[j],
+                                                       regmap.object_horizontal)
+        for s in range(regmap.slabs[j]):
+            if not regmap.slab_horizontal(s):
+                m.d.comb += [unit.normal[s][i].eq(active[regmap.slab_normal(j, s, i)])
+                             for i in range(3)]
+            m.d.comb += [unit.f_hi[s].eq(active[regmap.f_hi(j, s)]),
+                         unit.f_lo[s].eq(active[regmap.f_lo(j, s)])]
+        m.d.comb += unit.closed.eq(active[regmap.closed(j)])
+        return unit
+
+    def _colour(self, m, active, result, p, vy):
+        """The colour stage, fed the answer and V_y beside it, and the answer waiting for its
+        colour at the output; with DVI, the encoder after it."""
+        config, regmap = self._config, self._config.register_map
+        m.submodules.colour = colour = ColourStage(**config.colour_parameters)
+        m.submodules.vy_delay = vy_delay = Delay(vy.shape(), Intersect.latency_for(config.formats))
+        answer = data.StructLayout({**{name: field.shape for name, field in result.shape()},
+                                    "p": p.shape()})
         m.submodules.answer_delay = answer_delay = Delay(answer, colour.latency)
         m.d.comb += [
-            vy_delay.i.eq(vg_delay.o[1]),
+            vy_delay.i.eq(vy),
             colour.vy.eq(vy_delay.o),
-            colour.hit.eq(result_delay.o.hit),
-            colour.oor.eq(result_delay.o.oor),
-            colour.object.eq(result_delay.o.object),
-            colour.face.eq(result_delay.o.face),
-            colour.lam.eq(result_delay.o.lam),
-            colour.x.eq(intersect.p[0]),
-            colour.z.eq(intersect.p[2]),
-            *(getattr(answer_delay.i, name).eq(getattr(result_delay.o, name))
-              for name, _ in result),
-            answer_delay.i.p.eq(intersect.p),
-            *(getattr(self.out, name).eq(getattr(answer_delay.o, name)) for name, _ in result),
+            *(getattr(colour, name).eq(result[name])
+              for name in ("hit", "oor", "object", "face", "lam")),
+            colour.x.eq(p[0]),
+            colour.z.eq(p[2]),
+            *(answer_delay.i[name].eq(result[name]) for name in _RESULT_PORTS),
+            answer_delay.i.p.eq(p),
+            *(self.out[name].eq(answer_delay.o[name]) for name in _RESULT_PORTS),
             self.out.p.eq(answer_delay.o.p),
             self.out.rgb.eq(colour.rgb),
+            *(getattr(colour, name).eq(active[name]) for name in RegisterMap.COLOUR),
         ]
-        for name in ("lod_offset", "haze_offset", "haze_on", "sky_scale", "sky_horizon",
-                     "sky_zenith", "haze"):
-            m.d.comb += getattr(colour, name).eq(active[name])
-        first = 0
-        for j, slabs in enumerate(self._map.slabs):
-            for f in range(2 * slabs):
-                m.d.comb += colour.face_rgb[first + f].eq(active[f"rgb{j}_{f}"])
-            first += 2 * slabs
-        if self._dvi is not None:
+        faces = [(j, f) for j, slabs in enumerate(regmap.slabs) for f in range(2 * slabs)]
+        m.d.comb += [colour.face_rgb[n].eq(active[regmap.face_rgb(j, f)])
+                     for n, (j, f) in enumerate(faces)]
+        if config.video_latency is not None:
             # A pulse is high on the wire where its bit of sync_high is set, else low.
-            m.submodules.dvi = dvi = self._dvi
+            m.submodules.dvi = dvi = DVIEncoder()
             m.d.comb += [
                 dvi.rgb.eq(self.out.rgb),
                 dvi.de.eq(self.out.tag.de),
@@ -380,4 +530,13 @@ class Processor(wiring.Component):
                 dvi.vsync.eq(~(self.out.tag.vsync ^ active["sync_high"][1])),
                 self.out.tmds.eq(dvi.lanes),
             ]
-        return m
+
+
+#: The pixel's fields of the output that the nearest hit decides, and its port for each.
+_RESULT_PORTS = {"hit": "hit", "oor": "oor", "surface": "index", "object": "object",
+                 "face": "best_face", "lam": "best_q"}
+
+
+def _result_layout(nearest):
+    return data.StructLayout({name: getattr(nearest, port).shape()
+                              for name, port in _RESULT_PORTS.items()})

@@ -72,44 +72,144 @@ class RegisterMap:
         fm = self.formats
         return signed(fm.coef.width + fm.view.width + (terms - 1).bit_length())
 
+    # The one spelling of each register's name. Given placeholders ("{k}", "0..2"), they spell
+    # the patterns of the documents' register tables.
+    @staticmethod
+    def a(i):
+        """A's element i, row-major."""
+        return f"a{i}"
+
+    @staticmethod
+    def col0(i):
+        """A_i0·U_3, the first column's constant term (``"first_column"``)."""
+        return f"col0_{i}"
+
+    @staticmethod
+    def base(i):
+        """Row i of A·V_v at pixel (0, 0) (``"incremental"``)."""
+        return f"base{i}"
+
+    @staticmethod
+    def drow(i):
+        return f"drow{i}"
+
+    @staticmethod
+    def dcol(i):
+        return f"dcol{i}"
+
+    @staticmethod
+    def eye(i):
+        return f"eye{i}"
+
+    @staticmethod
+    def normal(k, i):
+        """Plane unit k's normal."""
+        return f"n{k}_{i}"
+
+    @staticmethod
+    def w(k, i):
+        """Sphere unit k's w = u/R."""
+        return f"w{k}_{i}"
+
+    @staticmethod
+    def k(k):
+        """Sphere unit k's k."""
+        return f"k{k}"
+
+    @staticmethod
+    def d0(k):
+        """Sphere unit k's discriminant term."""
+        return f"d0_{k}"
+
+    @staticmethod
+    def f(k):
+        """Surface unit k's F."""
+        return f"f{k}"
+
+    @staticmethod
+    def slab_normal(j, s, i):
+        """Object unit j's slab s's normal."""
+        return f"o{j}_{s}_n{i}"
+
+    @staticmethod
+    def f_hi(j, s):
+        return f"o{j}_{s}_hi"
+
+    @staticmethod
+    def f_lo(j, s):
+        return f"o{j}_{s}_lo"
+
+    @staticmethod
+    def closed(j):
+        """Object unit j's closed faces, bit 2s + side."""
+        return f"o{j}_closed"
+
+    @staticmethod
+    def face_rgb(j, f):
+        """Object unit j's face f's colour."""
+        return f"rgb{j}_{f}"
+
+    #: The colour stage's registers of the whole frame, in address order.
+    COLOUR = ("lod_offset", "haze_offset", "haze_on", "sky_scale", "sky_horizon", "sky_zenith",
+              "haze")
+
+    def slab_horizontal(self, s):
+        """Slab ``s`` of every object unit is horizontal: G = V_y, and it has no normal."""
+        return self.object_horizontal and s == 0
+
+    def _rotation_fields(self):
+        fm = self.formats
+        coef, view = shape_of(fm.coef), shape_of(fm.view)
+        if self.rotation == "canonical":
+            return [(self.a(i), coef) for i in range(9)] + \
+                [(name, view) for name in ("u3", "v0", "w0", "pitch")]
+        if self.rotation == "first_column":
+            return [(self.col0(i), self.exact_sum_shape(terms=1)) for i in range(3)] + \
+                [(self.a(3 * i + j), coef) for i in range(3) for j in (1, 2)] + \
+                [(name, view) for name in ("v0", "w0", "pitch")]
+        return [(self.base(i), self.exact_sum_shape()) for i in range(3)] + \
+            [(name(i), self.exact_sum_shape(terms=1)) for name in (self.drow, self.dcol)
+             for i in range(3)]
+
+    def _surface_fields(self, k, kind):
+        fm = self.formats
+        if kind == "plane":
+            fields = [(self.normal(k, i), shape_of(fm.coef)) for i in range(3)]
+        elif kind == "sphere":
+            fields = [(self.w(k, i), shape_of(fm.u)) for i in range(3)]
+            fields += [(self.k(k), shape_of(fm.k)), (self.d0(k), shape_of(fm.disc))]
+        else:
+            fields = []
+        return fields + [(self.f(k), shape_of(fm.offset))]
+
+    def _object_fields(self, j, slabs):
+        coef, offset = shape_of(self.formats.coef), shape_of(self.formats.offset)
+        fields = []
+        for s in range(slabs):
+            if not self.slab_horizontal(s):
+                fields += [(self.slab_normal(j, s, i), coef) for i in range(3)]
+            fields += [(self.f_hi(j, s), offset), (self.f_lo(j, s), offset)]
+        return fields + [(self.closed(j), unsigned(2 * slabs))]
+
+    def _colour_fields(self):
+        shapes = dict(lod_offset=signed(OFFSET_BITS), haze_offset=signed(OFFSET_BITS),
+                      haze_on=unsigned(1), sky_scale=unsigned(SKY_SCALE_BITS))
+        fields = [(name, shapes.get(name, unsigned(24))) for name in self.COLOUR]
+        return fields + [(self.face_rgb(j, f), unsigned(24)) for j, slabs in
+                         enumerate(self.slabs) for f in range(2 * slabs)]
+
     @property
     def fields(self):
         """(name, shape) in address order."""
-        fm = self.formats
-        coef, view, pos, offset = (shape_of(f) for f in (fm.coef, fm.view, fm.pos, fm.offset))
-        if self.rotation == "canonical":
-            fields = [(f"a{i}", coef) for i in range(9)]
-            fields += [(name, view) for name in ("u3", "v0", "w0", "pitch")]
-        elif self.rotation == "first_column":
-            fields = [(f"col0_{i}", self.exact_sum_shape(terms=1)) for i in range(3)]
-            fields += [(f"a{3 * i + j}", coef) for i in range(3) for j in (1, 2)]
-            fields += [(name, view) for name in ("v0", "w0", "pitch")]
-        else:
-            fields = [(f"base{i}", self.exact_sum_shape()) for i in range(3)]
-            fields += [(f"{name}{i}", self.exact_sum_shape(terms=1))
-                       for name in ("drow", "dcol") for i in range(3)]
-        fields += [(f"eye{i}", pos) for i in range(3)]
+        fields = self._rotation_fields()
+        fields += [(self.eye(i), shape_of(self.formats.pos)) for i in range(3)]
         for k, kind in enumerate(self.surface_kinds):
-            if kind == "plane":
-                fields += [(f"n{k}_{i}", coef) for i in range(3)]
-            elif kind == "sphere":
-                fields += [(f"w{k}_{i}", shape_of(fm.u)) for i in range(3)]
-                fields += [(f"k{k}", shape_of(fm.k)), (f"d0_{k}", shape_of(fm.disc))]
-            fields += [(f"f{k}", offset)]
+            fields += self._surface_fields(k, kind)
         for j, slabs in enumerate(self.slabs):
-            for s in range(slabs):
-                if not (self.object_horizontal and s == 0):
-                    fields += [(f"o{j}_{s}_n{i}", coef) for i in range(3)]
-                fields += [(f"o{j}_{s}_hi", offset), (f"o{j}_{s}_lo", offset)]
-            fields += [(f"o{j}_closed", unsigned(2 * slabs))]
-        fields += [("lam_min", shape_of(fm.lam))]
+            fields += self._object_fields(j, slabs)
+        fields += [("lam_min", shape_of(self.formats.lam))]
         if self.colour:
-            fields += [("lod_offset", signed(OFFSET_BITS)), ("haze_offset", signed(OFFSET_BITS)),
-                       ("haze_on", unsigned(1)), ("sky_scale", unsigned(SKY_SCALE_BITS)),
-                       ("sky_horizon", unsigned(24)), ("sky_zenith", unsigned(24)),
-                       ("haze", unsigned(24))]
-            fields += [(f"rgb{j}_{f}", unsigned(24)) for j, slabs in enumerate(self.slabs)
-                       for f in range(2 * slabs)]
+            fields += self._colour_fields()
         fields += [(name, unsigned(self.counter_bits)) for name in self.TIMING]
         if self.video:
             fields += [("sync_high", unsigned(2))]

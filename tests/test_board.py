@@ -23,7 +23,8 @@ from golden.tmds import CONTROL_SYMBOLS, SYMBOL_BITS
 from hdl.board.pll import (BIT_RATIO, OUTPUT_MHZ, PFD_MHZ, TOLERANCE, VCO_MHZ, PLLSettings,
                            pll_settings)
 from hdl.board.serializer import Serializer
-from hdl.board.top import CLOCK_SYMBOL, ULX3STop, processor_for
+from hdl.board.top import CLOCK_SYMBOL, BoardConfig
+from hdl.processor import processor_for
 from sim.fpga.board import BoardError, build_board, parse_clocks
 
 
@@ -188,7 +189,7 @@ def test_serializer_parameters():
 # The top level.
 
 def test_top_elaborates_for_the_ulx3s(tmp_path):
-    top = ULX3STop(default_scene(), "640x480@60")
+    top = BoardConfig(default_scene(), "640x480@60").build()
     plan = ULX3S_85F_Platform().build(top, name="cpproc", do_build=False)
     plan.extract(tmp_path)
     rtlil = (tmp_path / "cpproc.il").read_text()
@@ -211,14 +212,14 @@ def test_top_elaborates_for_the_ulx3s(tmp_path):
 
 
 def test_top_for_720p_and_its_serial_line():
-    top = ULX3STop(scene_in("1280x720@60"), "1280x720@60")
+    top = BoardConfig(scene_in("1280x720@60"), "1280x720@60")
     assert top.clocks == pll_settings(74.25)
     # 520/7 MHz over 1 Mbaud: 74.29 cycles a bit, so 74, and 520e6 / (7 x 74) baud.
     assert top.divisor == 74
     assert top.baud == pytest.approx(1_003_861.0, abs=0.5)
     # 10 ms of cycles between bytes, at most; a packet holds every register.
-    assert top.bridge.timeout == 742_858
-    assert top.bridge.protocol.max_writes == top.processor.register_map.commit_address
+    assert top.serial.timeout == 742_858
+    assert top.serial.protocol.max_writes == top.processor.register_map.commit_address
 
 
 def test_the_smallest_processor_for_the_default_scene():
@@ -233,22 +234,22 @@ def test_top_parameters():
     with pytest.raises(ValueError, match=r"^mode must be one of 640x480@60, 800x600@60, "
                                          r"1024x768@60, 1280x720@60, 1920x1080@60, not "
                                          r"'720p'$"):
-        ULX3STop(vga, "720p")
+        BoardConfig(vga, "720p")
     with pytest.raises(ValueError, match=r"^the scene's timing is 640x480@60, not the board's "
                                          r"1280x720@60: give the scene timing\.mode = "
                                          r"'1280x720@60'$"):
-        ULX3STop(vga, "1280x720@60")
+        BoardConfig(vga, "1280x720@60")
     with pytest.raises(ValueError, match=r"^a pixel clock of 148\.5 MHz needs a bit clock"):
-        ULX3STop(scene_in("1920x1080@60"), "1920x1080@60")
+        BoardConfig(scene_in("1920x1080@60"), "1920x1080@60")
     # 3 Mbaud from 3525/140 MHz: 8 cycles a bit, 3,147,321 baud, 4.9 % fast.
     with pytest.raises(ValueError, match=r"^a serial line of 3000000 baud is 3147321 baud from "
                                          r"the 25\.1786 MHz pixel clock over 8, more than 2% "
                                          r"off$"):
-        ULX3STop(vga, "640x480@60", baud=3_000_000)
+        BoardConfig(vga, "640x480@60", baud=3_000_000)
     with pytest.raises(ValueError, match=r"^baud must be a positive integer, not 0$"):
-        ULX3STop(vga, "640x480@60", baud=0)
+        BoardConfig(vga, "640x480@60", baud=0)
     with pytest.raises(ValueError, match=r"^scene must be a golden\.scene\.Scene, not None$"):
-        ULX3STop(None, "640x480@60")
+        BoardConfig(None, "640x480@60")
 
 
 def test_a_sphere_after_a_plane_is_refused(default_doc):

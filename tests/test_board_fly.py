@@ -25,10 +25,10 @@ def test_streamed_packets_are_the_bridge_model_accepts():
     data = port.read(written)
     # Bytes back to back at the board's line rate, as the FT231X sends them.
     byte_cycles = 10 * top.divisor
-    accepted, dropped = parse(top.bridge.protocol,
+    accepted, dropped = parse(top.serial.protocol,
                               [(i * byte_cycles, b) for i, b in enumerate(data)],
-                              top.bridge.timeout)
-    packets, _ = frame_packets(top.processor, scenes, top.bridge.protocol)
+                              top.serial.timeout)
+    packets, _ = frame_packets(top.processor, scenes, top.serial.protocol)
     assert accepted == [writes for writes, _ in packets] and dropped == 0
     assert len(accepted[0]) == top.processor.register_map.commit_address
 

@@ -89,8 +89,8 @@ def test_sim_writes_frame_diff_and_report(tmp_path, capsys):
     assert report["backend"] == "amaranth" and report["budget_ns"] == 50
     assert report["clock_period_ns"] == pytest.approx(40.0)
     assert report["cycles"] > 40 * 27 and report["cycles_per_second"] > 0
-    from hdl.processor import Processor
-    assert report["latency_cycles"] == Processor(texture=default_scene().shading.texture).latency
+    from hdl.processor import ProcessorConfig
+    assert report["latency_cycles"] == ProcessorConfig(texture=default_scene().shading.texture).latency
     assert set(report["psnr"]) >= {"filtered_db", "point_db", "gain_db"}
     with np.load(out / "frame.npz") as data:
         assert data["hit"].shape == (24, 32) and data["hit"].any()

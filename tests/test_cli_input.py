@@ -221,11 +221,11 @@ OUT_OF_RANGE = [
     (["sim", "--surfaces", "-3"],
      f"--surfaces -3: must be a number of surface units, 1 to {SURFACE_LIMIT}"),
     (["verilog", "--spheres", "-1"],
-     "--spheres -1: must be a number of sphere units in [0, 2], no more than the surface units"),
+     "--spheres -1: must be a number of sphere units in [0, 1], no more than the surface units"),
     (["fly", "--surfaces", "3", "--spheres", "4"],
      "--spheres 4: must be a number of sphere units in [0, 3], no more than the surface units"),
     (["synth", "--horizontal", "-1"],
-     "--horizontal -1: must be a number of units in [0, 2], the 2 surface units less the 0 "
+     "--horizontal -1: must be a number of units in [0, 1], the 1 surface units less the 0 "
      "sphere units"),
     (["sim", "--surfaces", "3", "--spheres", "1", "--horizontal", "3"],
      "--horizontal 3: must be a number of units in [0, 2], the 3 surface units less the 1 "
@@ -316,10 +316,10 @@ def test_huge_value_is_refused_up_front(capsys, argv, message):
                          ids=["last_huge", "first_at_the_end", "both_huge"])
 @pytest.mark.parametrize("backend", ["amaranth", "verilator"])
 def test_waveform_window_beyond_the_run(capsys, window, backend):
+    from hdl.processor import processor_for
     from sim.host import program_for
     scene = parse_scene(tomllib.loads(SMALL_SCENE))
-    args = cli.build_parser().parse_args(["sim"])
-    cycles = program_for(cli.hardware_from_arguments(args, scene), [scene]).cycles
+    cycles = program_for(processor_for(scene), [scene]).cycles
     window = window(cycles)
     assert _refused(capsys, ["sim", "small.toml", "--backend", backend, "--out", "out",
                              "--vcd", "w.vcd", "--vcd-window", window]) == \

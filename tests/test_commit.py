@@ -8,7 +8,7 @@ import pytest
 from golden.fixed import frame_registers, trace_fixed_raw
 from golden.frames import COMMIT_LEAD, SYNC_FIELDS, frame_sets
 from golden.qformat import to_unsigned
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 from sim.host import Program, program_for, register_values, register_writes
 from sim.simulation import compare, frames_from_stream, simulate_program, unpack
 from sim.simulation.amaranth_backend import replay
@@ -119,7 +119,7 @@ def random_program(processor, rng, frames):
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_random_host_timing_never_tears_a_frame(seed):
-    processor = Processor()
+    processor = ProcessorConfig()
     rng = np.random.default_rng(seed)
     program, pool, starts, restarts = random_program(processor, rng, frames=120)
     assert program.frame_starts() == starts
@@ -156,9 +156,10 @@ def test_random_host_timing_never_tears_a_frame(seed):
     assert len(seen) == len(pool)
 
 
-def _sequence(processor, program, reset_at=()):
+def _sequence(config, program, reset_at=()):
     """Replay ``program`` in Amaranth's simulator with reset high in the cycles ``reset_at``;
     returns, per cycle, the packed output, ``pending`` and ``unknown_writes``."""
+    processor = config.build()
     out = processor.out.as_value()
     return replay(processor, program, lambda ctx: (ctx.get(out), ctx.get(processor.pending),
                                                    ctx.get(processor.unknown_writes)),
@@ -170,7 +171,7 @@ def test_reset_in_mid_frame_starts_over():
     pending set and stops the raster: the output is blank until the host writes, commits and
     runs again, and then it is the fresh run's. (``test_regs`` checks that reset empties the
     banks.)"""
-    processor = Processor()
+    processor = ProcessorConfig()
     scenes = [small_scene(**SIZE), small_scene(**SIZE, pitch_deg=-9.0, roll_deg=20.0)]
     before = program_for(processor, scenes + scenes[:1])
     after = program_for(processor, scenes[::-1])
@@ -189,7 +190,7 @@ def test_reset_in_mid_frame_starts_over():
     got = [out for out, _, _ in sequence]
     # From the cycle after the reset, the fresh run's output: every sync signal on every cycle,
     # every pixel field on every active pixel.
-    layout = processor.out.shape()
+    layout = processor.output_layout
     tail = unpack(pack_ints(got[shift:], layout), layout)
     assert compare(tail, after, processor.formats, processor.latency).ok
     assert len(frames_from_stream(tail, after.timing)) == 2
@@ -198,7 +199,7 @@ def test_reset_in_mid_frame_starts_over():
 def test_run_dropping_and_unknown_writes_at_the_top_level():
     """``run`` low for one frame end stops the raster there; the frame after the restart shows
     the set committed meanwhile. Writes to unknown addresses change nothing and are counted."""
-    processor = Processor()
+    processor = ProcessorConfig()
     scenes = [small_scene(**SIZE), small_scene(**SIZE, pitch_deg=-9.0, roll_deg=20.0)]
     base = program_for(processor, scenes[:1])
     regmap = processor.register_map

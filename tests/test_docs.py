@@ -3,7 +3,7 @@
 import re
 from pathlib import Path
 
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 
 
 DOC = Path(__file__).parent.parent / "docs" / "ARCHITECTURE.md"
@@ -20,7 +20,7 @@ def _pipeline_rows():
 
 
 def test_stage_table_matches_processor():
-    processor = Processor()
+    processor = ProcessorConfig()
     rows, text = _pipeline_rows()
     per_unit = {}
     for stages, unit, _, _, latency in rows:
@@ -41,8 +41,8 @@ def test_sphere_table_matches_the_unit():
     from hdl.sphere import SphereUnit
     text = DOC.read_text().split("## The sphere unit", 1)[1].split("\n## ", 1)[0]
     ends = [int(m) for m in re.findall(r"^\| \d+ → (\d+) \|", text, re.M)]
-    assert ends[-1] == SphereUnit(Formats()).latency
-    assert f"latency is {SphereUnit(Formats()).latency} cycles" in text
+    assert ends[-1] == SphereUnit.latency_for(Formats())
+    assert f"latency is {SphereUnit.latency_for(Formats())} cycles" in text
 
 
 def test_forms_table_latencies_match():
@@ -51,7 +51,7 @@ def test_forms_table_latencies_match():
                                              dict(rotation="first_column")),
                          ('`rotation="incremental"`', dict(rotation="incremental"))):
         row = next(line for line in text.splitlines() if line.startswith(f"| {form} |"))
-        assert row.rstrip(" |").endswith(f"| {Processor(**kwargs).latency}"), row
+        assert row.rstrip(" |").endswith(f"| {ProcessorConfig(**kwargs).latency}"), row
 
 
 def test_formats_table_matches_formats():
@@ -74,12 +74,12 @@ def test_formats_table_matches_formats():
 
 def test_readme_latencies_match():
     text = (DOC.parent.parent / "README.md").read_text()
-    assert f"One pixel per clock, {Processor().latency} cycles from the raster" in text
-    assert f"with one, the latency is {Processor(spheres=1).latency} cycles" in text
+    assert f"One pixel per clock, {ProcessorConfig().latency} cycles from the raster" in text
+    assert f"with one, the latency is {ProcessorConfig(spheres=1).latency} cycles" in text
 
 
 def test_pending_bank_size_matches():
-    size = Processor().register_map.layout.size
+    size = ProcessorConfig().register_map.layout.size
     assert re.search(rf"copy of the registers: {size} flip-flops for the canonical form with "
                      rf"K = 2", DOC.read_text())
 
@@ -93,6 +93,31 @@ def test_colour_table_matches_the_stage():
     assert all(int(b) - int(a) == int(n) for a, b, n in rows)
     latency = ColourStage.LATENCY
     assert int(rows[-1][1]) == latency
-    processor = Processor(texture=Texture(default_texture_image(4), 0))
+    processor = ProcessorConfig(texture=Texture(default_texture_image(4), 0))
     assert f"its latency is {latency} cycles, the processor's {processor.latency} with it" \
         in text
+
+
+def test_airfield_latencies_match():
+    from golden.scene import load_scene
+    from hdl.processor import processor_for
+    airfield = load_scene(DOC.parent.parent / "scenes" / "airfield.toml")
+    to_p, coloured = (processor_for(airfield, colour=c).latency for c in (False, True))
+    readme = " ".join((DOC.parent.parent / "README.md").read_text().split())
+    assert f"the pipeline is {to_p} cycles long to the point P, and {coloured} with the colour " \
+        f"stage" in readme
+    objects = " ".join((DOC.parent / "objects.md").read_text().split())
+    assert f"has a latency of {to_p} cycles to P against the canonical " \
+        f"{ProcessorConfig().latency}, and {coloured} with the colour stage" in objects
+
+
+def test_register_tables_spell_the_register_map():
+    # Each table's names, as the register map spells them with the documents' placeholders.
+    from hdl.regs import RegisterMap as R
+    objects = (DOC.parent / "objects.md").read_text()
+    for name in (R.slab_normal("{j}", "{s}", "0..2"), R.f_hi("{j}", "{s}"),
+                 R.f_lo("{j}", "{s}"), R.closed("{j}")):
+        assert re.search(rf"^\| [^|]*`{re.escape(name)}`", objects, re.M), name
+    colour = (DOC.parent / "colour.md").read_text()
+    for name in (R.face_rgb("{j}", "{f}"), *R.COLOUR):
+        assert re.search(rf"^\| [^|]*`{re.escape(name)}`", colour, re.M), name

@@ -4,12 +4,12 @@ import pytest
 
 from golden.fixed import frame_registers
 from golden.scene import SceneError, Timing
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 from sim.host import check_timing, program_for, register_values, register_writes
 from tests.conftest import small_scene
 
 
-PROCESSOR = Processor()
+PROCESSOR = ProcessorConfig()
 
 
 def test_timing_beyond_the_counters_is_refused():

@@ -12,7 +12,7 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from golden.scene import DEFAULT_SCENE_TOML, SceneError, attitude_matrix, parse_scene, resized
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 from sim.host import program_for
 from sim.simulation import simulate
 from tests.conftest import examples
@@ -138,7 +138,7 @@ def _run(case, backend):
     kwargs = AIRFIELD if airfield else ANY_SLAB
     key = "airfield" if airfield else "any slab"
     if key not in PROCESSORS:
-        PROCESSORS[key] = Processor(**kwargs)
+        PROCESSORS[key] = ProcessorConfig(**kwargs)
     processor = PROCESSORS[key]
     try:
         scene = _scene(aircraft, ground, objects, width, height)

@@ -121,7 +121,7 @@ def test_objects_on_the_spherical_earth_match_golden():
     # A sphere unit (81 cycles) beside object units (53): the shorter ones wait for it.
     import tomllib
     from golden.scene import DEFAULT_SCENE_TOML, parse_scene, resized
-    from sim.app.cli import build_parser, hardware_from_arguments
+    from hdl.processor import processor_for
     from sim.simulation import simulate
     doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), 24, 16)
     doc["aircraft"].update(position_m=[0.0, 40.0, 0.0], yaw_deg=0.0, pitch_deg=-5.0,
@@ -132,7 +132,7 @@ def test_objects_on_the_spherical_earth_match_golden():
                      dict(kind="facet", vertices_m=[[100.0, 0.0, -30.0], [2000.0, 0.0, -30.0],
                                                     [2000.0, 0.0, 30.0], [100.0, 0.0, 30.0]])]
     scene = parse_scene(doc)
-    processor = hardware_from_arguments(build_parser().parse_args(["sim"]), scene)
+    processor = processor_for(scene)
     assert processor.parameters["spheres"] == 1
     result = simulate(processor, [scene], backend="amaranth")
     assert result.report["mismatches"] == 0, result.report["first_mismatches"]

@@ -8,7 +8,7 @@ reuses their Verilator builds."""
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from golden.scene import SceneError
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 from sim.host import program_for
 from sim.simulation import simulate
 from tests.conftest import examples, small_scene
@@ -64,7 +64,7 @@ def test_any_scene_on_any_processor_matches_golden(case):
     index, surfaces, scene, (width, height) = case
     kwargs, _ = CONFIGURATIONS[index]
     if index not in PROCESSORS:
-        PROCESSORS[index] = Processor(**kwargs)
+        PROCESSORS[index] = ProcessorConfig(**kwargs)
     processor = PROCESSORS[index]
     try:
         # Enough blanking for the longest pipeline to drain.

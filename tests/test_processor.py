@@ -10,7 +10,7 @@ from golden.fixed import frame_registers, trace_fixed_raw
 from golden.formats import Formats
 from golden.frames import SYNC_FIELDS
 from golden.scene import SceneError, parse_scene
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 from sim.simulation.compare import compare
 from sim.host import program_for
 from sim.simulation import BACKENDS, simulate
@@ -59,7 +59,7 @@ def _eye_far_from_centre():
 
 @pytest.fixture(scope="module")
 def processor():
-    return Processor(Formats(), surfaces=2)
+    return ProcessorConfig(Formats(), surfaces=2)
 
 
 @pytest.mark.parametrize("backend", sorted(BACKENDS))
@@ -105,7 +105,7 @@ FORMS = {"first_column": dict(rotation="first_column"),
 @pytest.mark.parametrize("form", sorted(FORMS))
 def test_specialized_forms_are_bit_identical(form, backend):
     """Each specialized form against the same golden model as the canonical one."""
-    processor = Processor(Formats(), surfaces=2, **FORMS[form])
+    processor = ProcessorConfig(Formats(), surfaces=2, **FORMS[form])
     scenes = [small_scene(pitch_deg=-8.0, surfaces=[GROUND, RIDGE]),
               small_scene(pitch_deg=-60.0, roll_deg=120.0, yaw_deg=-30.0),
               small_scene(pitch_deg=5.0, roll_deg=170.0, position_m=[50.0, 900.0, 20.0])]
@@ -115,7 +115,7 @@ def test_specialized_forms_are_bit_identical(form, backend):
 
 
 def test_horizontal_unit_refuses_a_tilted_plane():
-    processor = Processor(Formats(), surfaces=2, horizontal=1)
+    processor = ProcessorConfig(Formats(), surfaces=2, horizontal=1)
     with pytest.raises(SceneError, match=re.escape(
             "surface[0]: surface unit 0 of this processor draws only horizontal planes, normal "
             "(0, 1, 0); list the horizontal surfaces first, one for each horizontal unit")):
@@ -125,7 +125,7 @@ def test_horizontal_unit_refuses_a_tilted_plane():
 def test_comparison_catches_an_off_by_one_latency(processor):
     scene = small_scene()
     program = program_for(processor, [scene])
-    result = simulate(processor, [scene])
+    result = simulate(processor, [scene], backend="amaranth")
     wrong = compare(result.stream, program, processor.formats, processor.latency + 1)
     assert wrong.mismatches > 0
     assert wrong.first[0]["field"] in SYNC_FIELDS
@@ -134,7 +134,7 @@ def test_comparison_catches_an_off_by_one_latency(processor):
 def test_comparison_catches_a_wrong_bit(processor):
     scene = small_scene()
     program = program_for(processor, [scene])
-    result = simulate(processor, [scene])
+    result = simulate(processor, [scene], backend="amaranth")
     stream = {k: v.copy() for k, v in result.stream.items()}
     t = int(np.flatnonzero(stream["hit"] & stream["de"])[100])
     stream["z"][t] ^= 1
@@ -148,7 +148,7 @@ def test_too_many_surfaces_refused():
     scene = small_scene(surfaces=[GROUND, RIDGE, GROUND])
     with pytest.raises(SceneError, match=re.escape(
             "surface: the scene has 3 surfaces, but this processor has 2 surface units")):
-        program_for(Processor(Formats(), surfaces=2), [scene])
+        program_for(ProcessorConfig(Formats(), surfaces=2), [scene])
 
 
 EARTH = dict(kind="sphere", radius_m=6371000.0)
@@ -173,7 +173,7 @@ SPHERE_SCENES = {
 
 @pytest.fixture(scope="module")
 def sphere_processor():
-    return Processor(Formats(), surfaces=2, spheres=1)
+    return ProcessorConfig(Formats(), surfaces=2, spheres=1)
 
 
 @pytest.mark.parametrize("backend", sorted(BACKENDS))
@@ -192,7 +192,7 @@ def test_sphere_on_a_plane_unit_refused():
     with pytest.raises(SceneError, match=re.escape(
             "surface[0]: surface unit 0 of this processor draws planes, but the scene's "
             "surface[0] is a sphere; list the spheres first, one for each sphere unit")):
-        program_for(Processor(), [small_scene(surfaces=[EARTH])])
+        program_for(ProcessorConfig(), [small_scene(surfaces=[EARTH])])
 
 
 def test_short_vertical_blanking_refused(processor):
@@ -233,7 +233,7 @@ CONFIGURATIONS = {
 
 @pytest.mark.parametrize("name", sorted(CONFIGURATIONS))
 def test_other_configurations(name):
-    processor = Processor(**CONFIGURATIONS[name])
+    processor = ProcessorConfig(**CONFIGURATIONS[name])
     surfaces = BOWL[:processor.surfaces]
     scenes = [small_scene(pitch_deg=-90.0, position_m=[0.0, 200.0, 0.0], surfaces=surfaces),
               small_scene(pitch_deg=20.0, yaw_deg=45.0, roll_deg=20.0,

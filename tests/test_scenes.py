@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from golden.scene import parse_scene, resized
-from sim.app.cli import build_parser, hardware_from_arguments
+from hdl.processor import processor_for
 from sim.simulation import simulate
 
 
@@ -20,10 +20,6 @@ def _shrunk(path, width=48, height=36):
                        f"{path.name} shrunk")
 
 
-def _processor(scene):
-    return hardware_from_arguments(build_parser().parse_args(["sim"]), scene)
-
-
 def test_the_examples_are_there():
     assert {p.stem for p in SCENES} >= {"approach", "cruise", "valley"}
 
@@ -31,7 +27,7 @@ def test_the_examples_are_there():
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
 def test_shrunk_on_amaranth(path):
     scene = _shrunk(path)
-    result = simulate(_processor(scene), [scene], backend="amaranth")
+    result = simulate(processor_for(scene), [scene], backend="amaranth")
     assert result.report["mismatches"] == 0, result.report["first_mismatches"]
     assert result.frames[0].hit.any()
 
@@ -40,6 +36,6 @@ def test_shrunk_on_amaranth(path):
 def test_full_size_on_verilator(path):
     from golden.scene import load_scene
     scene = load_scene(path)
-    result = simulate(_processor(scene), [scene], backend="verilator")
+    result = simulate(processor_for(scene), [scene], backend="verilator")
     assert result.report["mismatches"] == 0, result.report["first_mismatches"]
     assert result.report["pixels_checked"] == scene.width_px * scene.height_px

@@ -13,8 +13,8 @@ from golden.bridge import parse
 from golden.formats import Formats
 from golden.scene import DEFAULT_SCENE_TOML, SceneError, parse_scene
 from golden.shading import Texture
-from hdl.link import SerialProcessor
-from hdl.processor import Processor
+from hdl.link import SerialConfig
+from hdl.processor import ProcessorConfig
 from sim.host import frame_packets, serial_bits, serial_program
 from sim.simulation import simulate_program
 
@@ -34,8 +34,8 @@ def scenes():
 
 
 def core():
-    processor = Processor(Formats(), texture=TEXTURE, video="dvi")
-    return SerialProcessor(processor, divisor=4, timeout=200, max_writes=64)
+    processor = ProcessorConfig(Formats(), texture=TEXTURE, video="dvi")
+    return SerialConfig(processor, divisor=4, timeout=200, max_writes=64)
 
 
 def test_serial_bits_hand_worked():
@@ -49,10 +49,10 @@ def test_serial_bits_hand_worked():
 
 def test_the_bridge_model_accepts_the_host_packets():
     c = core()
-    packets, _ = frame_packets(c.processor, scenes(), c.bridge.protocol)
+    packets, _ = frame_packets(c.processor, scenes(), c.protocol)
     stream = b"".join(data for _, data in packets)
-    accepted, dropped = parse(c.bridge.protocol, [(40 * i, b) for i, b in enumerate(stream)],
-                              c.bridge.timeout)
+    accepted, dropped = parse(c.protocol, [(40 * i, b) for i, b in enumerate(stream)],
+                              c.timeout)
     assert accepted == [writes for writes, _ in packets] and dropped == 0
 
 

@@ -12,7 +12,7 @@ from amaranth.sim import Simulator
 
 from golden.formats import Formats
 from golden.scene import default_scene
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 from sim.app.cli import CommandError, build_parser
 from sim.fpga.synth import (BUDGET_MHZ, TARGETS, PortRegisters, SynthError,
                        parse_utilisation_log, parse_yosys_stat, summary, synthesize)
@@ -208,7 +208,7 @@ def test_default_processor_does_not_fit_the_ice40(tmp_path, capsys):
 @pytest.mark.slow
 def test_default_processor_fits_the_ecp5_85k_within_budget(tmp_path):
     scene = default_scene()
-    report = synthesize(Processor(Formats()), "ecp5-85k", 150, tmp_path, timeout_s=900,
+    report = synthesize(ProcessorConfig(Formats()), "ecp5-85k", 150, tmp_path, timeout_s=900,
                         pixel_clock_mhz=scene.timing.pixel_clock_mhz)
     assert report["fits"], summary(report)
     assert report["fmax_mhz"] >= BUDGET_MHZ, summary(report)

@@ -11,7 +11,7 @@ from amaranth.back import verilog
 
 from golden.formats import Formats
 from golden.scene import default_scene, load_scene, parse_scene
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 from sim.simulation.amaranth_backend import run_amaranth
 from sim.app.cli import main
 from sim.simulation.compare import compare
@@ -51,7 +51,7 @@ LOGNOT = re.compile(r"^Logical operator LOGNOT expects 1 bit on the LHS")
 
 @pytest.fixture(scope="module")
 def processor():
-    return Processor()
+    return ProcessorConfig()
 
 
 @pytest.mark.parametrize("name", sorted(PROGRAMS))
@@ -59,7 +59,7 @@ def test_same_stream_as_amaranth(processor, name):
     program = program_for(processor, PROGRAMS[name])
     want, _ = run_amaranth(processor, program)
     got, _ = run_verilator(processor, program)
-    layout = processor.out.shape()
+    layout = processor.output_layout
     assert got.dtype == np.uint64
     assert got.shape == want.shape == (program.cycles, words_per_cycle(layout))
     differ = np.flatnonzero(np.any(got != want, axis=1))
@@ -99,9 +99,9 @@ def test_build_is_cached(processor):
     again = verilator_build(processor)
     assert not again.built and again.executable == build.executable
     # The same configuration built anew; and a new scene, which only the program carries.
-    twin = verilator_build(Processor())
+    twin = verilator_build(ProcessorConfig())
     assert not twin.built and twin.executable == build.executable
-    assert build.verilog.read_text() == verilog.convert(Processor(), name="cpproc")
+    assert build.verilog.read_text() == verilog.convert(ProcessorConfig().build(), name="cpproc")
     run_verilator(processor, program_for(processor, [small_scene(pitch_deg=-45.0)]))
     assert build.executable.stat().st_mtime_ns == stamp
 
@@ -111,11 +111,11 @@ def test_ecp5_multipliers_match_golden(scene_file):
     # The netlist elaborated for ECP5, each partial product a MULT18X18D with its registers
     # (sim/simulation/models/MULT18X18D.v), draws the same full frame, bit for bit and cycle for cycle.
     scene = load_scene(SCENES / scene_file)
-    processor = Processor(surfaces=max(2, len(scene.surfaces)),
-                          spheres=sum(not s.is_plane for s in scene.surfaces))
+    processor = ProcessorConfig(surfaces=max(2, len(scene.surfaces)),
+                                spheres=sum(not s.is_plane for s in scene.surfaces))
     program = program_for(processor, [scene])
     words, _ = run_verilator(processor, program, family="ecp5")
-    comparison = compare(unpack(words, processor.out.shape()), program, processor.formats,
+    comparison = compare(unpack(words, processor.output_layout), program, processor.formats,
                          processor.latency)
     assert comparison.mismatches == 0, comparison.first
     assert comparison.pixels_checked == scene.width_px * scene.height_px
@@ -125,11 +125,11 @@ def test_ecp5_multipliers_match_golden(scene_file):
 
 
 def test_build_key_names_the_configuration():
-    keys = {build_key(p) for p in (Processor(), Processor(surfaces=3),
-                                          Processor(Formats(lam_frac=16)),
-                                          Processor(rotation="incremental"))}
-    assert len(keys) == 4 and build_key(Processor()) == build_key(Processor())
-    assert build_key(Processor(), "--trace") not in keys
+    keys = {build_key(p) for p in (ProcessorConfig(), ProcessorConfig(surfaces=3),
+                                   ProcessorConfig(Formats(lam_frac=16)),
+                                   ProcessorConfig(rotation="incremental"))}
+    assert len(keys) == 4 and build_key(ProcessorConfig()) == build_key(ProcessorConfig())
+    assert build_key(ProcessorConfig(), "--trace") not in keys
 
 
 def _flip(words, cycle, bit):
@@ -142,7 +142,7 @@ def _flip(words, cycle, bit):
 def test_comparison_catches_one_corrupted_word(processor, field):
     program = program_for(processor, [small_scene()])
     words, _ = run_verilator(processor, program)
-    layout = processor.out.shape()
+    layout = processor.output_layout
     fields = unpack(words, layout)
     assert compare(fields, program, processor.formats, processor.latency).ok
     if field == "lam":
@@ -170,7 +170,7 @@ def test_vcd_window(processor, tmp_path):
     assert np.array_equal(words, plain)
     text = vcd.read_text()
     assert "$timescale 1ps $end" in text
-    size = processor.out.shape().size
+    size = processor.output_layout.size
     assert re.search(rf"\$var wire +{size} \S+ out \[{size - 1}:0\] \$end", text)
     # Each cycle: its state, then the rising edge half a period later.
     period = round(program.timing.period_ns * 1000)

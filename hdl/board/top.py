@@ -1,6 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (The processor and the bridge are built in __init__ for their register map and checks; a top
-# level only described, for its clocks or its bridge's protocol, is never elaborated.)
 """The processor on a ULX3S (LFE5U-85F): a DVI picture on the GPDI connector, frame registers
 from the USB serial port."""
 
@@ -10,19 +7,16 @@ from amaranth.hdl import ClockDomain, ClockSignal, Module, Signal
 from amaranth.lib import io, wiring
 from amaranth.lib.cdc import ResetSynchronizer
 
-from golden.formats import Formats
 from golden.scene import MODES, Scene
 from golden.tmds import LANES
 
-from ..bridge import RegisterBridge
-from ..processor import Processor
-from ..tmds import DVIEncoder
+from ..link import SerialConfig
+from ..processor import processor_for
 from .pll import PixelPLL, pll_settings
 from .serializer import Serializer
 
 
-__all__ = ["CLOCK_SYMBOL", "BRIDGE_TIMEOUT_S", "BAUD_TOLERANCE", "ULX3STop",
-           "processor_for"]
+__all__ = ["CLOCK_SYMBOL", "BRIDGE_TIMEOUT_S", "BAUD_TOLERANCE", "BoardConfig", "ULX3STop"]
 
 
 #: The clock lane's symbol: five ones then five zeros, bit 0 first, one period a pixel.
@@ -41,56 +35,16 @@ BAUD_TOLERANCE = 0.02
 HEARTBEAT_BIT = 5
 
 
-def processor_for(scene):
-    """The smallest processor that draws ``scene`` and the flights through it: a surface unit
-    for each of its surfaces (its spheres first, then its horizontal planes on units with
-    G = V_y, the others on plane units), an object unit for each of its objects with as many
-    slabs as it has (slab 0 horizontal where every object's is), and its texture.
+class BoardConfig:
+    """A ULX3S top level's parameters and what follows from them, without building it: the
+    PLL's clocks, the serial line's divisor, and the serial core (``hdl.link.SerialConfig``) it
+    runs, the processor for a scene (``hdl.processor.processor_for``) with its colour stage
+    and DVI output behind the register bridge.
 
-    Raises
-    ------
-    ValueError
-        If a sphere follows another surface: a processor's sphere units come first.
-    """
-    kinds = [surface.kind for surface in scene.surfaces]
-    spheres = kinds.count("sphere")
-    if kinds[:spheres] != ["sphere"] * spheres:
-        raise ValueError(f"the scene's surfaces are {', '.join(kinds)}: a processor's sphere "
-                         f"units come first, so its spheres must")
-    horizontal = 0
-    while spheres + horizontal < len(kinds) and kinds[spheres + horizontal] == "horizontal":
-        horizontal += 1
-    slabs = tuple(len(obj.slabs) for obj in scene.objects)
-    flat = bool(scene.objects) and all(obj.slabs[0].horizontal for obj in scene.objects)
-    return Processor(Formats(), surfaces=len(kinds), spheres=spheres, horizontal=horizontal,
-                     objects=len(slabs), slabs=slabs, object_horizontal=flat,
-                     texture=scene.shading.texture)
-
-
-class ULX3STop(wiring.Component):
-    """The ULX3S's top level: the processor for a scene, drawing a DVI picture in a video mode.
-
-    The board's 25 MHz oscillator drives an EHXPLLL (:class:`PixelPLL`) for the mode's pixel
-    clock, the domain ``sync``, and the bit clock at five times it, the domain ``bit``; the pixel
-    domain is held in reset until the PLL locks. In it run the processor
-    (:func:`processor_for`), ``run`` high from reset, and the DVI encoder, fed the processor's
-    colour and sync with the mode's polarities (``sync_high`` of ``golden.scene.MODES``). Four
-    serializers (:class:`Serializer`, ODDRX1F) send the three lanes and the clock lane
-    (:data:`CLOCK_SYMBOL`) on the GPDI connector's pairs.
-
-    The register bridge (``hdl.bridge.RegisterBridge``) listens on the USB serial port's line
-    into the FPGA at ``baud``, its divisor the pixel clock over the baud rate rounded; it takes
-    a packet of up to every register of the processor's map, and gaps of up to
-    :data:`BRIDGE_TIMEOUT_S` between a packet's bytes. The line out of the FPGA idles high. The
-    pin amaranth-boards calls ``uart_tx_enable`` (L3) is left alone: the board's own constraint
-    file has it an input, the FT231X's TXDEN output.
-
-    The frame registers are empty at reset, zero: the raster then runs a blank frame of
-    2**counter_bits lines of 2**counter_bits cycles, without active pixels or sync pulses, and
-    a set the host sends takes over at its end.
-
-    LEDs: 0 the PLL locked, 1 a heartbeat toggling every 2**:data:`HEARTBEAT_BIT` frames, 2 to
-    4 the low bits of the bridge's accepted packets, 5 to 7 of its dropped packets.
+    The bridge listens on the USB serial port's line into the FPGA at ``baud``, its divisor
+    the pixel clock over the baud rate rounded; it takes a packet of up to every register of
+    the processor's map (at most 255), and gaps of up to :data:`BRIDGE_TIMEOUT_S` between a
+    packet's bytes.
 
     Parameters
     ----------
@@ -130,12 +84,10 @@ class ULX3STop(wiring.Component):
                              f"clock over {divisor}, more than {BAUD_TOLERANCE:.0%} off")
         self._mode = mode
         self._divisor = divisor
-        self._processor = processor_for(scene)
-        regmap = self._processor.register_map
-        self._bridge = RegisterBridge(regmap, divisor=divisor,
-                                      timeout=math.ceil(pixel_hz * BRIDGE_TIMEOUT_S),
-                                      max_writes=min(regmap.commit_address, 255))
-        super().__init__({})
+        processor = processor_for(scene, video="dvi")
+        self._serial = SerialConfig(processor, divisor=divisor,
+                                    timeout=math.ceil(pixel_hz * BRIDGE_TIMEOUT_S),
+                                    max_writes=min(processor.register_map.commit_address, 255))
 
     @property
     def mode(self):
@@ -147,13 +99,14 @@ class ULX3STop(wiring.Component):
         return self._clocks
 
     @property
-    def processor(self):
-        return self._processor
+    def serial(self):
+        """The serial core's ``hdl.link.SerialConfig``: its bridge's ``protocol`` and
+        ``timeout``, which the host's sender needs."""
+        return self._serial
 
     @property
-    def bridge(self):
-        """The register bridge, whose ``protocol`` and ``timeout`` the host's sender needs."""
-        return self._bridge
+    def processor(self):
+        return self._serial.processor
 
     @property
     def divisor(self):
@@ -165,11 +118,53 @@ class ULX3STop(wiring.Component):
         """The serial line's rate the bridge receives: the pixel clock over :attr:`divisor`."""
         return float(self._clocks.pixel_mhz * 1_000_000 / self._divisor)
 
+    def build(self):
+        return ULX3STop(self)
+
+
+class ULX3STop(wiring.Component):
+    """The ULX3S's top level: the serial core a :class:`BoardConfig` describes, drawing a DVI
+    picture, and the pins, clocks and serializers around it.
+
+    The board's 25 MHz oscillator drives an EHXPLLL (:class:`PixelPLL`) for the mode's pixel
+    clock, the domain ``sync``, and the bit clock at five times it, the domain ``bit``; the pixel
+    domain is held in reset until the PLL locks. In it runs the serial core
+    (``hdl.link.SerialProcessor``, the very design the simulator backends run), ``run`` high
+    from reset, its rx the USB serial port's line into the FPGA. Four serializers
+    (:class:`Serializer`, ODDRX1F) send its three TMDS lanes and the clock lane
+    (:data:`CLOCK_SYMBOL`) on the GPDI connector's pairs; the sync pulses' polarity is the
+    processor's ``sync_high`` register's. The line out of the FPGA idles high. The pin
+    amaranth-boards calls ``uart_tx_enable`` (L3) is left alone: the board's own constraint
+    file has it an input, the FT231X's TXDEN output.
+
+    The frame registers are empty at reset, zero: the raster then runs a blank frame of
+    2**counter_bits lines of 2**counter_bits cycles, without active pixels or sync pulses, and
+    a set the host sends takes over at its end.
+
+    LEDs: 0 the PLL locked, 1 a heartbeat toggling every 2**:data:`HEARTBEAT_BIT` frames, 2 to
+    4 the low bits of the bridge's accepted packets, 5 to 7 of its dropped packets.
+
+    Parameters
+    ----------
+    config : BoardConfig
+    """
+
+    def __init__(self, config):
+        if not isinstance(config, BoardConfig):
+            raise ValueError(f"a ULX3S top level is built from a BoardConfig, not {config!r}")
+        self._config = config
+        super().__init__({})
+
+    @property
+    def config(self):
+        return self._config
+
     def elaborate(self, platform):
         m = Module()
+        config = self._config
         clk25 = platform.request("clk25", dir="-")
         m.submodules.clk25 = clk25_buffer = io.Buffer("i", clk25)
-        m.submodules.pll = pll = PixelPLL(self._clocks)
+        m.submodules.pll = pll = PixelPLL(config.clocks)
         m.d.comb += pll.clk_in.eq(clk25_buffer.i)
         # nextpnr derives the outputs' constraints from the oscillator's and the dividers.
 
@@ -179,40 +174,22 @@ class ULX3STop(wiring.Component):
         m.d.comb += [ClockSignal("sync").eq(pll.pixel), ClockSignal("bit").eq(pll.bit)]
         m.submodules.reset = ResetSynchronizer(~pll.locked, domain="sync")
 
-        m.submodules.processor = processor = self._processor
-        m.submodules.bridge = bridge = self._bridge
+        m.submodules.core = core = config.serial.build()
         uart = platform.request("uart", 0, dir="-")
         m.submodules.uart_rx = uart_rx = io.Buffer("i", uart.rx)
         m.submodules.uart_tx = uart_tx = io.Buffer("o", uart.tx)
-        m.d.comb += [
-            bridge.rx.eq(uart_rx.i),
-            uart_tx.o.eq(1),
-            processor.reg_addr.eq(bridge.reg_addr),
-            processor.reg_data.eq(bridge.reg_data),
-            processor.reg_we.eq(bridge.reg_we),
-            processor.run.eq(1),
-        ]
-
-        m.submodules.dvi = dvi = DVIEncoder()
-        tag = processor.out.tag
-        hsync_positive, vsync_positive = MODES[self._mode]["sync_high"]
-        m.d.comb += [
-            dvi.rgb.eq(processor.out.rgb),
-            dvi.de.eq(tag.de),
-            dvi.hsync.eq(tag.hsync if hsync_positive else ~tag.hsync),
-            dvi.vsync.eq(tag.vsync if vsync_positive else ~tag.vsync),
-        ]
+        m.d.comb += [core.rx.eq(uart_rx.i), uart_tx.o.eq(1), core.run.eq(1)]
 
         hdmi = platform.request("hdmi", 0, dir={name: "-" for name in
                                                 ("clk", "d", "cec", "eth", "scl", "sda")})
         for lane in range(LANES):
             m.submodules[f"lane{lane}"] = serializer = Serializer(hdmi.d[lane])
-            m.d.comb += serializer.symbol.eq(dvi.lanes[lane])
+            m.d.comb += serializer.symbol.eq(core.out.tmds[lane])
         m.submodules.clock_lane = clock_lane = Serializer(hdmi.clk)
         m.d.comb += clock_lane.symbol.eq(CLOCK_SYMBOL)
 
         frames = Signal(HEARTBEAT_BIT + 1)
-        with m.If(tag.frame_start):
+        with m.If(core.out.tag.frame_start):
             m.d.sync += frames.eq(frames + 1)
         leds = []
         for i in range(8):
@@ -221,7 +198,7 @@ class ULX3STop(wiring.Component):
         m.d.comb += [
             leds[0].eq(pll.locked),
             leds[1].eq(frames[HEARTBEAT_BIT]),
-            *(leds[2 + i].eq(bridge.accepted[i]) for i in range(3)),
-            *(leds[5 + i].eq(bridge.dropped[i]) for i in range(3)),
+            *(leds[2 + i].eq(core.accepted[i]) for i in range(3)),
+            *(leds[5 + i].eq(core.dropped[i]) for i in range(3)),
         ]
         return m

@@ -46,11 +46,11 @@ def board_scene(path, mode):
 
 
 def board_top(scene, mode, baud):
-    """The board's top level for ``scene``; ``hdl.board.top.ULX3STop``'s refusals as
-    SceneError."""
-    from hdl.board.top import ULX3STop
+    """The board's top level's configuration for ``scene`` (``hdl.board.top.BoardConfig``);
+    its refusals as SceneError."""
+    from hdl.board.top import BoardConfig
     try:
-        return ULX3STop(scene, mode, baud=baud)
+        return BoardConfig(scene, mode, baud=baud)
     except ValueError as e:
         raise SceneError(str(e)) from None
 
@@ -71,5 +71,5 @@ def stream_packets(port, packets, times_s, clock=time.monotonic, sleep=time.slee
 
 def flight_packets(top, scenes):
     """The packets of ``scenes`` for the board's bridge, one a frame."""
-    packets, _ = frame_packets(top.processor, scenes, top.bridge.protocol)
+    packets, _ = frame_packets(top.processor, scenes, top.serial.protocol)
     return [data for _, data in packets]

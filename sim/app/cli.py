@@ -1,5 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (A processor whose Verilator build is cached is never elaborated.)
 """The ``cpproc`` command."""
 
 import argparse
@@ -16,9 +14,8 @@ from golden.accuracy import (REACH_HORIZON, REACH_LAMBDA, measure, object_scenes
 from golden.bound import RULE_FOOTPRINT, RULE_PX
 from golden.fixed import trace_fixed
 from golden.formats import Formats
-from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
 from golden.reference import trace_float
-from golden.scene import BUDGET_NS, SURFACE_LIMIT, SceneError, load_scene
+from golden.scene import BUDGET_NS, SceneError, load_scene
 
 from .render import render, save_png
 
@@ -189,68 +186,38 @@ def cmd_accuracy(args):
 
 
 def hardware_from_arguments(args, scene):
-    """The processor that the command-line options configure; the number of surface units and
-    of sphere units, when not given, are the scene's (at least two units)."""
-    from hdl.processor import Processor
-    if args.surfaces is not None and not 1 <= args.surfaces <= SURFACE_LIMIT:
-        raise CommandError(f"--surfaces {args.surfaces}: must be a number of surface units, "
-                           f"1 to {SURFACE_LIMIT}")
-    if args.surfaces is not None and args.surfaces < len(scene.surfaces):
-        raise CommandError(f"--surfaces {args.surfaces}: the scene has {len(scene.surfaces)} "
-                           f"surfaces, each drawn by a unit of its own; give at least "
-                           f"{len(scene.surfaces)}, or leave it out")
+    """The processor's configuration for ``scene`` (``hdl.processor.processor_for``), with the
+    command-line options that are given overriding its choices; its refusal of a parameter is
+    the refusal of the option."""
+    from hdl.processor import processor_for
     if args.video != "none" and args.no_colour:
         raise CommandError(f"--video {args.video}: needs the colour stage; leave out "
                            f"--no-colour")
-    surfaces = args.surfaces if args.surfaces is not None else max(2, len(scene.surfaces))
-    # Without --spheres, the scene's spheres, as many as there are units: a scene with more
-    # surfaces than units is refused with the scene's message.
-    spheres = args.spheres if args.spheres is not None else \
-        min(sum(not s.is_plane for s in scene.surfaces), surfaces)
-    if not 0 <= spheres <= surfaces:
-        raise CommandError(f"--spheres {spheres}: must be a number of sphere units in "
-                           f"[0, {surfaces}], no more than the surface units")
-    if not 0 <= args.horizontal <= surfaces - spheres:
-        raise CommandError(f"--horizontal {args.horizontal}: must be a number of units in "
-                           f"[0, {surfaces - spheres}], the {surfaces} surface units less the "
-                           f"{spheres} sphere units")
-    # Without --objects and --slabs, one object unit for each of the scene's objects, with as
-    # many slabs as it has; slab 0 horizontal, without multipliers, where every object's is.
-    needed = [len(obj.slabs) for obj in scene.objects]
-    if args.objects is not None and not len(needed) <= args.objects <= OBJECT_LIMIT:
-        raise CommandError(f"--objects {args.objects}: must be a number of object units, "
-                           f"from the scene's {len(needed)} objects to {OBJECT_LIMIT}")
-    if args.slabs is not None and not max(needed, default=1) <= args.slabs <= SLAB_LIMIT:
-        raise CommandError(f"--slabs {args.slabs}: must be a number of slabs per object unit, "
-                           f"from the scene's largest object's {max(needed, default=1)} to "
-                           f"{SLAB_LIMIT}")
-    objects = len(needed) if args.objects is None else args.objects
-    slabs = tuple([args.slabs] * objects if args.slabs is not None else
-                  needed + [max(needed, default=3)] * (objects - len(needed)))
-    flat = bool(scene.objects) and all(obj.slabs[0].horizontal for obj in scene.objects)
     try:
-        return Processor(Formats(), surfaces=surfaces, rotation=args.rotation,
-                         horizontal=args.horizontal, spheres=spheres, objects=len(slabs),
-                         slabs=slabs, object_horizontal=flat,
-                         texture=None if args.no_colour else scene.shading.texture,
-                         video=None if args.video == "none" else args.video)
+        return processor_for(scene, surfaces=args.surfaces, spheres=args.spheres,
+                             horizontal=args.horizontal, rotation=args.rotation,
+                             objects=args.objects, slabs=args.slabs,
+                             colour=not args.no_colour,
+                             video=None if args.video == "none" else args.video)
     except ValueError as e:
-        raise CommandError(e) from None
+        # "surfaces = 2: ..." is the option's "--surfaces 2: ...".
+        raise CommandError(re.sub(r"^(\w+) = (\S+):", r"--\1 \2:", str(e))) from None
 
 
 def add_hardware_arguments(parser):
     from hdl.view import ROTATIONS
     parser.add_argument("--surfaces", type=int, default=None, metavar="K",
                         help="number of surface units in the hardware (default: the scene's "
-                             "surfaces, at least 2)")
+                             "surfaces)")
     parser.add_argument("--spheres", type=int, default=None, metavar="N",
                         help="the first N surface units are sphere units (default: the "
                              "scene's spheres)")
     parser.add_argument("--rotation", choices=ROTATIONS, default="canonical",
                         help="form of V_g = A·V_v (default canonical)")
-    parser.add_argument("--horizontal", type=int, default=0, metavar="N",
+    parser.add_argument("--horizontal", type=int, default=None, metavar="N",
                         help="the N surface units after the sphere units draw only "
-                             "horizontal planes, G = V_y (default 0)")
+                             "horizontal planes, G = V_y (default: the scene's horizontal "
+                             "planes that follow its spheres)")
     parser.add_argument("--objects", type=int, default=None, metavar="N",
                         help="number of object units (default: the scene's objects)")
     parser.add_argument("--slabs", type=int, default=None, metavar="S",
@@ -370,7 +337,7 @@ def cmd_verilog(args):
     scene = _load_scene(args)
     processor = hardware_from_arguments(args, scene)
     _refuse_undrawable(processor, scene)
-    text = verilog.convert(processor, name=args.top)
+    text = verilog.convert(processor.build(), name=args.top)
     with _writing("--out", args.out):
         _output_path(args.out).write_text(text)
     print(f"wrote {args.out}: top module {args.top}, latency {processor.latency} cycles")

@@ -50,14 +50,15 @@ def register_values(register_map, regs, timing):
                          f"processor has {len(kinds)} surface units")
     a = regs.a
     u3, v0, w0, pitch = regs.view
-    values = {f"a{i}": v for i, v in enumerate(a)}
+    rm = register_map
+    values = {rm.a(i): v for i, v in enumerate(a)}
     values.update(u3=u3, v0=v0, w0=w0, pitch=pitch)
     for i in range(3):
-        values[f"col0_{i}"] = a[3 * i] * u3
-        values[f"base{i}"] = a[3 * i] * u3 + a[3 * i + 1] * v0 + a[3 * i + 2] * w0
-        values[f"drow{i}"] = a[3 * i + 1] * pitch
-        values[f"dcol{i}"] = a[3 * i + 2] * pitch
-    values.update({f"eye{i}": v for i, v in enumerate(regs.eye)})
+        values[rm.col0(i)] = a[3 * i] * u3
+        values[rm.base(i)] = a[3 * i] * u3 + a[3 * i + 1] * v0 + a[3 * i + 2] * w0
+        values[rm.drow(i)] = a[3 * i + 1] * pitch
+        values[rm.dcol(i)] = a[3 * i + 2] * pitch
+    values.update({rm.eye(i): v for i, v in enumerate(regs.eye)})
     one = 1 << register_map.formats.coef_frac
     for k, kind in enumerate(kinds):
         drawn = k < len(regs.kinds)
@@ -71,11 +72,11 @@ def register_values(register_map, regs, timing):
             raise SceneError(f"surface[{k}]: surface unit {k} of this processor draws only "
                              f"horizontal planes, normal (0, 1, 0); list the horizontal "
                              f"surfaces first, one for each horizontal unit")
-        name = "w" if kind == "sphere" else "n"
-        values.update({f"{name}{k}_{i}": v for i, v in enumerate(normal)})
-        values[f"f{k}"] = regs.offsets[k] if drawn else 0
-        values[f"k{k}"] = regs.ks[k] if drawn else 0
-        values[f"d0_{k}"] = regs.d0s[k] if drawn else 0
+        name = rm.w if kind == "sphere" else rm.normal
+        values.update({name(k, i): v for i, v in enumerate(normal)})
+        values[rm.f(k)] = regs.offsets[k] if drawn else 0
+        values[rm.k(k)] = regs.ks[k] if drawn else 0
+        values[rm.d0(k)] = regs.d0s[k] if drawn else 0
     values.update(_object_values(register_map, regs.objects))
     values["lam_min"] = regs.lam_min
     if register_map.colour:
@@ -92,7 +93,7 @@ def _object_values(register_map, objects):
     if len(objects) > units:
         raise SceneError(f"object: the scene has {len(objects)} objects, but this processor "
                          f"has {units} object units")
-    values = {}
+    rm, values = register_map, {}
     for j, slabs in enumerate(register_map.slabs):
         obj = objects[j] if j < len(objects) else ()
         if len(obj) > slabs:
@@ -106,12 +107,13 @@ def _object_values(register_map, objects):
         closed = 0
         for s in range(slabs):
             slab = obj[s] if s < len(obj) else None
-            values.update({f"o{j}_{s}_n{i}": slab.normal[i] if slab else 0 for i in range(3)})
-            values[f"o{j}_{s}_hi"] = slab.f_hi if slab else 0
-            values[f"o{j}_{s}_lo"] = slab.f_lo if slab else 0
+            values.update({rm.slab_normal(j, s, i): slab.normal[i] if slab else 0
+                           for i in range(3)})
+            values[rm.f_hi(j, s)] = slab.f_hi if slab else 0
+            values[rm.f_lo(j, s)] = slab.f_lo if slab else 0
             if slab:
                 closed |= (slab.hi << (2 * s)) | (slab.lo << (2 * s + 1))
-        values[f"o{j}_closed"] = closed
+        values[rm.closed(j)] = closed
     return values
 
 
@@ -129,7 +131,7 @@ def _colour_values(register_map, colour):
     for j, slabs in enumerate(register_map.slabs):
         faces = colour.faces[j] if j < len(colour.faces) else ()
         for f in range(2 * slabs):
-            values[f"rgb{j}_{f}"] = _packed(faces[f]) if f < len(faces) else 0
+            values[register_map.face_rgb(j, f)] = _packed(faces[f]) if f < len(faces) else 0
     return values
 
 

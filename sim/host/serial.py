@@ -84,13 +84,12 @@ def serial_program(core, scenes, corrupt=()):
     if any(scene.timing != timing for scene in scenes):
         raise SceneError("timing: every frame of one run keeps one video timing")
     check_timing(core.processor, timing)
-    bridge = core.bridge
-    protocol, divisor = bridge.protocol, core.parameters["serial"]["divisor"]
+    protocol, divisor = core.protocol, core.serial["divisor"]
     packets, sets = frame_packets(core.processor, scenes, protocol)
     byte_cycles = 10 * divisor
     # A gap beyond the timeout between a dropped packet and the next, so that the next
     # packet's preamble is taken afresh.
-    gap = bridge.timeout + 2 * byte_cycles
+    gap = core.timeout + 2 * byte_cycles
     changes, port_writes, commits = [], [], []
     regmap = core.processor.register_map
     commit = regmap.commit_address
@@ -107,9 +106,9 @@ def serial_program(core, scenes, corrupt=()):
         for attempt, payload in enumerate(tries):
             bits, starts = serial_bits(payload, t, divisor)
             changes += bits
-            last_valid = starts[-1] + bridge.rx_latency
+            last_valid = starts[-1] + core.rx_latency
             t = starts[-1] + byte_cycles + (gap if attempt + 1 < len(tries) else 0)
-        at = last_valid + bridge.latency
+        at = last_valid + core.bridge_latency
         port_writes += [(at + i, addr, value) for i, (addr, value) in enumerate(writes)]
         port_writes.append((at + len(writes), commit, 0))
         commits.append(at + len(writes))

@@ -1,5 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (The processors built only for their build key are never elaborated.)
 """``make bench``: measure speed and write docs/benchmarks.md.
 
 Each benchmark returns rows of (measure, value, target, verdict). Times are the best of several
@@ -65,11 +63,11 @@ def _scene(width, height, mode=None):
 
 def bench_backends():
     """Cycles per second of both backends on the same design."""
-    from hdl.processor import Processor
+    from hdl.processor import ProcessorConfig
     from ..host import program_for
     from ..simulation.amaranth_backend import run_amaranth
     from ..simulation.verilator_backend import run_verilator
-    processor = Processor()
+    processor = ProcessorConfig()
     small = program_for(processor, [_scene(64, 48)] * 2)
     full = program_for(processor, [_scene(640, 480, "640x480@60")])
     amaranth = small.cycles / run_amaranth(processor, small)[1]
@@ -96,9 +94,9 @@ def bench_command():
     """``cpproc sim`` on the default scene, the way a user runs it: cold (the Verilator build
     included, its cache entry moved aside for the run) and warm (the build cached)."""
     import shutil
-    from hdl.processor import Processor
+    from hdl.processor import ProcessorConfig
     from ..simulation.verilator_backend import BUILD_ROOT, build_key
-    entry = BUILD_ROOT / build_key(Processor())
+    entry = BUILD_ROOT / build_key(ProcessorConfig())
     with tempfile.TemporaryDirectory() as tmp:
         aside = Path(tmp) / "aside"
         if entry.exists():
@@ -139,9 +137,9 @@ def _cold_build(processor):
 
 def bench_end_to_end():
     """``cpproc sim`` without the build: simulation and capture, then the comparison."""
-    from hdl.processor import Processor
+    from hdl.processor import ProcessorConfig
     from ..simulation import simulate
-    processor = Processor()
+    processor = ProcessorConfig()
     rows = []
     for (width, height, mode), target in (((640, 480, "640x480@60"), 0.2),
                                           ((1920, 1080, "1920x1080@60"), 1.0)):
@@ -187,12 +185,12 @@ def bench_objects():
     """The airfield (scenes/airfield.toml) on the processor ``cpproc sim`` builds for it: the
     ground's two surface units and four object units of 3, 3, 3 and 5 slabs."""
     from golden.scene import load_scene
-    from hdl.processor import Processor
+    from hdl.processor import ProcessorConfig
     from ..host import program_for
     from ..simulation.verilator_backend import run_verilator
     scene = load_scene(Path(__file__).resolve().parents[2] / "scenes" / "airfield.toml")
-    processor = Processor(Formats(), surfaces=2, objects=4, slabs=(3, 3, 3, 5),
-                          object_horizontal=True)
+    processor = ProcessorConfig(Formats(), surfaces=2, objects=4, slabs=(3, 3, 3, 5),
+                                object_horizontal=True)
     t_fixed = best_time(lambda: trace_fixed(scene, Formats()))
     program = program_for(processor, [scene])
     with _cache_of_its_own():

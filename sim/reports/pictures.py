@@ -15,7 +15,8 @@ from PIL import Image
 from golden.scene import load_scene
 from golden.shading import REFERENCE_SAMPLES, filtering_psnr, render_float
 
-from ..app.cli import build_parser, hardware_from_arguments
+from hdl.processor import processor_for
+
 from ..simulation import simulate
 
 
@@ -30,8 +31,7 @@ def hardware_frame(path):
     """The hardware's coloured frame of the scene at ``path`` (None: the default), as
     ``cpproc sim`` builds it, and the scene; fails on any mismatch."""
     scene = load_scene(path)
-    args = build_parser().parse_args(["sim"] + ([path] if path else []))
-    result = simulate(hardware_from_arguments(args, scene), [scene], backend="verilator")
+    result = simulate(processor_for(scene), [scene], backend="verilator")
     if result.report["mismatches"]:
         raise SystemExit(f"{path or 'the default scene'}: {result.report['mismatches']} "
                          f"mismatches against the golden model")

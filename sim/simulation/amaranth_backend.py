@@ -14,7 +14,8 @@ __all__ = ["replay", "run_amaranth"]
 
 
 def replay(processor, program, sample, reset_at=(), vcd=None, vcd_window=None):
-    """Replay ``program`` on ``processor``: in every cycle the host's inputs are set, then
+    """Replay ``program`` on ``processor`` (a ``hdl.processor.Processor`` or
+    ``hdl.link.SerialProcessor``): in every cycle the host's inputs are set, then
     ``sample(ctx)`` is called, then the clock rises. With ``reset_at`` (cycles), the ``sync``
     domain's reset is high in those cycles. Returns the samples, one per cycle, and the
     simulation's wall time in seconds.
@@ -73,10 +74,12 @@ def replay(processor, program, sample, reset_at=(), vcd=None, vcd_window=None):
     return samples, time.perf_counter() - start
 
 
-def run_amaranth(processor, program, vcd=None, vcd_window=None):
-    """Replay ``program`` on ``processor``; returns the packed output words, (cycles, words)
+def run_amaranth(design, program, vcd=None, vcd_window=None):
+    """Replay ``program`` on the hardware ``design`` (``hdl.processor.ProcessorConfig`` or
+    ``hdl.link.SerialConfig``) describes; returns the packed output words, (cycles, words)
     uint64, and the simulation's wall time in seconds (see :func:`replay`)."""
+    processor = design.build()
     out = processor.out.as_value()
     raw, elapsed = replay(processor, program, lambda ctx: ctx.get(out), vcd=vcd,
                           vcd_window=vcd_window)
-    return pack_ints(raw, processor.out.shape()), elapsed
+    return pack_ints(raw, design.output_layout), elapsed

@@ -92,7 +92,6 @@ def _expected_lanes(expected, cycles, raster_starts, video_latency):
 @dataclass
 class Comparison:
     pixels_checked: int
-    cycles_checked: int
     mismatches: int                 # differing (cycle, field) pairs
     mismatch_map: list              # per frame, (height, width) bool: pixels with a difference
     first: list                     # the first differences, as dicts
@@ -143,7 +142,7 @@ def compare(got, program, formats, latency, limit=20, progress=None, expected=No
                           got=int(got[name][t]), expected=int(want)))
     mismatches = sum(at.size for at in differs.values())
     maps = list(bad.reshape(expected.cycles.shape))
-    return Comparison(int(expected.cycles.size), cycles, mismatches, maps, first)
+    return Comparison(int(expected.cycles.size), mismatches, maps, first)
 
 
 def frames_from_stream(got, timing):

@@ -42,15 +42,17 @@ class SimResult:
     images: list          # with a colour stage, the RGB (height, width, 3) uint8 of each frame
 
 
-def simulate(processor, scenes, backend="amaranth", vcd=None, vcd_window=None,
+def simulate(processor, scenes, backend=DEFAULT_BACKEND, vcd=None, vcd_window=None,
              progress=None):
     """Draw ``scenes`` (one frame each, ``sim.host.program_for``) on ``backend`` and compare
-    with the golden model: :func:`simulate_program` of that program."""
+    with the golden model: :func:`simulate_program` of that program. ``processor`` is the
+    design's configuration, a ``hdl.processor.ProcessorConfig`` or ``hdl.link.SerialConfig``;
+    the backend builds the hardware from it when it is not cached."""
     return simulate_program(processor, program_for(processor, scenes), backend, vcd,
                             vcd_window, progress)
 
 
-def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_window=None,
+def simulate_program(processor, program, backend=DEFAULT_BACKEND, vcd=None, vcd_window=None,
                      progress=None, drive=None):
     """Replay the host's ``program`` on ``backend`` and compare with the golden model.
 
@@ -69,7 +71,7 @@ def simulate_program(processor, program, backend="amaranth", vcd=None, vcd_windo
         golden_seconds = time.perf_counter() - start
         words, seconds = running.result()
     start = time.perf_counter()
-    stream = unpack(words, processor.out.shape())
+    stream = unpack(words, processor.output_layout)
     comparison = compare(stream, program, processor.formats, processor.latency,
                          expected=expected)
     compare_seconds = time.perf_counter() - start

@@ -264,7 +264,7 @@ def verilator_build(processor, trace=None, family=None):
     if trace == TRACES[".fst"]:
         _check_fst_headers()
     from amaranth.back import verilog
-    text = verilog.convert(processor, name=TOP,
+    text = verilog.convert(processor.build(), name=TOP,
                            platform=None if family is None else Family(family))
     text, memories = _memories_from_files(text)
     files = {f"{SIM_TOP}.v": _wrapper(text), f"{TOP}.v": text, **memories}
@@ -316,7 +316,7 @@ def run_verilator(processor, program, vcd=None, vcd_window=None, family=None):
     else:
         trace = None
     executable = verilator_build(processor, trace, family).executable.resolve()
-    words = words_per_cycle(processor.out.shape())
+    words = words_per_cycle(processor.output_layout)
     with tempfile.TemporaryDirectory(prefix="cpproc-verilator-") as tmp:
         program_file, output_file = Path(tmp) / "program.bin", Path(tmp) / "out.bin"
         _program_words(program).tofile(program_file)
