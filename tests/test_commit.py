@@ -1,7 +1,7 @@
 """The register commit protocol under a host that writes at random times: no frame is drawn
 with a half-written set, and no committed set is lost unless a newer one replaced it within
-the same frame. Also reset in mid-frame, ``run`` dropping and returning, and unknown writes,
-at the top level."""
+the same frame. Also ``run`` dropping and returning, and unknown writes, at the top level.
+(``test_reset`` resets in mid-frame.)"""
 
 import numpy as np
 import pytest
@@ -10,9 +10,8 @@ from golden.frames import COMMIT_LEAD, SYNC_FIELDS, frame_sets
 from golden.qformat import to_unsigned
 from hdl.processor import Processor
 from sim.host import Program, program_for, register_values, register_writes
-from sim.simulation import compare, frames_from_stream, simulate_program, unpack
+from sim.simulation import frames_from_stream, simulate_program
 from sim.simulation.amaranth_backend import replay
-from sim.simulation.stream import pack_ints
 from tests.conftest import small_scene
 
 
@@ -156,43 +155,12 @@ def test_random_host_timing_never_tears_a_frame(seed):
     assert len(seen) == len(pool)
 
 
-def _sequence(processor, program, reset_at=()):
-    """Replay ``program`` in Amaranth's simulator with reset high in the cycles ``reset_at``;
-    returns, per cycle, the packed output, ``pending`` and ``unknown_writes``."""
+def _sequence(processor, program):
+    """Replay ``program`` in Amaranth's simulator; returns, per cycle, the packed output,
+    ``pending`` and ``unknown_writes``."""
     out = processor.out.as_value()
     return replay(processor, program, lambda ctx: (ctx.get(out), ctx.get(processor.pending),
-                                                   ctx.get(processor.unknown_writes)),
-                  reset_at=reset_at)[0]
-
-
-def test_reset_in_mid_frame_starts_over():
-    """Reset in the middle of frame 1, with frame 2's set committed and pending, clears the
-    pending set and stops the raster: the output is blank until the host writes, commits and
-    runs again, and then it is the fresh run's. (``test_regs`` checks that reset empties the
-    banks.)"""
-    processor = Processor()
-    scenes = [small_scene(**SIZE), small_scene(**SIZE, pitch_deg=-9.0, roll_deg=20.0)]
-    before = program_for(processor, scenes + scenes[:1])
-    after = program_for(processor, scenes[::-1])
-    reset = before.frame_starts()[1] + 100
-    # The fresh run's host begins the cycle after the reset.
-    shift = reset + 1
-    joined = Program(
-        tuple(w for w in before.writes if w[0] <= reset) +
-        tuple((t + shift, a, d) for t, a, d in after.writes),
-        tuple((t, v) for t, v in before.run if t <= reset) + ((reset, 0),) +
-        tuple((t + shift, v) for t, v in after.run),
-        shift + after.cycles, (), (), before.timing)
-    sequence = _sequence(processor, joined, reset_at={reset})
-    assert before.commits[2] < reset
-    assert [pending for _, pending, _ in sequence[reset:reset + 2]] == [1, 0]
-    got = [out for out, _, _ in sequence]
-    # From the cycle after the reset, the fresh run's output: every sync signal on every cycle,
-    # every pixel field on every active pixel.
-    layout = processor.out.shape()
-    tail = unpack(pack_ints(got[shift:], layout), layout)
-    assert compare(tail, after, processor.formats, processor.latency).ok
-    assert len(frames_from_stream(tail, after.timing)) == 2
+                                                   ctx.get(processor.unknown_writes)))[0]
 
 
 def test_run_dropping_and_unknown_writes_at_the_top_level():

@@ -73,10 +73,11 @@ def replay(processor, program, sample, reset_at=(), vcd=None, vcd_window=None):
     return samples, time.perf_counter() - start
 
 
-def run_amaranth(processor, program, vcd=None, vcd_window=None):
-    """Replay ``program`` on ``processor``; returns the packed output words, (cycles, words)
-    uint64, and the simulation's wall time in seconds (see :func:`replay`)."""
+def run_amaranth(processor, program, reset_at=(), vcd=None, vcd_window=None):
+    """Replay ``program`` on ``processor``, with reset high in the cycles ``reset_at``;
+    returns the packed output words, (cycles, words) uint64, and the simulation's wall time in
+    seconds (see :func:`replay`)."""
     out = processor.out.as_value()
-    raw, elapsed = replay(processor, program, lambda ctx: ctx.get(out), vcd=vcd,
-                          vcd_window=vcd_window)
+    raw, elapsed = replay(processor, program, lambda ctx: ctx.get(out), reset_at=reset_at,
+                          vcd=vcd, vcd_window=vcd_window)
     return pack_ints(raw, processor.out.shape()), elapsed

@@ -28,7 +28,8 @@ def _verilator(processor, program, **kwargs):
     return run_verilator(processor, program, **kwargs)
 
 
-#: Backend name -> function(processor, program, vcd=, vcd_window=) -> (words, seconds).
+#: Backend name -> function(processor, program, reset_at=, vcd=, vcd_window=) -> (words,
+#: seconds).
 BACKENDS = {"amaranth": _amaranth, "verilator": _verilator}
 DEFAULT_BACKEND = "verilator"
 

@@ -7,7 +7,8 @@ golden/, the Amaranth and Verilator versions, the harness and the build flags. A
 found without generating the Verilog; scenes and frame registers reach the hardware through the
 host program only, so they never cause a rebuild. The harness replays the program with the
 semantics of :func:`sim.simulation.amaranth_backend.run_amaranth` and writes the packed ``out`` of every
-cycle to a file that numpy reads back.
+cycle to a file that numpy reads back. A run with reset cycles uses a build of its own, whose
+rst is an input the harness drives; every other build ties rst low (``_wrapper``).
 """
 
 import fcntl
@@ -107,9 +108,9 @@ def _sources_digest():
     return digest.hexdigest()
 
 
-def build_key(processor, trace=None, family=None):
+def build_key(processor, trace=None, family=None, reset=False):
     """The cache key of ``processor``'s build (with the waveform option ``trace``, if any),
-    elaborated for ``family`` (None: portable)."""
+    elaborated for ``family`` (None: portable), with rst an input if ``reset``."""
     parameters = processor.parameters
     parameters["formats"] = asdict(parameters["formats"])
     texture = parameters["texture"]
@@ -117,24 +118,28 @@ def build_key(processor, trace=None, family=None):
         repr(texture.key()).encode()).hexdigest()
     sources = [json.dumps(parameters, sort_keys=True), str(family), _sources_digest(),
                HARNESS.read_text(), Path(__file__).read_text(), *(m.read_text() for m in MODELS.get(family, ())),
-               _verilator_version(), " ".join(_flags(trace, _serial(processor)))]
+               _verilator_version(), " ".join(_flags(trace, _serial(processor), reset))]
     return hashlib.sha256("\0".join(sources).encode()).hexdigest()[:20]
 
 
-def _flags(trace, serial=False):
-    """Verilator's options: a waveform's, and with ``serial`` the harness's variant that drives
-    a serial core's rx pin (``hdl.link.SerialProcessor``) instead of the register port."""
-    return FLAGS + ((trace,) if trace else ()) + (("-CFLAGS", "-DSERIAL_RX") if serial else ())
+def _flags(trace, serial=False, reset=False):
+    """Verilator's options: a waveform's; with ``serial`` the harness's variant that drives
+    a serial core's rx pin (``hdl.link.SerialProcessor``) instead of the register port; with
+    ``reset`` its variant that drives rst."""
+    return (FLAGS + ((trace,) if trace else ()) +
+            (("-CFLAGS", "-DSERIAL_RX") if serial else ()) +
+            (("-CFLAGS", "-DRESET") if reset else ()))
 
 
 def _serial(processor):
     return "rx" in processor.signature.members
 
 
-def _wrapper(text):
-    """A top level around ``TOP`` with the same ports but rst, which it ties low.
+def _wrapper(text, reset=False):
+    """A top level around ``TOP`` with the same ports but rst, which it ties low unless
+    ``reset``.
 
-    Amaranth's simulator never resets, and a constant rst lets Verilator remove the reset
+    A run without reset cycles never resets, and a constant rst lets Verilator remove the reset
     multiplexer in front of every register.
     """
     header = re.search(rf"^module {TOP}\((.*?)\);$", text, re.MULTILINE)
@@ -144,9 +149,9 @@ def _wrapper(text):
     for direction, shape, name in re.findall(r"^\s*(input|output)\b(.*?)(\S+)\s*;$", body,
                                              re.MULTILINE):
         declarations[name] = f"{direction}{shape}"
-    kept = [name for name in ports if name != "rst"]
+    kept = [name for name in ports if reset or name != "rst"]
     connections = [f".{name} ({name} )" for name in kept]
-    if "rst" in ports:
+    if "rst" in ports and not reset:
         connections.append(".rst (1'b0)")
     lines = [f"module {SIM_TOP}({', '.join(f'{name} ' for name in kept)});"]
     lines += [f"  {declarations[name]}{name} ;" for name in kept]
@@ -245,11 +250,12 @@ def cached_build(root, key, files, arguments, executable):
     return path, True
 
 
-def verilator_build(processor, trace=None, family=None):
+def verilator_build(processor, trace=None, family=None, reset=False):
     """The compiled harness for ``processor``, built unless it is in the cache.
 
     ``trace`` is None, or the Verilator option (``--trace``, ``--trace-fst``) of a waveform
-    build, which is cached under a key of its own.
+    build, which is cached under a key of its own; so is a build with ``reset``, whose harness
+    drives rst from the program file's reset cycles.
 
     Raises
     ------
@@ -257,7 +263,7 @@ def verilator_build(processor, trace=None, family=None):
         If Verilator or the C++ compiler fails (the message holds the end of the build log), or
         an FST build lacks the LZ4 headers.
     """
-    key = build_key(processor, trace, family)
+    key = build_key(processor, trace, family, reset)
     executable = BUILD_ROOT / key / f"V{TOP}"
     if executable.exists():
         return VerilatorBuild(executable, built=False)
@@ -267,25 +273,29 @@ def verilator_build(processor, trace=None, family=None):
     text = verilog.convert(processor, name=TOP,
                            platform=None if family is None else Family(family))
     text, memories = _memories_from_files(text)
-    files = {f"{SIM_TOP}.v": _wrapper(text), f"{TOP}.v": text, **memories}
+    files = {f"{SIM_TOP}.v": _wrapper(text, reset), f"{TOP}.v": text, **memories}
     files.update({model.name: model.read_text() for model in MODELS.get(family, ())})
     files[HARNESS.name] = HARNESS.read_text()
-    path, built = cached_build(BUILD_ROOT, key, files, _flags(trace, _serial(processor)),
-                               f"V{TOP}")
+    path, built = cached_build(BUILD_ROOT, key, files,
+                               _flags(trace, _serial(processor), reset), f"V{TOP}")
     return VerilatorBuild(path, built=built)
 
 
-def _program_words(program):
+def _program_words(program, reset_at):
     writes = sorted(program.writes, key=lambda write: write[0])
-    header = [len(writes), len(program.run), program.cycles]
+    resets = sorted(set(reset_at))
+    header = [len(writes), len(program.run), len(resets), program.cycles]
     return np.array(header + [x for write in writes for x in write] +
-                    [x for change in program.run for x in change], dtype="<u8")
+                    [x for change in program.run for x in change] + resets, dtype="<u8")
 
 
-def run_verilator(processor, program, vcd=None, vcd_window=None, family=None):
+def run_verilator(processor, program, reset_at=(), vcd=None, vcd_window=None, family=None):
     """Replay ``program`` on ``processor`` in Verilator; returns the packed output words,
     (cycles, words) uint64, and the wall time in seconds of the harness run (the build, in
     :func:`verilator_build`, is not counted).
+
+    With ``reset_at`` (cycles), rst is high in those cycles, as in
+    :func:`sim.simulation.amaranth_backend.replay`; the run takes a build whose rst is live.
 
     With ``vcd`` (a path ending in .vcd or .fst), writes a waveform of the cycles in
     ``vcd_window`` = (first, last), the whole run when it is None. With ``family`` ("ecp5"),
@@ -315,11 +325,12 @@ def run_verilator(processor, program, vcd=None, vcd_window=None, family=None):
         trace_args = [str(vcd), str(first), str(last), str(half_ps)]
     else:
         trace = None
-    executable = verilator_build(processor, trace, family).executable.resolve()
+    executable = verilator_build(processor, trace, family,
+                                 reset=bool(reset_at)).executable.resolve()
     words = words_per_cycle(processor.out.shape())
     with tempfile.TemporaryDirectory(prefix="cpproc-verilator-") as tmp:
         program_file, output_file = Path(tmp) / "program.bin", Path(tmp) / "out.bin"
-        _program_words(program).tofile(program_file)
+        _program_words(program, reset_at).tofile(program_file)
         start = time.perf_counter()
         result = subprocess.run([executable, program_file, output_file, *trace_args],
                                 capture_output=True, text=True, cwd=executable.parent)

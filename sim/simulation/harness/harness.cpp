@@ -4,16 +4,17 @@
 //
 //   Vcpproc PROGRAM OUTPUT [TRACE FIRST LAST HALF_PERIOD_PS]
 //
-// PROGRAM is little-endian uint64: n_writes, n_runs, cycles, then n_writes triples
+// PROGRAM is little-endian uint64: n_writes, n_runs, n_resets, cycles, then n_writes triples
 // (cycle, address, data) in cycle order, then n_runs pairs (cycle, level) of the run input's
-// changes in cycle order (run is low before the first). OUTPUT receives cycles x words uint64, words being
-// ceil(width(out) / 64). With a trace build, TRACE receives the waveform of cycles FIRST to LAST.
+// changes in cycle order (run is low before the first), then the n_resets cycles in which rst
+// is high, in order. OUTPUT receives cycles x words uint64, words being ceil(width(out) / 64).
+// With a trace build, TRACE receives the waveform of cycles FIRST to LAST.
 //
 // The semantics are those of sim/simulation/amaranth_backend.py: at cycle t the inputs are
-// set, `out` is sampled, then the clock rises. The model has no reset input: the Verilog
-// wrapper ties rst low, since Amaranth's simulator starts from the registers' init values
-// without a reset pulse, and the Verilog declares those values as initializers, which
-// Verilator applies before the first eval().
+// set, `out` is sampled, then the clock rises. No reset pulse starts a run: the Verilog
+// declares the registers' init values as initializers, which Verilator applies before the
+// first eval(), as Amaranth's simulator starts from them. Only a build with RESET has an rst
+// input; every other build's Verilog wrapper ties it low, and refuses a program with resets.
 
 #include <cerrno>
 #include <cstdint>
@@ -69,12 +70,12 @@ constexpr std::size_t CHUNK = 1 << 14;
 std::vector<std::uint64_t> read_program(const char* path) {
     std::FILE* f = std::fopen(path, "rb");
     if (!f) fail("cannot open", path);
-    std::uint64_t header[3];
+    std::uint64_t header[4];
     if (std::fread(header, sizeof header, 1, f) != 1) fail("short program", path);
-    std::vector<std::uint64_t> program(3 + 3 * header[0] + 2 * header[1]);
+    std::vector<std::uint64_t> program(4 + 3 * header[0] + 2 * header[1] + header[2]);
     std::memcpy(program.data(), header, sizeof header);
-    std::size_t rest = program.size() - 3;
-    if (std::fread(program.data() + 3, sizeof(std::uint64_t), rest, f) != rest) {
+    std::size_t rest = program.size() - 4;
+    if (std::fread(program.data() + 4, sizeof(std::uint64_t), rest, f) != rest) {
         fail("short program", path);
     }
     std::fclose(f);
@@ -90,9 +91,19 @@ int main(int argc, char** argv) {
         return 2;
     }
     const std::vector<std::uint64_t> program = read_program(argv[1]);
-    const std::uint64_t n_writes = program[0], n_runs = program[1], cycles = program[2];
-    const std::uint64_t* writes = program.data() + 3;
+    const std::uint64_t n_writes = program[0], n_runs = program[1], n_resets = program[2];
+    const std::uint64_t cycles = program[3];
+    const std::uint64_t* writes = program.data() + 4;
     const std::uint64_t* runs = writes + 3 * n_writes;
+#ifdef RESET
+    const std::uint64_t* reset = runs + 2 * n_runs;
+    const std::uint64_t* const resets_end = reset + n_resets;
+#else
+    if (n_resets != 0) {
+        std::fprintf(stderr, "harness: built with rst tied low\n");
+        return 2;
+    }
+#endif
 
     std::FILE* out = std::fopen(argv[2], "wb");
     if (!out) fail("cannot create", argv[2]);
@@ -150,6 +161,10 @@ int main(int argc, char** argv) {
         top->reg_we = write;
 #endif
         for (; r < n_runs && runs[2 * r] == t; ++r) top->run = runs[2 * r + 1] != 0;
+#ifdef RESET
+        top->rst = reset != resets_end && *reset == t;
+        reset += top->rst;
+#endif
         top->clk = 0;
         top->eval();
         Out::store(top->out, &buffer[filled * Out::count]);
