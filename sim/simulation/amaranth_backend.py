@@ -74,12 +74,13 @@ def replay(processor, program, sample, reset_at=(), vcd=None, vcd_window=None):
     return samples, time.perf_counter() - start
 
 
-def run_amaranth(design, program, vcd=None, vcd_window=None):
+def run_amaranth(design, program, reset_at=(), vcd=None, vcd_window=None):
     """Replay ``program`` on the hardware ``design`` (``hdl.processor.ProcessorConfig`` or
-    ``hdl.link.SerialConfig``) describes; returns the packed output words, (cycles, words)
-    uint64, and the simulation's wall time in seconds (see :func:`replay`)."""
+    ``hdl.link.SerialConfig``) describes, with reset high in the cycles ``reset_at``; returns
+    the packed output words, (cycles, words) uint64, and the simulation's wall time in seconds
+    (see :func:`replay`)."""
     processor = design.build()
     out = processor.out.as_value()
-    raw, elapsed = replay(processor, program, lambda ctx: ctx.get(out), vcd=vcd,
-                          vcd_window=vcd_window)
+    raw, elapsed = replay(processor, program, lambda ctx: ctx.get(out), reset_at=reset_at,
+                          vcd=vcd, vcd_window=vcd_window)
     return pack_ints(raw, design.output_layout), elapsed
