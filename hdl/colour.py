@@ -1,7 +1,16 @@
 """The colour stage: a textured, trilinearly filtered ground, flat-coloured objects, haze and
-a sky gradient, bit for bit as ``golden.shading`` specifies."""
+a sky gradient, bit for bit as ``golden.shading`` specifies.
 
-from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
+:class:`ColourStage` chains one component for each step of the method: :class:`Log2` of lambda
+and of |V_y|; :class:`LevelOfDetail` and :class:`HazeWeight` from the logarithms;
+:class:`TexelFetch` (:class:`TexelIndices`, :class:`Sharpen` and :class:`TextureBanks`), the
+2 x 2 texels of two levels; :class:`Trilinear` (:class:`Bilinear`, :class:`Lerp`), their blend;
+:class:`Sky` beside them; and :class:`Shade`, the pixel's colour. Each has a ``latency`` that
+its static ``latency_for`` computes from its parameters; a value that skips components waits
+in an ``hdl.delay.Delay`` as long as they are.
+"""
+
+from amaranth.hdl import Cat, Const, Module, Mux, Shape, Signal, signed, unsigned
 from amaranth.lib import data, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -10,10 +19,13 @@ from golden.shading import (HAZE_ENTRIES, HAZE_TABLE, LOG_FRAC, LOG_MANTISSA_BIT
                             MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, SKY_SHIFT, WEIGHT_BITS,
                             sky_pre)
 
+from .delay import Delay
 from .shapes import shape_of
 
 
-__all__ = ["ColourStage", "texture_banks"]
+__all__ = ["ColourStage", "texture_banks", "Lerp", "Log2", "LevelOfDetail", "HazeWeight",
+           "TexelIndices", "Sharpen", "TextureBanks", "TexelFetch", "Bilinear", "Trilinear",
+           "Sky", "Shade"]
 
 
 def _packed(rgb):
@@ -41,48 +53,685 @@ def texture_banks(texture):
     return banks, tuple(bases)
 
 
-class _Pipe:
-    """Named pipeline values, each valid at a stage; ``at`` delays one to a later stage
-    through registers, each delay built once."""
+#: A bilinear, haze or sky weight: up to 2**WEIGHT_BITS, b's whole.
+_WEIGHT = unsigned(WEIGHT_BITS + 1)
+#: :class:`Lerp`'s parameters for a blend by such a weight.
+_BY_WEIGHT = dict(weight_bits=_WEIGHT.width, frac_bits=WEIGHT_BITS)
 
-    def __init__(self, m):
-        self._m = m
-        self._values = {}
 
-    def put(self, name, value, stage):
-        self._values[name] = (value, stage)
-        return value
+def _footprint(texture):
+    """Where a bilinear sample reads: its level and the texels' columns i0, i1 and rows j0,
+    j1 within it."""
+    index = unsigned(texture.size_bits)
+    return data.StructLayout({"level": range(len(texture.levels)),
+                              "i0": index, "i1": index, "j0": index, "j1": index})
 
-    def reg(self, name, shape, value, stage):
-        """A register loading ``value`` (valid at ``stage - 1``): valid at ``stage``."""
-        signal = Signal(shape, name=name)
-        self._m.d.sync += signal.eq(value)
-        return self.put(name, signal, stage)
 
-    def at(self, name, stage):
-        value, have = self._values[name]
-        if have > stage:
-            raise ValueError(f"{name} is valid from stage {have}, not at {stage}")
-        while have < stage:
-            key = f"{name}_s{have + 1}"
-            if key not in self._values:
-                self.reg(key, value.shape(), value, have + 1)
-            value, have = self._values[key]
-        return value
+#: A bilinear sample: its 2 x 2 texels, packed RGB (texel (i_a, j_b) at a + 2·b), and the
+#: weights of i1 and of j1.
+_SAMPLE = data.StructLayout({"texels": data.ArrayLayout(24, 4), "fx": _WEIGHT, "fz": _WEIGHT})
+
+
+class Lerp(wiring.Component):
+    """a + (((b - a)·w + 2**(frac_bits - 1)) >> frac_bits) for each channel of two packed RGB
+    words, as ``golden.shading.lerp``.
+
+    Two stages: the channels' products (b - a)·w, a registered beside them; then the rounded
+    sums, each kept to 8 bits. One blend per clock.
+
+    Parameters
+    ----------
+    weight_bits : int
+        Width of the unsigned weight.
+    frac_bits : int
+        Its fraction bits.
+
+    Members
+    -------
+    a, b : In(24)
+        Packed (r << 16) | (g << 8) | b.
+    w : In(weight_bits)
+    o : Out(24)
+    """
+
+    def __init__(self, *, weight_bits, frac_bits):
+        self._weight_bits = weight_bits
+        self._frac_bits = frac_bits
+        super().__init__({"a": In(24), "b": In(24), "w": In(weight_bits), "o": Out(24)})
+
+    @staticmethod
+    def latency_for(*, weight_bits, frac_bits):
+        return 2
+
+    @property
+    def latency(self):
+        return self.latency_for(weight_bits=self._weight_bits, frac_bits=self._frac_bits)
+
+    def elaborate(self, platform):
+        m = Module()
+        out = []
+        for ch in range(3):
+            lo = 8 * (2 - ch)
+            ac, bc = self.a[lo:lo + 8], self.b[lo:lo + 8]
+            # A difference of two channels is 9 bits signed; the product's sign bit is one more.
+            diff = Cat(bc, Const(0, 1)).as_signed() - Cat(ac, Const(0, 1)).as_signed()
+            product = Signal(signed(10 + self._weight_bits + 1), name=f"p{ch}")
+            keep = Signal(8, name=f"a{ch}")
+            m.d.sync += [product.eq(diff * self.w), keep.eq(ac)]
+            total = keep + ((product + (1 << (self._frac_bits - 1))) >> self._frac_bits)
+            out.append(total[:8])
+        m.d.sync += self.o.eq(Cat(out[2], out[1], out[0]))
+        return m
+
+
+class Log2(wiring.Component):
+    """L(x) of ``golden.shading.log2_fixed``: e·2**LOG_FRAC plus ``LOG_TABLE``'s entry for the
+    ``LOG_MANTISSA_BITS`` bits after x's leading one, e its position; L(0) = 0.
+
+    Four stages: x registered; the position of its leading one; x shifted to it, the bits
+    after it; the table. One logarithm per clock.
+
+    Parameters
+    ----------
+    width : int
+        Width of the unsigned x.
+
+    Members
+    -------
+    x : In(width)
+    log : Out(log_shape(width))
+
+    Raises
+    ------
+    ValueError
+        If x has no more bits than the table reads after its leading one.
+    """
+
+    def __init__(self, width):
+        if width <= LOG_MANTISSA_BITS:
+            raise ValueError(f"log2 width must be more than {LOG_MANTISSA_BITS} bits, not "
+                             f"{width!r}")
+        self._width = width
+        super().__init__({"x": In(width), "log": Out(self.log_shape(width))})
+
+    @staticmethod
+    def log_shape(width):
+        """The shape of L(x) for x of ``width`` bits."""
+        return unsigned(LOG_FRAC + Shape.cast(range(width)).width)
+
+    @staticmethod
+    def latency_for(width):
+        return 4
+
+    @property
+    def latency(self):
+        return self.latency_for(self._width)
+
+    def elaborate(self, platform):
+        m = Module()
+        width = self._width
+        x = Signal(width, name="x_reg")
+        m.d.sync += x.eq(self.x)
+        lead = Signal(range(width))
+        for i in range(width):
+            with m.If(x[i]):
+                m.d.comb += lead.eq(i)
+        e, x_e = Signal.like(lead, name="e"), Signal.like(x, name="x_e")
+        m.d.sync += [e.eq(lead), x_e.eq(x)]
+        normalize = Signal(range(width))
+        normal = Signal(width)
+        m.d.comb += [normalize.eq(width - 1 - e), normal.eq(x_e << normalize)]
+        mantissa, e_m = Signal(LOG_MANTISSA_BITS), Signal.like(e, name="e_m")
+        m.d.sync += [mantissa.eq(normal[width - 1 - LOG_MANTISSA_BITS:width - 1]), e_m.eq(e)]
+        fraction = Signal(LOG_FRAC)
+        with m.Switch(mantissa):
+            for k, entry in enumerate(LOG_TABLE):
+                with m.Case(k):
+                    m.d.comb += fraction.eq(entry)
+        m.d.sync += self.log.eq(Cat(fraction, e_m))
+        return m
+
+
+class LevelOfDetail(wiring.Component):
+    """The level of detail of ``golden.shading``'s step 2: the level d, the trilinear weight t
+    and the octaves of magnification m, from L(lambda) and L(|V_y|).
+
+    Two stages: lod = L(lambda) - (L(|V_y|) - (L(|V_y|) >> 2)) + ``offset``; then lod clamped
+    to [0, (levels - 1)·2**LOG_FRAC], d its integer part and t its fraction, and m beside it.
+    One pixel per clock.
+
+    Parameters
+    ----------
+    formats : golden.formats.Formats
+    levels : int
+        The texture's levels.
+
+    Members
+    -------
+    lam_log, vy_log : In(Log2.log_shape of lambda's and of V_g's width)
+    offset : In(signed(OFFSET_BITS))
+    level : Out(range(levels))
+    t : Out(LOG_FRAC)
+    magnify : Out(range(MAGNIFY_LIMIT + 1))
+    """
+
+    def __init__(self, formats, levels):
+        self._formats = formats
+        self._levels = levels
+        super().__init__({
+            "lam_log": In(Log2.log_shape(formats.lam.width)),
+            "vy_log": In(Log2.log_shape(formats.vg.width)),
+            "offset": In(signed(OFFSET_BITS)),
+            "level": Out(range(levels)), "t": Out(LOG_FRAC),
+            "magnify": Out(range(MAGNIFY_LIMIT + 1)),
+        })
+
+    @staticmethod
+    def latency_for(formats, levels):
+        return 2
+
+    @property
+    def latency(self):
+        return self.latency_for(self._formats, self._levels)
+
+    def elaborate(self, platform):
+        m = Module()
+        lod = Signal(signed(OFFSET_BITS + 2))
+        m.d.sync += lod.eq(self.lam_log - (self.vy_log - (self.vy_log >> 2)) + self.offset)
+        top = (self._levels - 1) << LOG_FRAC
+        clamped = Signal(unsigned(top.bit_length()))
+        below = (-lod) >> LOG_FRAC
+        m.d.sync += [
+            clamped.eq(Mux(lod < 0, 0, Mux(lod > top, top, lod))),
+            self.magnify.eq(Mux(lod >= 0, 0, Mux(below > MAGNIFY_LIMIT, MAGNIFY_LIMIT, below))),
+        ]
+        m.d.comb += [self.level.eq(clamped[LOG_FRAC:]), self.t.eq(clamped[:LOG_FRAC])]
+        return m
+
+
+class HazeWeight(wiring.Component):
+    """The haze's weight h of ``golden.shading``'s step 5, from L(lambda).
+
+    Three stages: the index L(lambda) + ``offset``; its clamp to the table; the table's read,
+    a block RAM. h is 0 where ``on`` is low. One pixel per clock.
+
+    Parameters
+    ----------
+    formats : golden.formats.Formats
+
+    Members
+    -------
+    lam_log : In(Log2.log_shape of lambda's width)
+    offset : In(signed(OFFSET_BITS))
+    on : In(1)
+        Sampled with the table's word.
+    h : Out(WEIGHT_BITS + 1)
+    """
+
+    def __init__(self, formats):
+        self._formats = formats
+        super().__init__({"lam_log": In(Log2.log_shape(formats.lam.width)),
+                          "offset": In(signed(OFFSET_BITS)), "on": In(1), "h": Out(_WEIGHT)})
+
+    @staticmethod
+    def latency_for(formats):
+        return 3
+
+    @property
+    def latency(self):
+        return self.latency_for(self._formats)
+
+    def elaborate(self, platform):
+        m = Module()
+        index = Signal(signed(OFFSET_BITS + 2))
+        m.d.sync += index.eq(self.lam_log + self.offset)
+        addr = Signal(range(HAZE_ENTRIES))
+        m.d.sync += addr.eq(Mux(index < 0, 0, Mux(index > HAZE_ENTRIES - 1, HAZE_ENTRIES - 1,
+                                                    index)))
+        m.submodules.haze_rom = rom = Memory(shape=_WEIGHT, depth=HAZE_ENTRIES, init=HAZE_TABLE)
+        read = rom.read_port(domain="sync")
+        m.d.comb += [read.addr.eq(addr), self.h.eq(Mux(self.on, read.data, 0))]
+        return m
+
+
+class TexelIndices(wiring.Component):
+    """Where the two levels of a trilinear sample read (``golden.shading``'s step 3): the
+    texels' indices and the unsharpened weights, at level d and at d + 1 (at the last level,
+    where its weight is 0, d - 1, from the same banks as d + 1 would be).
+
+    Two stages: per axis and level, the coordinate shifted by the level, less half a texel;
+    then the indices, modulo the level's side, and the weights, its fraction. One pixel per
+    clock.
+
+    Parameters
+    ----------
+    texture : golden.shading.Texture
+
+    Members
+    -------
+    level : In(range(levels))
+        d.
+    x, z : In(WEIGHT_BITS + size_bits)
+        X and Z in level 0's texels, ``WEIGHT_BITS`` of fraction, modulo the texture's side.
+    samples : Out(ArrayLayout(footprint, 2))
+        Level d's footprint and the other level's.
+    fx, fz : Out(ArrayLayout(WEIGHT_BITS, 2))
+        Their weights of i1 and of j1.
+    """
+
+    def __init__(self, texture):
+        self._texture = texture
+        span = WEIGHT_BITS + texture.size_bits
+        weights = data.ArrayLayout(WEIGHT_BITS, 2)
+        super().__init__({"level": In(range(len(texture.levels))), "x": In(span), "z": In(span),
+                          "samples": Out(data.ArrayLayout(_footprint(texture), 2)),
+                          "fx": Out(weights), "fz": Out(weights)})
+
+    @staticmethod
+    def latency_for(texture):
+        return 2
+
+    @property
+    def latency(self):
+        return self.latency_for(self._texture)
+
+    def elaborate(self, platform):
+        m = Module()
+        levels, size_bits = len(self._texture.levels), self._texture.size_bits
+        span = WEIGHT_BITS + size_bits
+        level = self.level
+        second = Mux(level == levels - 1, level - 1, level + 1)[:len(level)]
+        for k, d in enumerate((level, second)):
+            sample = self.samples[k]
+            shifted = Signal.like(level, name=f"level{k}")
+            m.d.sync += [shifted.eq(d), sample.level.eq(shifted)]
+            mask = Signal(size_bits, name=f"mask{k}")
+            with m.Switch(shifted):
+                for n in range(levels):
+                    with m.Case(n):
+                        m.d.comb += mask.eq((1 << (size_bits - n)) - 1)
+            for axis, coordinate, index in (("x", self.x, "i"), ("z", self.z, "j")):
+                s = Signal(span, name=f"s{axis}{k}")
+                m.d.sync += s.eq(((coordinate >> d) - (1 << (WEIGHT_BITS - 1)))[:span])
+                i0 = s[WEIGHT_BITS:] & mask
+                m.d.sync += [sample[f"{index}0"].eq(i0),
+                             sample[f"{index}1"].eq((i0 + 1)[:size_bits] & mask),
+                             getattr(self, f"f{axis}")[k].eq(s[:WEIGHT_BITS])]
+        return m
+
+
+class Sharpen(wiring.Component):
+    """A bilinear weight sharpened where the texture is magnified: ``golden.shading.sharpen``.
+
+    One stage. One weight per clock.
+
+    Members
+    -------
+    f : In(WEIGHT_BITS)
+    magnify : In(range(MAGNIFY_LIMIT + 1))
+    w : Out(WEIGHT_BITS + 1)
+    """
+
+    def __init__(self):
+        super().__init__({"f": In(WEIGHT_BITS), "magnify": In(range(MAGNIFY_LIMIT + 1)),
+                          "w": Out(_WEIGHT)})
+
+    @staticmethod
+    def latency_for():
+        return 1
+
+    @property
+    def latency(self):
+        return self.latency_for()
+
+    def elaborate(self, platform):
+        m = Module()
+        half = 1 << (WEIGHT_BITS - 1)
+        sharp = Signal(signed(WEIGHT_BITS + MAGNIFY_LIMIT + 2))
+        m.d.comb += sharp.eq(((self.f - half) << self.magnify) + half)
+        m.d.sync += self.w.eq(Mux(sharp < 0, 0, Mux(sharp > 2 * half, 2 * half, sharp)))
+        return m
+
+
+class TextureBanks(wiring.Component):
+    """The 2 x 2 texels of both levels of a trilinear sample, from the eight block RAMs of
+    :func:`texture_banks`.
+
+    Three stages: the banks' addresses, read; the eight words registered as they leave the
+    banks; the words sorted into place. One sample per clock.
+
+    Parameters
+    ----------
+    texture : golden.shading.Texture
+
+    Members
+    -------
+    samples : In(ArrayLayout(footprint, 2))
+        Level d's footprint and the other level's, whose level has the other parity.
+    texels : Out(ArrayLayout(ArrayLayout(24, 4), 2))
+        Each footprint's texels, packed RGB, texel (i_a, j_b) at a + 2·b.
+    """
+
+    def __init__(self, texture):
+        self._texture = texture
+        super().__init__({"samples": In(data.ArrayLayout(_footprint(texture), 2)),
+                          "texels": Out(data.ArrayLayout(data.ArrayLayout(24, 4), 2))})
+
+    @staticmethod
+    def latency_for(texture):
+        return 3
+
+    @property
+    def latency(self):
+        return self.latency_for(self._texture)
+
+    def elaborate(self, platform):
+        m = Module()
+        size_bits = self._texture.size_bits
+        banks, bases = texture_banks(self._texture)
+        addrs = {}
+        for k, sample in enumerate(self.samples):
+            for bank in range(4):
+                i = Mux(sample.i0[0] == (bank & 1), sample.i0, sample.i1)
+                j = Mux(sample.j0[0] == (bank >> 1), sample.j0, sample.j1)
+                addr = Signal(range(max(len(banks[0, 0]), len(banks[1, 0]), 2)),
+                              name=f"addr{k}_{bank}")
+                with m.Switch(sample.level):
+                    for d, base in enumerate(bases):
+                        with m.Case(d):
+                            m.d.comb += addr.eq(base + ((j >> 1) << (size_bits - 1 - d)) +
+                                                (i >> 1))
+                addrs[k, bank] = addr
+        words = {}
+        parity = self.samples[0].level[0]
+        for p in (0, 1):
+            for bank in range(4):
+                init = banks[p, bank]
+                m.submodules[f"tex{p}_{bank}"] = mem = Memory(
+                    shape=unsigned(24), depth=max(1, len(init)), init=init)
+                port = mem.read_port(domain="sync")
+                # Level d's banks are its parity's; the other level's the other's.
+                m.d.comb += port.addr.eq(Mux(parity == p, addrs[0, bank], addrs[1, bank]))
+                # The words registered as they leave the banks: a tall bank is several
+                # block RAMs whose outputs a multiplexer joins, slow from the RAM's clock.
+                words[p, bank] = Signal(24, name=f"word{p}_{bank}")
+                m.d.sync += words[p, bank].eq(port.data)
+        # The parities that sort the words wait beside the read and the words' register.
+        parities = Cat(parity, *(Cat(s.i0[0], s.j0[0]) for s in self.samples))
+        read, worded = Signal.like(parities, name="parities_read"), Signal.like(parities)
+        m.d.sync += [read.eq(parities), worded.eq(read)]
+        for k in (0, 1):
+            level_parity = worded[0] ^ k
+            for a in (0, 1):
+                for b in (0, 1):
+                    bank = Cat(worded[1 + 2 * k] ^ a, worded[2 + 2 * k] ^ b)
+                    word = Signal(24, name=f"w{k}_{a}{b}")
+                    with m.Switch(Cat(bank, level_parity)):
+                        for n in range(4):
+                            for p in (0, 1):
+                                with m.Case(n | (p << 2)):
+                                    m.d.comb += word.eq(words[p, n])
+                    m.d.sync += self.texels[k][a + 2 * b].eq(word)
+        return m
+
+
+class TexelFetch(wiring.Component):
+    """Both levels' bilinear samples: :class:`TexelIndices`, then the texels from
+    :class:`TextureBanks` and, beside them, the weights through :class:`Sharpen`.
+
+    Latency ``latency``, the indices' and the banks'; one pixel per clock.
+
+    Parameters
+    ----------
+    texture : golden.shading.Texture
+
+    Members
+    -------
+    level : In(range(levels))
+    magnify : In(range(MAGNIFY_LIMIT + 1))
+    x, z : In(WEIGHT_BITS + size_bits)
+        As :class:`TexelIndices`'s.
+    samples : Out(ArrayLayout(sample, 2))
+        Level d's and the other level's texels and sharpened weights.
+    """
+
+    def __init__(self, texture):
+        self._texture = texture
+        span = WEIGHT_BITS + texture.size_bits
+        super().__init__({"level": In(range(len(texture.levels))),
+                          "magnify": In(range(MAGNIFY_LIMIT + 1)), "x": In(span), "z": In(span),
+                          "samples": Out(data.ArrayLayout(_SAMPLE, 2))})
+
+    @staticmethod
+    def latency_for(texture):
+        return TexelIndices.latency_for(texture) + TextureBanks.latency_for(texture)
+
+    @property
+    def latency(self):
+        return self.latency_for(self._texture)
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.indices = indices = TexelIndices(self._texture)
+        m.submodules.banks = banks = TextureBanks(self._texture)
+        m.submodules.magnify_delay = magnify = Delay(self.magnify.shape(), indices.latency)
+        m.d.comb += [indices.level.eq(self.level), indices.x.eq(self.x), indices.z.eq(self.z),
+                     magnify.i.eq(self.magnify), banks.samples.eq(indices.samples)]
+        for k, sample in enumerate(self.samples):
+            m.d.comb += sample.texels.eq(banks.texels[k])
+            for name in ("fx", "fz"):
+                m.submodules[f"sharpen_{name}{k}"] = sharpen = Sharpen()
+                m.submodules[f"{name}{k}_delay"] = delay = Delay(
+                    _WEIGHT, banks.latency - sharpen.latency)
+                m.d.comb += [sharpen.f.eq(getattr(indices, name)[k]),
+                             sharpen.magnify.eq(magnify.o), delay.i.eq(sharpen.w),
+                             sample[name].eq(delay.o)]
+        return m
+
+
+class Bilinear(wiring.Component):
+    """A bilinear sample's colour: the horizontal blends of its two rows by fx, then their
+    vertical blend by fz (:class:`Lerp`), ``golden.shading``'s step 3.
+
+    Latency ``latency``, two blends'; one sample per clock.
+
+    Members
+    -------
+    sample : In(sample)
+    o : Out(24)
+    """
+
+    def __init__(self):
+        super().__init__({"sample": In(_SAMPLE), "o": Out(24)})
+
+    @staticmethod
+    def latency_for():
+        return 2 * Lerp.latency_for(**_BY_WEIGHT)
+
+    @property
+    def latency(self):
+        return self.latency_for()
+
+    def elaborate(self, platform):
+        m = Module()
+        texels = self.sample.texels
+        m.submodules.top = top = Lerp(**_BY_WEIGHT)
+        m.submodules.bottom = bottom = Lerp(**_BY_WEIGHT)
+        m.submodules.vertical = vertical = Lerp(**_BY_WEIGHT)
+        m.submodules.fz_delay = fz = Delay(_WEIGHT, top.latency)
+        m.d.comb += [top.a.eq(texels[0]), top.b.eq(texels[1]), top.w.eq(self.sample.fx),
+                     bottom.a.eq(texels[2]), bottom.b.eq(texels[3]),
+                     bottom.w.eq(self.sample.fx), fz.i.eq(self.sample.fz),
+                     vertical.a.eq(top.o), vertical.b.eq(bottom.o), vertical.w.eq(fz.o),
+                     self.o.eq(vertical.o)]
+        return m
+
+
+class Trilinear(wiring.Component):
+    """The trilinear blend of ``golden.shading``'s step 4: the two levels' :class:`Bilinear`
+    samples, then their blend by t.
+
+    Latency ``latency``; one pixel per clock.
+
+    Members
+    -------
+    samples : In(ArrayLayout(sample, 2))
+        Level d's, then the other level's.
+    t : In(LOG_FRAC)
+        The other level's weight, ``LOG_FRAC`` fraction bits.
+    o : Out(24)
+    """
+
+    def __init__(self):
+        super().__init__({"samples": In(data.ArrayLayout(_SAMPLE, 2)), "t": In(LOG_FRAC),
+                          "o": Out(24)})
+
+    @staticmethod
+    def latency_for():
+        return Bilinear.latency_for() + Lerp.latency_for(weight_bits=LOG_FRAC,
+                                                         frac_bits=LOG_FRAC)
+
+    @property
+    def latency(self):
+        return self.latency_for()
+
+    def elaborate(self, platform):
+        m = Module()
+        m.submodules.trilinear = lerp = Lerp(weight_bits=LOG_FRAC, frac_bits=LOG_FRAC)
+        for k, (sample, end) in enumerate(zip(self.samples, (lerp.a, lerp.b))):
+            m.submodules[f"bilinear{k}"] = bilinear = Bilinear()
+            m.d.comb += [bilinear.sample.eq(sample), end.eq(bilinear.o)]
+        m.submodules.t_delay = t = Delay(self.t.shape(), bilinear.latency)
+        m.d.comb += [t.i.eq(self.t), lerp.w.eq(t.o), self.o.eq(lerp.o)]
+        return m
+
+
+class Sky(wiring.Component):
+    """The sky's gradient of ``golden.shading``'s step 6, from V_y.
+
+    Three stages for its weight: (V_y >> sky_pre)·``scale``, one 18 x 18 multiplier; the
+    product shifted by ``SKY_SHIFT``; clamped to [0, 2**WEIGHT_BITS]. Then the blend of
+    ``horizon`` and ``zenith`` (:class:`Lerp`). One pixel per clock.
+
+    Parameters
+    ----------
+    formats : golden.formats.Formats
+
+    Members
+    -------
+    vy : In(V_g's shape)
+    scale : In(SKY_SCALE_BITS)
+    horizon, zenith : In(24)
+    o : Out(24)
+    """
+
+    def __init__(self, formats):
+        self._formats = formats
+        super().__init__({"vy": In(shape_of(formats.vg)), "scale": In(SKY_SCALE_BITS),
+                          "horizon": In(24), "zenith": In(24), "o": Out(24)})
+
+    @staticmethod
+    def latency_for(formats):
+        return 3 + Lerp.latency_for(**_BY_WEIGHT)
+
+    @property
+    def latency(self):
+        return self.latency_for(self._formats)
+
+    def elaborate(self, platform):
+        m = Module()
+        pre = sky_pre(self._formats)
+        product = Signal(signed(self._formats.vg.width - pre + SKY_SCALE_BITS + 1))
+        raw = Signal(signed(product.shape().width - SKY_SHIFT))
+        w = Signal(_WEIGHT)
+        full = 1 << WEIGHT_BITS
+        m.d.sync += [product.eq((self.vy >> pre) * self.scale), raw.eq(product >> SKY_SHIFT),
+                     w.eq(Mux(raw < 0, 0, Mux(raw > full, full, raw)))]
+        m.submodules.blend = blend = Lerp(**_BY_WEIGHT)
+        m.d.comb += [blend.a.eq(self.horizon), blend.b.eq(self.zenith), blend.w.eq(w),
+                     self.o.eq(blend.o)]
+        return m
+
+
+class Shade(wiring.Component):
+    """A pixel's colour from its surface's: an object's face colour or the ground's, hazed;
+    the haze colour out of range; else the sky.
+
+    Stages: the surface's colour, the face's or ``ground``; its blend towards ``haze`` by h
+    (:class:`Lerp`); the choice. Latency ``latency``; one pixel per clock.
+
+    Parameters
+    ----------
+    faces : tuple of int
+        Per object unit, its faces.
+    object_bits, face_bits : int
+
+    Members
+    -------
+    ground : In(24)
+    hit, oor : In(1)
+    object : In(object_bits)
+    face : In(face_bits)
+    face_rgb : In(ArrayLayout(24, sum(faces)))
+    h : In(WEIGHT_BITS + 1)
+    haze, sky : In(24)
+    rgb : Out(ArrayLayout(8, 3))
+        Red, green and blue.
+    """
+
+    def __init__(self, faces, object_bits, face_bits):
+        self._faces = tuple(faces)
+        self._object_bits = object_bits
+        self._face_bits = face_bits
+        super().__init__({
+            "ground": In(24), "hit": In(1), "oor": In(1),
+            "object": In(object_bits), "face": In(face_bits),
+            "face_rgb": In(data.ArrayLayout(24, max(1, sum(self._faces)))),
+            "h": In(_WEIGHT), "haze": In(24), "sky": In(24),
+            "rgb": Out(data.ArrayLayout(8, 3)),
+        })
+
+    @staticmethod
+    def latency_for(faces, object_bits, face_bits):
+        return 1 + Lerp.latency_for(**_BY_WEIGHT) + 1
+
+    @property
+    def latency(self):
+        return self.latency_for(self._faces, self._object_bits, self._face_bits)
+
+    def elaborate(self, platform):
+        m = Module()
+        colour = Signal(24, name="surface_colour")
+        m.d.comb += colour.eq(self.ground)
+        first = 0
+        for j, count in enumerate(self._faces):
+            for f in range(count):
+                with m.If((self.object == j + 1) & (self.face == f)):
+                    m.d.comb += colour.eq(self.face_rgb[first + f])
+            first += count
+        # The surface's colour registered, and beside it the haze's weight and what the
+        # choice waits for.
+        shaded, h = Signal(24), Signal(_WEIGHT)
+        waiting = data.StructLayout({"hit": 1, "oor": 1, "sky": 24})
+        m.submodules.hazed = hazed = Lerp(**_BY_WEIGHT)
+        m.submodules.waiting = wait = Delay(waiting, hazed.latency)
+        m.d.sync += [shaded.eq(colour), h.eq(self.h), wait.i.hit.eq(self.hit),
+                     wait.i.oor.eq(self.oor), wait.i.sky.eq(self.sky)]
+        m.d.comb += [hazed.a.eq(shaded), hazed.b.eq(self.haze), hazed.w.eq(h)]
+        final = Mux(wait.o.hit, hazed.o, Mux(wait.o.oor, self.haze, wait.o.sky))
+        m.d.sync += self.rgb.eq(Cat(final[16:24], final[8:16], final[0:8]))
+        return m
 
 
 class ColourStage(wiring.Component):
     """Each pixel's colour from its answer, V_y and the frame's colour registers.
 
-    The texture and its mip levels are read-only block RAMs (:func:`texture_banks`): eight
-    reads a clock, the 2 x 2 texels of both levels. The stages: |V_y|; the leading ones of
-    lambda and |V_y|; Mitchell's logarithms; the level of detail and the haze index; their
-    clamps; the texel coordinates of both levels (and the haze table's read); the texels'
-    indices and weights; the eight banks' addresses, read; the texels sorted into place; the
-    horizontal, vertical and trilinear blends, two cycles each (the product, then the sum);
-    the object's face colour or the texture; the haze blend, two cycles; and the choice of
-    ground, haze or sky. The sky's gradient is computed beside them. Latency ``latency``, one
-    pixel per clock; the weights and rounding are ``golden.shading``'s.
+    The components in order: :class:`Log2` of lambda and of |V_y|; :class:`LevelOfDetail`
+    (and :class:`HazeWeight` beside it); :class:`TexelFetch`, whose texture and mip levels are
+    read-only block RAMs (:func:`texture_banks`), eight reads a clock, the 2 x 2 texels of both
+    levels; :class:`Trilinear`; and :class:`Shade`. The sky's gradient (:class:`Sky`) is
+    computed beside them. Latency ``latency``, their sum (:meth:`latency_for`); one pixel per
+    clock; the weights and rounding are ``golden.shading``'s.
 
     Parameters
     ----------
@@ -116,6 +765,8 @@ class ColourStage(wiring.Component):
         self._formats = formats
         self._texture = texture
         self._faces = tuple(faces)
+        self._object_bits = object_bits
+        self._face_bits = face_bits
         point = shape_of(formats.point)
         super().__init__({
             "hit": In(1), "oor": In(1),
@@ -129,208 +780,61 @@ class ColourStage(wiring.Component):
             "rgb": Out(data.ArrayLayout(8, 3)),
         })
 
-    #: Stages from the inputs to ``rgb``.
-    LATENCY = 21
+    @staticmethod
+    def latency_for(formats, texture, faces=(), object_bits=1, face_bits=1):
+        """Stages from the inputs to ``rgb`` of the stage these parameters build."""
+        return (Log2.latency_for(formats.lam.width) +
+                LevelOfDetail.latency_for(formats, len(texture.levels)) +
+                TexelFetch.latency_for(texture) + Trilinear.latency_for() +
+                Shade.latency_for(tuple(faces), object_bits, face_bits))
 
     @property
     def latency(self):
-        return self.LATENCY
+        return self.latency_for(self._formats, self._texture, self._faces, self._object_bits,
+                                self._face_bits)
 
     def elaborate(self, platform):
         m = Module()
-        p = _Pipe(m)
         fm, tex = self._formats, self._texture
-        levels, size_bits = len(tex.levels), tex.size_bits
-
-        for name in ("hit", "oor", "object", "face"):
-            p.put(name, getattr(self, name), 0)
-
-        # Stages 1-4: |V_y|; the leading ones; the bits after them; the logarithms.
-        lam = p.reg("lam", self.lam.shape(), self.lam, 1)
-        vy_abs = p.reg("vy_abs", unsigned(fm.vg.width), Mux(self.vy < 0, -self.vy, self.vy), 1)
-        logs = {}
-        for name, value in (("lam", lam), ("vy", vy_abs)):
-            width = value.shape().width
-            lead = Signal(range(width), name=f"{name}_lead")
-            for i in range(width):
-                with m.If(value[i]):
-                    m.d.comb += lead.eq(i)
-            e = p.reg(f"{name}_e", lead.shape(), lead, 2)
-            normalize = Signal(range(width), name=f"{name}_normalize")
-            normal = Signal(width, name=f"{name}_normal")
-            m.d.comb += [normalize.eq(width - 1 - e),
-                         normal.eq(p.at(name if name == "lam" else "vy_abs", 2) << normalize)]
-            mantissa = p.reg(f"{name}_mantissa", LOG_MANTISSA_BITS,
-                             normal[width - 1 - LOG_MANTISSA_BITS:width - 1], 3)
-            fraction = Signal(LOG_FRAC, name=f"{name}_fraction")
-            with m.Switch(mantissa):
-                for k, entry in enumerate(LOG_TABLE):
-                    with m.Case(k):
-                        m.d.comb += fraction.eq(entry)
-            log = Cat(fraction, p.at(f"{name}_e", 3))
-            logs[name] = p.reg(f"{name}_log", unsigned(len(log)), log, 4)
-
-        # Stage 5: the level of detail and the haze index; stage 6: their clamps, and the
-        # octaves of magnification below level 0.
-        lod = p.reg("lod", signed(OFFSET_BITS + 2),
-                    logs["lam"] - (logs["vy"] - (logs["vy"] >> 2)) + self.lod_offset, 5)
-        haze_index = p.reg("haze_index", signed(OFFSET_BITS + 2),
-                           logs["lam"] + self.haze_offset, 5)
-        top = (levels - 1) << LOG_FRAC
-        lod_c = p.reg("lod_c", unsigned(top.bit_length()),
-                      Mux(lod < 0, 0, Mux(lod > top, top, lod)), 6)
-        below = (-lod) >> LOG_FRAC
-        p.reg("magnify", range(MAGNIFY_LIMIT + 1),
-              Mux(lod >= 0, 0, Mux(below > MAGNIFY_LIMIT, MAGNIFY_LIMIT, below)), 6)
-        h_addr = p.reg("h_addr", range(HAZE_ENTRIES),
-                       Mux(haze_index < 0, 0, Mux(haze_index > HAZE_ENTRIES - 1,
-                                                   HAZE_ENTRIES - 1, haze_index)), 6)
-        level = p.put("level", lod_c[LOG_FRAC:], 6)
-        p.put("t", lod_c[:LOG_FRAC], 6)
-        # The second level is d + 1; at the last level, where its weight is 0, d - 1 stands
-        # in, from the same banks as d + 1 would be.
-        p.put("level2", Mux(level == levels - 1, level - 1, level + 1)[:len(level)], 6)
-
-        m.submodules.haze_rom = haze_rom = Memory(shape=unsigned(WEIGHT_BITS + 1),
-                                                  depth=HAZE_ENTRIES, init=HAZE_TABLE)
-        haze_read = haze_rom.read_port(domain="sync")
-        m.d.comb += haze_read.addr.eq(h_addr)
-        p.put("h", Mux(self.haze_on, haze_read.data, 0), 7)
-
-        # Stage 7: the texel coordinates less half a texel, both axes, both levels.
-        shift0 = fm.pos.frac_bits + tex.texel_exp - WEIGHT_BITS
-        span = WEIGHT_BITS + size_bits
-        for axis, value in (("x", self.x), ("z", self.z)):
-            p.put(f"{axis}_slice", value[shift0:shift0 + span], 0)
-            for k, lv in ((1, "level"), (2, "level2")):
-                s = (p.at(f"{axis}_slice", 6) >> p.at(lv, 6)) - (1 << (WEIGHT_BITS - 1))
-                p.reg(f"s{axis}{k}", unsigned(span), s[:span], 7)
-
-        # Stage 8: the texels' indices (i0, i1) and the weights; stage 9: the weights
-        # sharpened where the texture is magnified.
-        half = 1 << (WEIGHT_BITS - 1)
-        for k, lv in ((1, "level"), (2, "level2")):
-            mask = Signal(size_bits, name=f"mask{k}")
-            with m.Switch(p.at(lv, 7)):
-                for d in range(levels):
-                    with m.Case(d):
-                        m.d.comb += mask.eq((1 << (size_bits - d)) - 1)
-            for axis in "xz":
-                s = p.at(f"s{axis}{k}", 7)
-                i0 = s[WEIGHT_BITS:] & mask
-                p.reg(f"{axis}0_{k}", unsigned(size_bits), i0, 8)
-                p.reg(f"{axis}1_{k}", unsigned(size_bits), (i0 + 1)[:size_bits] & mask, 8)
-                f = p.reg(f"f{axis}{k}_raw", unsigned(WEIGHT_BITS), s[:WEIGHT_BITS], 8)
-                sharp = Signal(signed(WEIGHT_BITS + MAGNIFY_LIMIT + 2), name=f"f{axis}{k}_sharp")
-                m.d.comb += sharp.eq(((f - half) << p.at("magnify", 8)) + half)
-                p.reg(f"f{axis}{k}", unsigned(WEIGHT_BITS + 1),
-                      Mux(sharp < 0, 0, Mux(sharp > 2 * half, 2 * half, sharp)), 9)
-
-        # Stage 8 to 9: the banks' addresses, read; the data is there at stage 9.
-        banks, bases = texture_banks(tex)
-        words = {}
-        for k, lv in ((1, "level"), (2, "level2")):
-            x0, x1, z0, z1 = (p.at(f"{a}{e}_{k}", 8) for a, e in
-                              (("x", 0), ("x", 1), ("z", 0), ("z", 1)))
-            for bank in range(4):
-                a, c = bank & 1, bank >> 1
-                i = Mux(x0[0] == a, x0, x1)
-                j = Mux(z0[0] == c, z0, z1)
-                addr = Signal(range(max(len(banks[0, 0]), len(banks[1, 0]), 2)),
-                              name=f"addr{k}_{bank}")
-                with m.Switch(p.at(lv, 8)):
-                    for d, base in enumerate(bases):
-                        with m.Case(d):
-                            m.d.comb += addr.eq(base + ((j >> 1) << (size_bits - 1 - d)) +
-                                                (i >> 1))
-                words[k, bank] = addr
-        data_by_parity = {}
-        for parity in (0, 1):
-            for bank in range(4):
-                init = banks[parity, bank]
-                mem = Memory(shape=unsigned(24), depth=max(1, len(init)), init=init)
-                m.submodules[f"tex{parity}_{bank}"] = mem
-                port = mem.read_port(domain="sync")
-                # Level d's banks are its parity's; level 2's the other's.
-                d = p.at("level", 8)
-                m.d.comb += port.addr.eq(Mux(d[0] == parity, words[1, bank], words[2, bank]))
-                # The words registered as they leave the banks: a tall bank is several
-                # block RAMs whose outputs a multiplexer joins, slow from the RAM's clock.
-                data_by_parity[parity, bank] = p.reg(f"word{parity}_{bank}", 24, port.data, 10)
-
-        # Stage 11: the texels in place, c[ij] of texel (i_i, j_j), for both levels.
-        d10 = p.at("level", 10)
-        for k in (1, 2):
-            parity = d10[0] if k == 1 else ~d10[0]
-            xa, za = p.at(f"x0_{k}", 10)[0], p.at(f"z0_{k}", 10)[0]
-            for ci in (0, 1):
-                for cj in (0, 1):
-                    a, c = xa ^ ci, za ^ cj
-                    bank = Cat(a, c)
-                    word = Signal(24, name=f"w{k}_{ci}{cj}")
-                    with m.Switch(Cat(bank, parity)):
-                        for b in range(4):
-                            for par in (0, 1):
-                                with m.Case(b | (par << 2)):
-                                    m.d.comb += word.eq(data_by_parity[par, b])
-                    p.reg(f"c{k}_{ci}{cj}", 24, word, 11)
-
-        def lerp(name, a, b, w, bits, stage):
-            """a + (((b - a)·w + 2**(bits - 1)) >> bits) per channel of 24-bit a and b, valid
-            at ``stage`` - 2; the result at ``stage``."""
-            out = []
-            for ch in range(3):
-                lo = 8 * (2 - ch)
-                ac, bc = a[lo:lo + 8], b[lo:lo + 8]
-                diff = Cat(bc, Const(0, 1)).as_signed() - Cat(ac, Const(0, 1)).as_signed()
-                product = p.reg(f"{name}_p{ch}", signed(10 + len(w) + 1), diff * w,
-                                stage - 1)
-                keep = p.reg(f"{name}_a{ch}", 8, ac, stage - 1)
-                total = keep + ((product + (1 << (bits - 1))) >> bits)
-                out.append(total[:8])
-            return p.reg(name, 24, Cat(out[2], out[1], out[0]), stage)
-
-        # Stages 12-17: the bilinear blends of both levels, then the trilinear one.
-        for k in (1, 2):
-            top_ = lerp(f"top{k}", p.at(f"c{k}_00", 11), p.at(f"c{k}_10", 11),
-                        p.at(f"fx{k}", 11), WEIGHT_BITS, 13)
-            bottom = lerp(f"bottom{k}", p.at(f"c{k}_01", 11), p.at(f"c{k}_11", 11),
-                          p.at(f"fx{k}", 11), WEIGHT_BITS, 13)
-            lerp(f"bilinear{k}", top_, bottom, p.at(f"fz{k}", 13), WEIGHT_BITS, 15)
-        ground = lerp("trilinear", p.at("bilinear1", 15), p.at("bilinear2", 15),
-                      p.at("t", 15), LOG_FRAC, 17)
-
-        # Stage 18: an object's face colour, or the texture.
-        obj, face = p.at("object", 17), p.at("face", 17)
-        colour = Signal(24, name="surface_colour")
-        m.d.comb += colour.eq(ground)
-        first = 0
-        for j, count in enumerate(self._faces):
-            for f in range(count):
-                with m.If((obj == j + 1) & (face == f)):
-                    m.d.comb += colour.eq(self.face_rgb[first + f])
-            first += count
-        p.reg("shaded", 24, colour, 18)
-
-        # Stages 19-20: the haze.
-        hazed = lerp("hazed", p.at("shaded", 18), self.haze, p.at("h", 18), WEIGHT_BITS, 20)
-
-        # The sky beside them: the gradient's weight (stages 1-3), its blend (4-5).
-        pre = sky_pre(fm)
-        sky_product = p.reg("sky_product", signed(fm.vg.width - pre + SKY_SCALE_BITS + 1),
-                            (self.vy >> pre) * self.sky_scale, 1)
-        sky_raw = p.reg("sky_raw", signed(sky_product.shape().width - SKY_SHIFT),
-                        sky_product >> SKY_SHIFT, 2)
-        full = 1 << WEIGHT_BITS
-        sky_w = p.reg("sky_w", unsigned(WEIGHT_BITS + 1),
-                      Mux(sky_raw < 0, 0, Mux(sky_raw > full, full, sky_raw)), 3)
-        lerp("sky", self.sky_horizon, self.sky_zenith, sky_w, WEIGHT_BITS, 5)
-
-        # Stage 21: the ground, the haze colour out of range, or the sky.
-        final = Signal(24, name="final")
-        m.d.comb += final.eq(Mux(p.at("hit", 20), hazed,
-                                 Mux(p.at("oor", 20), self.haze, p.at("sky", 20))))
-        out = p.reg("out", 24, final, self.LATENCY)
-        m.d.comb += [self.rgb[0].eq(out[16:24]), self.rgb[1].eq(out[8:16]),
-                     self.rgb[2].eq(out[0:8])]
+        m.submodules.lam_log = lam_log = Log2(fm.lam.width)
+        m.submodules.vy_log = vy_log = Log2(fm.vg.width)
+        m.submodules.detail = detail = LevelOfDetail(fm, len(tex.levels))
+        m.submodules.haze_weight = haze_weight = HazeWeight(fm)
+        m.submodules.fetch = fetch = TexelFetch(tex)
+        m.submodules.filter = filter_ = Trilinear()
+        m.submodules.sky = sky = Sky(fm)
+        m.submodules.shade = shade = Shade(self._faces, self._object_bits, self._face_bits)
+        m.d.comb += [
+            lam_log.x.eq(self.lam), vy_log.x.eq(Mux(self.vy < 0, -self.vy, self.vy)),
+            detail.lam_log.eq(lam_log.log), detail.vy_log.eq(vy_log.log),
+            detail.offset.eq(self.lod_offset),
+            haze_weight.lam_log.eq(lam_log.log), haze_weight.offset.eq(self.haze_offset),
+            haze_weight.on.eq(self.haze_on),
+            fetch.level.eq(detail.level), fetch.magnify.eq(detail.magnify),
+            filter_.samples.eq(fetch.samples),
+            sky.vy.eq(self.vy), sky.scale.eq(self.sky_scale),
+            sky.horizon.eq(self.sky_horizon), sky.zenith.eq(self.sky_zenith),
+            shade.ground.eq(filter_.o), shade.face_rgb.eq(self.face_rgb),
+            shade.haze.eq(self.haze), self.rgb.eq(shade.rgb),
+        ]
+        # The stages at which the texel fetch and the shading take their inputs; what they
+        # take from further back waits for them.
+        fetch_at = lam_log.latency + detail.latency
+        shade_at = fetch_at + fetch.latency + filter_.latency
+        # Only X's and Z's bits that reach a texel wait: in level 0's texels, with
+        # WEIGHT_BITS of fraction, modulo the texture's side.
+        shift = fm.pos.frac_bits + tex.texel_exp - WEIGHT_BITS
+        span = WEIGHT_BITS + tex.size_bits
+        waits = {
+            "x": (fetch.x, self.x[shift:shift + span], fetch_at),
+            "z": (fetch.z, self.z[shift:shift + span], fetch_at),
+            "t": (filter_.t, detail.t, fetch.latency),
+            "h": (shade.h, haze_weight.h, shade_at - lam_log.latency - haze_weight.latency),
+            "sky": (shade.sky, sky.o, shade_at - sky.latency),
+            **{name: (getattr(shade, name), getattr(self, name), shade_at)
+               for name in ("hit", "oor", "object", "face")},
+        }
+        for name, (port, value, depth) in waits.items():
+            m.submodules[f"{name}_delay"] = delay = Delay(port.shape(), depth)
+            m.d.comb += [delay.i.eq(value), port.eq(delay.o)]
         return m

@@ -1,13 +1,16 @@
 """The colour stage against golden.shading.shade: random answers over the whole range of every
-input, on small and full-size textures, in Amaranth's simulator."""
+input, on small and full-size textures, in Amaranth's simulator; and its components against
+golden.shading's functions."""
 
 import numpy as np
 import pytest
 
 from golden.formats import Formats
-from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, OFFSET_BITS, SKY_SCALE_BITS,
-                            ColourRegisters, Texture, default_texture_image, lerp, shade)
-from hdl.colour import ColourStage, texture_banks
+from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, LOG_FRAC, LOG_MANTISSA_BITS,
+                            MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, WEIGHT_BITS,
+                            ColourRegisters, Texture, default_texture_image, lerp, log2_fixed,
+                            shade, sharpen)
+from hdl.colour import ColourStage, Lerp, Log2, Sharpen, texture_banks
 from tests.rtl import run_pipeline
 
 
@@ -72,6 +75,51 @@ def test_lerp_hand_worked():
     assert lerp(200, 100, 255) == 100
     # The full weight 256 gives b exactly: 10 + (245·256 + 128) >> 8 = 255
     assert lerp(10, 255, 256) == 255
+
+
+def rtl_log2(width, xs):
+    dut = Log2(width)
+    got = run_pipeline(dut, [[(dut.x, int(x))] for x in xs], {"log": dut.log}, dut.latency)
+    return np.array([g["log"] for g in got])
+
+
+@pytest.mark.parametrize("width", [F.lam.width, F.vg.width])
+def test_log2_matches_golden(width):
+    rng = np.random.default_rng(width)
+    corners = [0, 1, 2, 3, (1 << LOG_MANTISSA_BITS) - 1, 1 << LOG_MANTISSA_BITS,
+               (1 << width) - 1, 1 << (width - 1)]
+    spread = np.minimum((2.0 ** rng.uniform(0, width, 300)).astype(np.int64), (1 << width) - 1)
+    xs = np.concatenate([corners, spread])
+    np.testing.assert_array_equal(rtl_log2(width, xs), log2_fixed(xs))
+
+
+def test_log2_refuses_a_narrow_input():
+    with pytest.raises(ValueError, match=rf"^log2 width must be more than {LOG_MANTISSA_BITS} "
+                                         rf"bits, not {LOG_MANTISSA_BITS}$"):
+        Log2(LOG_MANTISSA_BITS)
+
+
+def test_sharpen_matches_golden_exhaustively():
+    dut = Sharpen()
+    pairs = [(f, k) for k in range(MAGNIFY_LIMIT + 1) for f in range(1 << WEIGHT_BITS)]
+    got = run_pipeline(dut, [[(dut.f, f), (dut.magnify, k)] for f, k in pairs], {"w": dut.w},
+                       dut.latency)
+    assert [g["w"] for g in got] == [int(sharpen(f, k)) for f, k in pairs]
+
+
+@pytest.mark.parametrize("weight_bits, frac_bits", [(WEIGHT_BITS + 1, WEIGHT_BITS),
+                                                    (LOG_FRAC, LOG_FRAC)])
+def test_lerp_matches_golden(weight_bits, frac_bits):
+    rng = np.random.default_rng(weight_bits)
+    n = 400
+    a, b = rng.integers(0, 256, (n, 3)), rng.integers(0, 256, (n, 3))
+    w = rng.integers(0, min(1 << weight_bits, (1 << frac_bits) + 1), n)
+    w[:2] = 0, min((1 << weight_bits) - 1, 1 << frac_bits)
+    dut = Lerp(weight_bits=weight_bits, frac_bits=frac_bits)
+    got = run_pipeline(dut, [[(dut.a, _packed(a[i])), (dut.b, _packed(b[i])), (dut.w, int(w[i]))]
+                             for i in range(n)], {"o": dut.o}, dut.latency)
+    want = lerp(a, b, w[:, None], frac_bits)
+    assert [g["o"] for g in got] == [_packed(c) for c in want]
 
 
 def test_banks_hold_every_texel_once():
