@@ -91,8 +91,8 @@ def test_colour_table_matches_the_stage():
     rows = re.findall(r"^\| (\d+) → (\d+) \|.*\| (\d+) \|$", text, re.M)
     assert [int(a) for a, _, _ in rows[1:]] == [int(b) for _, b, _ in rows[:-1]]
     assert all(int(b) - int(a) == int(n) for a, b, n in rows)
-    latency = ColourStage.LATENCY
-    assert int(rows[-1][1]) == latency
     processor = Processor(texture=Texture(default_texture_image(4), 0))
+    latency = ColourStage.latency_for(processor.formats, processor.texture)
+    assert int(rows[-1][1]) == latency
     assert f"its latency is {latency} cycles, the processor's {processor.latency} with it" \
         in text
