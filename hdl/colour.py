@@ -147,7 +147,7 @@ class Log2(wiring.Component):
         If x has no more bits than the table reads after its leading one.
     """
 
-    def __init__(self, width):
+    def __init__(self, *, width):
         if width <= LOG_MANTISSA_BITS:
             raise ValueError(f"log2 width must be more than {LOG_MANTISSA_BITS} bits, not "
                              f"{width!r}")
@@ -160,12 +160,12 @@ class Log2(wiring.Component):
         return unsigned(LOG_FRAC + Shape.cast(range(width)).width)
 
     @staticmethod
-    def latency_for(width):
+    def latency_for(*, width):
         return 4
 
     @property
     def latency(self):
-        return self.latency_for(self._width)
+        return self.latency_for(width=self._width)
 
     def elaborate(self, platform):
         m = Module()
@@ -456,7 +456,8 @@ class TextureBanks(wiring.Component):
                 # block RAMs whose outputs a multiplexer joins, slow from the RAM's clock.
                 words[p, bank] = Signal(24, name=f"word{p}_{bank}")
                 m.d.sync += words[p, bank].eq(port.data)
-        # The parities that sort the words wait beside the read and the words' register.
+        # The parities that sort the words (d's, then each sample's i0's and j0's) wait beside
+        # the read and the words' register.
         parities = Cat(parity, *(Cat(s.i0[0], s.j0[0]) for s in self.samples))
         read, worded = Signal.like(parities, name="parities_read"), Signal.like(parities)
         m.d.sync += [read.eq(parities), worded.eq(read)]
@@ -783,7 +784,7 @@ class ColourStage(wiring.Component):
     @staticmethod
     def latency_for(formats, texture, faces=(), object_bits=1, face_bits=1):
         """Stages from the inputs to ``rgb`` of the stage these parameters build."""
-        return (Log2.latency_for(formats.lam.width) +
+        return (Log2.latency_for(width=formats.lam.width) +
                 LevelOfDetail.latency_for(formats, len(texture.levels)) +
                 TexelFetch.latency_for(texture) + Trilinear.latency_for() +
                 Shade.latency_for(tuple(faces), object_bits, face_bits))
@@ -796,8 +797,8 @@ class ColourStage(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         fm, tex = self._formats, self._texture
-        m.submodules.lam_log = lam_log = Log2(fm.lam.width)
-        m.submodules.vy_log = vy_log = Log2(fm.vg.width)
+        m.submodules.lam_log = lam_log = Log2(width=fm.lam.width)
+        m.submodules.vy_log = vy_log = Log2(width=fm.vg.width)
         m.submodules.detail = detail = LevelOfDetail(fm, len(tex.levels))
         m.submodules.haze_weight = haze_weight = HazeWeight(fm)
         m.submodules.fetch = fetch = TexelFetch(tex)

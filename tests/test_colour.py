@@ -78,7 +78,7 @@ def test_lerp_hand_worked():
 
 
 def rtl_log2(width, xs):
-    dut = Log2(width)
+    dut = Log2(width=width)
     got = run_pipeline(dut, [[(dut.x, int(x))] for x in xs], {"log": dut.log}, dut.latency)
     return np.array([g["log"] for g in got])
 
@@ -96,7 +96,7 @@ def test_log2_matches_golden(width):
 def test_log2_refuses_a_narrow_input():
     with pytest.raises(ValueError, match=rf"^log2 width must be more than {LOG_MANTISSA_BITS} "
                                          rf"bits, not {LOG_MANTISSA_BITS}$"):
-        Log2(LOG_MANTISSA_BITS)
+        Log2(width=LOG_MANTISSA_BITS)
 
 
 def test_sharpen_matches_golden_exhaustively():
