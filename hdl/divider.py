@@ -1,6 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (The units are built in __init__ for their latencies; a processor that is only described,
-# for its latency, registers or build key, is never elaborated.)
 from amaranth.hdl import Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
@@ -84,12 +81,8 @@ class Divider(wiring.Component):
     """
 
     def __init__(self, *, f_bits, g_bits, q_bits, shift):
-        for name, value in (("f_bits", f_bits), ("g_bits", g_bits), ("q_bits", q_bits)):
-            if not isinstance(value, int) or value < 2:
-                raise ValueError(f"divider {name} must be an integer of at least 2, "
-                                 f"not {value!r}")
-        if not isinstance(shift, int) or shift < 0:
-            raise ValueError(f"divider shift must be a non-negative integer, not {shift!r}")
+        self._latency = self.latency_for(f_bits=f_bits, g_bits=g_bits, q_bits=q_bits,
+                                         shift=shift)
         self._f_bits, self._g_bits, self._q_bits, self._shift = f_bits, g_bits, q_bits, shift
         super().__init__({
             "f": In(signed(f_bits)),
@@ -99,19 +92,42 @@ class Divider(wiring.Component):
             "overflow": Out(1),
         })
 
+    @staticmethod
+    def latency_for(*, f_bits, g_bits, q_bits, shift):
+        """The latency of a ``Divider`` of these parameters.
+
+        Raises
+        ------
+        ValueError
+            As the constructor, which calls it.
+        """
+        for name, value in (("f_bits", f_bits), ("g_bits", g_bits), ("q_bits", q_bits)):
+            if not isinstance(value, int) or value < 2:
+                raise ValueError(f"divider {name} must be an integer of at least 2, "
+                                 f"not {value!r}")
+        if not isinstance(shift, int) or shift < 0:
+            raise ValueError(f"divider shift must be a non-negative integer, not {shift!r}")
+        return 2 + q_bits
+
+    @staticmethod
+    def parameters_for(formats, kind="plane"):
+        """The constructor's arguments for the divider of eq. 15: F in ``Formats.offset``,
+        lambda in ``Formats.lam``, and G in ``Formats.g`` for a plane or ``Formats.sphere_g``
+        for a sphere."""
+        if kind == "sphere":
+            return dict(f_bits=formats.offset.width, g_bits=formats.sphere_g.width,
+                        q_bits=formats.lam.width, shift=formats.sphere_div_shift)
+        return dict(f_bits=formats.offset.width, g_bits=formats.g.width,
+                    q_bits=formats.lam.width, shift=formats.div_shift)
+
     @classmethod
     def for_formats(cls, formats, kind="plane"):
-        """The divider of eq. 15: F in ``Formats.offset``, lambda in ``Formats.lam``, and G in
-        ``Formats.g`` for a plane or ``Formats.sphere_g`` for a sphere."""
-        if kind == "sphere":
-            return cls(f_bits=formats.offset.width, g_bits=formats.sphere_g.width,
-                       q_bits=formats.lam.width, shift=formats.sphere_div_shift)
-        return cls(f_bits=formats.offset.width, g_bits=formats.g.width, q_bits=formats.lam.width,
-                   shift=formats.div_shift)
+        """The divider of eq. 15 (``parameters_for``)."""
+        return cls(**cls.parameters_for(formats, kind))
 
     @property
     def latency(self):
-        return 2 + self._q_bits
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()

@@ -1,6 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (The partial products are built in __init__ for the latency; a dot product that is only
-# described, for its latency, is never elaborated.)
 from amaranth.hdl import Module, Shape, Signal, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
@@ -10,6 +7,18 @@ from .multiply import PartialProducts
 
 
 __all__ = ["DotProduct"]
+
+
+def _adder_tree(terms, a_shape, b_shape, bias_shape):
+    """The width of the exact sum, and the depth of the tree of two-input adders that forms it
+    from the partial products and the bias."""
+    width = Shape.cast(a_shape).width + Shape.cast(b_shape).width
+    if bias_shape is not None:
+        width = max(width, Shape.cast(bias_shape).width)
+    addends = terms * PartialProducts.count_for(a_shape=a_shape, b_shape=b_shape) + \
+        (bias_shape is not None)
+    # The sum is exact before the shift: log2(terms + 1) more bits.
+    return width + terms.bit_length(), max(1, (addends - 1).bit_length())
 
 
 class DotProduct(wiring.Component):
@@ -43,21 +52,11 @@ class DotProduct(wiring.Component):
     """
 
     def __init__(self, *, terms, a_shape, b_shape, y_shape, shift, bias_shape=None):
-        if not isinstance(terms, int) or terms < 1:
-            raise ValueError(f"a dot product needs at least one term, not {terms!r}")
-        if shift < 0:
-            raise ValueError(f"dot-product shift must be non-negative, not {shift!r}")
-        self._shift = shift
-        a_shape, b_shape = Shape.cast(a_shape), Shape.cast(b_shape)
-        width = a_shape.width + b_shape.width
-        if bias_shape is not None:
-            width = max(width, Shape.cast(bias_shape).width)
-        # The sum is exact before the shift: log2(terms + 1) more bits.
-        self._width = width + terms.bit_length()
-        self._products = [PartialProducts(a_shape=a_shape, b_shape=b_shape, width=self._width)
-                          for _ in range(terms)]
-        addends = terms * self._products[0].count + (bias_shape is not None)
-        self._levels = max(1, (addends - 1).bit_length())
+        self._latency = self.latency_for(terms=terms, a_shape=a_shape, b_shape=b_shape,
+                                         y_shape=y_shape, shift=shift, bias_shape=bias_shape)
+        self._terms, self._shift = terms, shift
+        self._a_shape, self._b_shape = Shape.cast(a_shape), Shape.cast(b_shape)
+        self._width, self._levels = _adder_tree(terms, a_shape, b_shape, bias_shape)
         ports = {
             "a": In(data.ArrayLayout(a_shape, terms)),
             "b": In(data.ArrayLayout(b_shape, terms)),
@@ -67,22 +66,38 @@ class DotProduct(wiring.Component):
             ports["bias"] = In(bias_shape)
         super().__init__(ports)
 
+    @staticmethod
+    def latency_for(*, terms, a_shape, b_shape, y_shape, shift, bias_shape=None):
+        """The latency of a ``DotProduct`` of these parameters.
+
+        Raises
+        ------
+        ValueError
+            As the constructor, which calls it.
+        """
+        if not isinstance(terms, int) or terms < 1:
+            raise ValueError(f"a dot product needs at least one term, not {terms!r}")
+        if shift < 0:
+            raise ValueError(f"dot-product shift must be non-negative, not {shift!r}")
+        width, levels = _adder_tree(terms, a_shape, b_shape, bias_shape)
+        return PartialProducts.latency_for(a_shape=a_shape, b_shape=b_shape, width=width) + levels
+
     @property
     def latency(self):
-        return self._products[0].latency + self._levels
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()
         width = self._width
         addends = []
-        for i, products in enumerate(self._products):
-            m.submodules[f"t{i}"] = products
+        for i in range(self._terms):
+            m.submodules[f"t{i}"] = products = PartialProducts(
+                a_shape=self._a_shape, b_shape=self._b_shape, width=width)
             m.d.comb += [products.a.eq(self.a[i]), products.b.eq(self.b[i])]
             addends += products.terms
         if "bias" in self.signature.members:
             # The bias meets the partial products.
-            m.submodules.bias_delay = bias = Delay(self.bias.shape(),
-                                                   self._products[0].latency)
+            m.submodules.bias_delay = bias = Delay(self.bias.shape(), products.latency)
             m.d.comb += bias.i.eq(self.bias)
             addends.append(bias.o)
         for level in range(self._levels - 1):

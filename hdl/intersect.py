@@ -1,6 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (The units are built in __init__ for their latencies; a processor that is only described,
-# for its latency, registers or build key, is never elaborated.)
 from amaranth.hdl import Module, Mux, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
@@ -33,12 +30,8 @@ class Intersect(wiring.Component):
     """
 
     def __init__(self, formats):
+        self._latency = self.latency_for(formats)
         self._formats = formats
-        self._dots = [DotProduct(terms=1, a_shape=shape_of(formats.lam),
-                                 b_shape=shape_of(formats.vg), y_shape=shape_of(formats.point),
-                                 shift=formats.p_shift,
-                                 bias_shape=signed(formats.pos.width + formats.p_shift))
-                      for _ in range(3)]
         super().__init__({
             "lam": In(shape_of(formats.lam)),
             "hit": In(1),
@@ -47,14 +40,26 @@ class Intersect(wiring.Component):
             "p": Out(data.ArrayLayout(shape_of(formats.point), 3)),
         })
 
+    @staticmethod
+    def _dot_parameters(formats):
+        """The arguments of each coordinate's ``DotProduct``."""
+        return dict(terms=1, a_shape=shape_of(formats.lam), b_shape=shape_of(formats.vg),
+                    y_shape=shape_of(formats.point), shift=formats.p_shift,
+                    bias_shape=signed(formats.pos.width + formats.p_shift))
+
+    @staticmethod
+    def latency_for(formats):
+        """The latency of an ``Intersect`` of ``formats``."""
+        return DotProduct.latency_for(**Intersect._dot_parameters(formats))
+
     @property
     def latency(self):
-        return self._dots[0].latency
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()
-        for i, dot in enumerate(self._dots):
-            m.submodules[f"p{i}"] = dot
+        for i in range(3):
+            m.submodules[f"p{i}"] = dot = DotProduct(**self._dot_parameters(self._formats))
             m.d.comb += [
                 dot.a[0].eq(self.lam),
                 dot.b[0].eq(self.vg[i]),

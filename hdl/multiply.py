@@ -8,7 +8,7 @@ about 140 MHz (nextpnr's delay for an unregistered MULT18X18D) against about 500
 block with its own registers.
 """
 
-from amaranth.hdl import Cat, ClockSignal, Const, Instance, Module, Signal, signed, unsigned
+from amaranth.hdl import Cat, ClockSignal, Const, Instance, Module, Shape, Signal, signed, unsigned
 from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 
@@ -22,17 +22,22 @@ CHUNK_BITS = 17
 OPERAND_BITS = CHUNK_BITS + 1
 
 
+def _shifts(width):
+    """Where the pieces of a ``width``-bit operand begin: the low pieces ``CHUNK_BITS`` wide,
+    the top one at most ``OPERAND_BITS``."""
+    shifts = [0]
+    while width - shifts[-1] > OPERAND_BITS:
+        shifts.append(shifts[-1] + CHUNK_BITS)
+    return shifts
+
+
 def _pieces(value):
     """``value`` as (piece, shift) with value = sum(piece << shift): the low pieces unsigned
     ``CHUNK_BITS`` wide, the top one keeping the value's signedness."""
-    width = len(value)
-    pieces = []
-    shift = 0
-    while width - shift > CHUNK_BITS + 1:
-        pieces.append((value[shift:shift + CHUNK_BITS], shift))
-        shift += CHUNK_BITS
-    top = value[shift:]
-    pieces.append((top.as_signed() if value.shape().signed else top, shift))
+    *low, top = _shifts(len(value))
+    pieces = [(value[shift:shift + CHUNK_BITS], shift) for shift in low]
+    high = value[top:]
+    pieces.append((high.as_signed() if value.shape().signed else high, top))
     return pieces
 
 
@@ -85,6 +90,7 @@ class PartialProducts(wiring.Component):
     """
 
     def __init__(self, *, a_shape, b_shape, width):
+        self._latency = self.latency_for(a_shape=a_shape, b_shape=b_shape, width=width)
         self._width = width
         self._pieces = [(i, j, pa * pb, sa + sb)
                         for i, (pa, sa) in enumerate(_pieces(Signal(a_shape)))
@@ -95,14 +101,25 @@ class PartialProducts(wiring.Component):
             **{f"p{i}_{j}": Out(product.shape()) for i, j, product, _ in self._pieces},
         })
 
+    @staticmethod
+    def latency_for(*, a_shape, b_shape, width):
+        """The latency of ``PartialProducts`` of these parameters: the operands' registers and
+        the products'."""
+        return 2
+
+    @staticmethod
+    def count_for(*, a_shape, b_shape):
+        """The number of partial products of operands of these shapes."""
+        return len(_shifts(Shape.cast(a_shape).width)) * len(_shifts(Shape.cast(b_shape).width))
+
     @property
     def latency(self):
-        return 2
+        return self._latency
 
     @property
     def count(self):
         """The number of partial products, one hardware multiplier each."""
-        return len(self._pieces)
+        return self.count_for(a_shape=self.a.shape(), b_shape=self.b.shape())
 
     @property
     def terms(self):

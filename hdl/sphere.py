@@ -1,6 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (The units are built in __init__ for their latencies; a processor that is only described,
-# for its latency, registers or build key, is never elaborated.)
 from amaranth.hdl import Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In
@@ -51,17 +48,8 @@ class SphereUnit(wiring.Component):
     """
 
     def __init__(self, formats):
+        self._latency = self.latency_for(formats)
         self._formats = fm = formats
-        self._dot = DotProduct(terms=3, a_shape=shape_of(fm.u), b_shape=shape_of(fm.vg),
-                               y_shape=shape_of(fm.s), shift=fm.s_shift)
-        self._norm = DotProduct(terms=3, a_shape=shape_of(fm.vg), b_shape=shape_of(fm.vg),
-                                y_shape=signed(fm.v2.width + 1), shift=fm.v2_shift)
-        self._s2 = DotProduct(terms=1, a_shape=shape_of(fm.s), b_shape=shape_of(fm.s),
-                              y_shape=signed(2 * fm.s.width), shift=0)
-        self._kv2 = DotProduct(terms=1, a_shape=shape_of(fm.k), b_shape=unsigned(fm.v2.width),
-                               y_shape=unsigned(fm.k.width + fm.v2.width), shift=0)
-        self._sqrt = SquareRoot(x_bits=fm.disc.width - 1)
-        self._div = Divider.for_formats(fm, "sphere")
         super().__init__({
             "w": In(data.ArrayLayout(shape_of(fm.u), 3)),
             "k": In(shape_of(fm.k)),
@@ -71,32 +59,66 @@ class SphereUnit(wiring.Component):
             **answer_members(fm),
         })
 
-    @property
-    def _products(self):
-        """Cycles to s^2 and k·|V_g|^2, both."""
-        return max(self._dot.latency + self._s2.latency, self._norm.latency + self._kv2.latency)
+    @staticmethod
+    def _dot_parameters(formats):
+        """The arguments of the ``DotProduct``s: s, |V_g|^2, s^2 and k·|V_g|^2."""
+        fm = formats
+        return {
+            "dot": dict(terms=3, a_shape=shape_of(fm.u), b_shape=shape_of(fm.vg),
+                        y_shape=shape_of(fm.s), shift=fm.s_shift),
+            "norm": dict(terms=3, a_shape=shape_of(fm.vg), b_shape=shape_of(fm.vg),
+                         y_shape=signed(fm.v2.width + 1), shift=fm.v2_shift),
+            "s2": dict(terms=1, a_shape=shape_of(fm.s), b_shape=shape_of(fm.s),
+                       y_shape=signed(2 * fm.s.width), shift=0),
+            "kv2": dict(terms=1, a_shape=shape_of(fm.k), b_shape=unsigned(fm.v2.width),
+                        y_shape=unsigned(fm.k.width + fm.v2.width), shift=0),
+        }
+
+    @staticmethod
+    def _path_latencies(formats):
+        """Cycles to s, |V_g|^2, s^2 and k·|V_g|^2, by name, the products' along their paths."""
+        latency = {name: DotProduct.latency_for(**parameters)
+                   for name, parameters in SphereUnit._dot_parameters(formats).items()}
+        return {"dot": latency["dot"], "norm": latency["norm"],
+                "s2": latency["dot"] + latency["s2"], "kv2": latency["norm"] + latency["kv2"]}
+
+    @staticmethod
+    def _sqrt_bits(formats):
+        """The width of the square root's radicand: disc's bits but its sign (the root is
+        used only where disc >= 0)."""
+        return formats.disc.width - 1
+
+    @staticmethod
+    def latency_for(formats):
+        """The latency of a ``SphereUnit`` of ``formats``."""
+        paths = SphereUnit._path_latencies(formats)
+        return max(paths["s2"], paths["kv2"]) + 1 + \
+            SquareRoot.latency_for(x_bits=SphereUnit._sqrt_bits(formats)) + 1 + \
+            Divider.latency_for(**Divider.parameters_for(formats, "sphere"))
 
     @property
     def latency(self):
-        return self._products + 1 + self._sqrt.latency + 1 + self._div.latency
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()
         fm = self._formats
-        m.submodules.dot = dot = self._dot
-        m.submodules.norm = norm = self._norm
+        dots = {name: DotProduct(**parameters)
+                for name, parameters in self._dot_parameters(fm).items()}
+        paths = self._path_latencies(fm)
+        products = max(paths["s2"], paths["kv2"])
+        m.submodules.dot = dot = dots["dot"]
+        m.submodules.norm = norm = dots["norm"]
         m.d.comb += [dot.a.eq(self.w), dot.b.eq(self.vg), norm.a.eq(self.vg), norm.b.eq(self.vg)]
 
         # The two exact products, the earlier one waiting for the other.
-        m.submodules.s2 = s2_dot = self._s2
-        m.submodules.kv2 = kv2_dot = self._kv2
+        m.submodules.s2 = s2_dot = dots["s2"]
+        m.submodules.kv2 = kv2_dot = dots["kv2"]
         m.d.comb += [s2_dot.a[0].eq(dot.y), s2_dot.b[0].eq(dot.y),
                      kv2_dot.a[0].eq(self.k), kv2_dot.b[0].eq(norm.y[:fm.v2.width])]
-        m.submodules.s2_delay = s2 = Delay(
-            s2_dot.y.shape(), self._products - dot.latency - s2_dot.latency)
-        m.submodules.kv2_delay = kv2 = Delay(
-            kv2_dot.y.shape(), self._products - norm.latency - kv2_dot.latency)
-        m.submodules.s_delay = s_delay = Delay(dot.y.shape(), self._products - dot.latency)
+        m.submodules.s2_delay = s2 = Delay(s2_dot.y.shape(), products - paths["s2"])
+        m.submodules.kv2_delay = kv2 = Delay(kv2_dot.y.shape(), products - paths["kv2"])
+        m.submodules.s_delay = s_delay = Delay(dot.y.shape(), products - paths["dot"])
         m.d.comb += [s2.i.eq(s2_dot.y), kv2.i.eq(kv2_dot.y), s_delay.i.eq(dot.y)]
 
         disc = Signal(shape_of(fm.disc), name="disc")
@@ -109,7 +131,7 @@ class SphereUnit(wiring.Component):
         # (9.4 ns, 7.3 of it routing).
         toward = Signal(name="toward")
         m.d.comb += toward.eq((s > 0) & (disc >= 0))
-        m.submodules.sqrt = sqrt = self._sqrt
+        m.submodules.sqrt = sqrt = SquareRoot(x_bits=self._sqrt_bits(fm))
         m.d.comb += sqrt.x.eq(disc)
         certain = Signal(name="certain_now")
         m.d.comb += certain.eq(disc >= s.shift_left(fm.e_shift) + self.d0)
@@ -120,10 +142,11 @@ class SphereUnit(wiring.Component):
 
         g = Signal(shape_of(fm.sphere_g), name="g")
         m.d.sync += g.eq(Mux(flag_delay.o.toward, flag_delay.o.s + sqrt.r, 0))
-        m.submodules.certain_delay = certain_delay = Delay(1, 1 + self._div.latency)
+        div = Divider.for_formats(fm, "sphere")
+        m.submodules.certain_delay = certain_delay = Delay(1, 1 + div.latency)
         m.d.comb += certain_delay.i.eq(flag_delay.o.certain)
 
-        m.submodules.div = div = self._div
+        m.submodules.div = div
         m.d.comb += [
             div.f.eq(self.f),
             div.g.eq(g),

@@ -71,22 +71,35 @@ class SquareRoot(wiring.Component):
     """
 
     def __init__(self, *, x_bits):
-        if not isinstance(x_bits, int) or x_bits < 2:
-            raise ValueError(f"square-root width must be an integer of at least 2, "
-                             f"not {x_bits!r}")
+        self._latency = self.latency_for(x_bits=x_bits)
         self._x_bits = x_bits
         super().__init__({
             "x": In(unsigned(x_bits)),
             "r": Out(unsigned(self.root_bits)),
         })
 
+    @staticmethod
+    def latency_for(*, x_bits):
+        """The latency of a ``SquareRoot`` of ``x_bits``: a stage per bit of the root.
+
+        Raises
+        ------
+        ValueError
+            As the constructor, which calls it.
+        """
+        if not isinstance(x_bits, int) or x_bits < 2:
+            raise ValueError(f"square-root width must be an integer of at least 2, "
+                             f"not {x_bits!r}")
+        return (x_bits + 1) // 2
+
     @property
     def root_bits(self):
-        return (self._x_bits + 1) // 2
+        """The width of ``r``, ceil(x_bits / 2): a stage each, so also the latency."""
+        return self._latency
 
     @property
     def latency(self):
-        return self.root_bits
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()

@@ -1,6 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (The units are built in __init__ for their latencies; a processor that is only described,
-# for its latency, registers or build key, is never elaborated.)
 from amaranth.hdl import Module
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
@@ -41,14 +38,9 @@ class NormalDot(wiring.Component):
     """
 
     def __init__(self, formats, kind="plane"):
-        if kind not in ("plane", "horizontal"):
-            raise ValueError(f"a plane's G is 'plane' or 'horizontal', not {kind!r}")
+        self._latency = self.latency_for(formats, kind)
         self._formats = formats
         self._kind = kind
-        # A horizontal one elaborates no dot product, but waits as long as a plane's.
-        self._dot = DotProduct(terms=3, a_shape=shape_of(formats.coef),
-                               b_shape=shape_of(formats.vg), y_shape=shape_of(formats.g),
-                               shift=formats.g_shift)
         ports = {"normal": In(data.ArrayLayout(shape_of(formats.coef), 3))} \
             if kind == "plane" else {}
         super().__init__({
@@ -57,21 +49,41 @@ class NormalDot(wiring.Component):
             "g": Out(shape_of(formats.g)),
         })
 
+    @staticmethod
+    def _dot_parameters(formats):
+        """The arguments of a plane's ``DotProduct``."""
+        return dict(terms=3, a_shape=shape_of(formats.coef), b_shape=shape_of(formats.vg),
+                    y_shape=shape_of(formats.g), shift=formats.g_shift)
+
+    @staticmethod
+    def latency_for(formats, kind="plane"):
+        """The latency of a ``NormalDot`` of these parameters: the dot product's, for either
+        kind.
+
+        Raises
+        ------
+        ValueError
+            As the constructor, which calls it.
+        """
+        if kind not in ("plane", "horizontal"):
+            raise ValueError(f"a plane's G is 'plane' or 'horizontal', not {kind!r}")
+        return DotProduct.latency_for(**NormalDot._dot_parameters(formats))
+
     @property
     def latency(self):
-        return self._dot.latency
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()
         if self._kind == "plane":
-            m.submodules.dot = dot = self._dot
+            m.submodules.dot = dot = DotProduct(**self._dot_parameters(self._formats))
             m.d.comb += [dot.a.eq(self.normal), dot.b.eq(self.vg), self.g.eq(dot.y)]
         else:
-            # (V_y·2**coef_frac) >> g_shift, without the product.
+            # (V_y·2**coef_frac) >> g_shift, without the product, delayed as a plane's.
             fm = self._formats
             up = fm.g_frac - fm.vg_frac
             g = self.vg[1].shift_left(up) if up >= 0 else self.vg[1].shift_right(-up)
-            m.submodules.g_delay = g_delay = Delay(shape_of(fm.g), self._dot.latency)
+            m.submodules.g_delay = g_delay = Delay(shape_of(fm.g), self.latency)
             m.d.comb += [g_delay.i.eq(g), self.g.eq(g_delay.o)]
         return m
 
@@ -99,10 +111,9 @@ class SurfaceUnit(wiring.Component):
     """
 
     def __init__(self, formats, kind="plane"):
-        if kind not in ("plane", "horizontal"):
-            raise ValueError(f"a surface unit is 'plane' or 'horizontal', not {kind!r}")
-        self._g = NormalDot(formats, kind)
-        self._div = Divider.for_formats(formats)
+        self._latency = self.latency_for(formats, kind)
+        self._formats = formats
+        self._kind = kind
         ports = {"normal": In(data.ArrayLayout(shape_of(formats.coef), 3))} \
             if kind == "plane" else {}
         super().__init__({
@@ -112,14 +123,28 @@ class SurfaceUnit(wiring.Component):
             **answer_members(formats),
         })
 
+    @staticmethod
+    def latency_for(formats, kind="plane"):
+        """The latency of a ``SurfaceUnit`` of these parameters: G's and the divider's.
+
+        Raises
+        ------
+        ValueError
+            As the constructor, which calls it.
+        """
+        if kind not in ("plane", "horizontal"):
+            raise ValueError(f"a surface unit is 'plane' or 'horizontal', not {kind!r}")
+        return NormalDot.latency_for(formats, kind) + \
+            Divider.latency_for(**Divider.parameters_for(formats))
+
     @property
     def latency(self):
-        return self._g.latency + self._div.latency
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()
-        m.submodules.g = g = self._g
-        m.submodules.div = div = self._div
+        m.submodules.g = g = NormalDot(self._formats, self._kind)
+        m.submodules.div = div = Divider.for_formats(self._formats)
         if "normal" in self.signature.members:
             m.d.comb += g.normal.eq(self.normal)
         m.d.comb += [

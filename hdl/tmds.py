@@ -1,6 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (DVIEncoder builds its lanes' encoders in __init__ for their latency; one that is only asked
-# its latency is never elaborated.)
 from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, signed
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
@@ -45,9 +42,14 @@ class TMDSEncoder(wiring.Component):
     de: In(1)
     symbol: Out(SYMBOL_BITS)
 
+    @staticmethod
+    def latency_for():
+        """The latency of a ``TMDSEncoder``: a cycle per stage."""
+        return 3
+
     @property
     def latency(self):
-        return 3
+        return self.latency_for()
 
     def elaborate(self, platform):
         m = Module()
@@ -139,20 +141,20 @@ class DVIEncoder(wiring.Component):
     vsync: In(1)
     lanes: Out(data.ArrayLayout(SYMBOL_BITS, LANES))
 
-    def __init__(self):
-        self._encoders = [TMDSEncoder() for _ in range(LANES)]
-        super().__init__()
+    @staticmethod
+    def latency_for():
+        """The latency of a ``DVIEncoder``: a ``TMDSEncoder``'s."""
+        return TMDSEncoder.latency_for()
 
     @property
     def latency(self):
-        return self._encoders[0].latency
+        return self.latency_for()
 
     def elaborate(self, platform):
         m = Module()
         controls = [(self.hsync, self.vsync)] + [(Const(0, 1), Const(0, 1))] * (LANES - 1)
-        for lane, (encoder, channel, (c0, c1)) in enumerate(zip(self._encoders, LANE_CHANNELS,
-                                                                controls)):
-            m.submodules[f"lane{lane}"] = encoder
+        for lane, (channel, (c0, c1)) in enumerate(zip(LANE_CHANNELS, controls)):
+            m.submodules[f"lane{lane}"] = encoder = TMDSEncoder()
             m.d.comb += [
                 encoder.data.eq(self.rgb[channel]),
                 encoder.de.eq(self.de),

@@ -50,9 +50,7 @@ class UARTReceiver(wiring.Component):
     """
 
     def __init__(self, *, divisor):
-        if not isinstance(divisor, int) or isinstance(divisor, bool) or divisor < 4:
-            raise ValueError(f"UART divisor must be an integer of at least 4 cycles per bit, "
-                             f"not {divisor!r}")
+        self._latency = self.latency_for(divisor=divisor)
         self._divisor = divisor
         super().__init__({
             "rx": In(1, init=1),
@@ -65,9 +63,23 @@ class UARTReceiver(wiring.Component):
     def divisor(self):
         return self._divisor
 
+    @staticmethod
+    def latency_for(*, divisor):
+        """The latency of a ``UARTReceiver`` of ``divisor``.
+
+        Raises
+        ------
+        ValueError
+            As the constructor, which calls it.
+        """
+        if not isinstance(divisor, int) or isinstance(divisor, bool) or divisor < 4:
+            raise ValueError(f"UART divisor must be an integer of at least 4 cycles per bit, "
+                             f"not {divisor!r}")
+        return 9 * divisor + divisor // 2 + 3
+
     @property
     def latency(self):
-        return 9 * self._divisor + self._divisor // 2 + 3
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()

@@ -1,6 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (The units are built in __init__ for their latencies; a processor that is only described,
-# for its latency, registers or build key, is never elaborated.)
 from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
@@ -33,6 +30,7 @@ class ViewVector(wiring.Component):
     """
 
     def __init__(self, formats):
+        self._latency = self.latency_for(formats)
         view = shape_of(formats.view)
         super().__init__({
             "first_col": In(1),
@@ -41,9 +39,14 @@ class ViewVector(wiring.Component):
             "vv": Out(data.ArrayLayout(view, 3)),
         })
 
+    @staticmethod
+    def latency_for(formats):
+        """The latency of a ``ViewVector`` of ``formats``: the accumulators' register."""
+        return 1
+
     @property
     def latency(self):
-        return 1
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()
@@ -86,18 +89,9 @@ class ViewUnit(wiring.Component):
     """
 
     def __init__(self, register_map):
+        self._latency = self.latency_for(register_map)
         self._map = register_map
         self._formats = fm = register_map.formats
-        if register_map.rotation == "incremental":
-            self._parts = []
-        else:
-            terms = 3 if register_map.rotation == "canonical" else 2
-            bias = None if terms == 3 else register_map.exact_sum_shape(terms=1)
-            self._view = ViewVector(fm)
-            self._dots = [DotProduct(terms=terms, a_shape=shape_of(fm.coef),
-                                     b_shape=shape_of(fm.view), y_shape=shape_of(fm.vg),
-                                     shift=fm.vg_shift, bias_shape=bias) for _ in range(3)]
-            self._parts = [self._view, self._dots[0]]
         super().__init__({
             "first_col": In(1),
             "first_row": In(1),
@@ -105,9 +99,26 @@ class ViewUnit(wiring.Component):
             "vg": Out(data.ArrayLayout(shape_of(fm.vg), 3)),
         })
 
+    @staticmethod
+    def _dot_parameters(register_map):
+        """The arguments of each row's ``DotProduct``, in the forms with multipliers."""
+        fm = register_map.formats
+        terms = 3 if register_map.rotation == "canonical" else 2
+        bias = None if terms == 3 else register_map.exact_sum_shape(terms=1)
+        return dict(terms=terms, a_shape=shape_of(fm.coef), b_shape=shape_of(fm.view),
+                    y_shape=shape_of(fm.vg), shift=fm.vg_shift, bias_shape=bias)
+
+    @staticmethod
+    def latency_for(register_map):
+        """The latency of a ``ViewUnit`` of ``register_map``."""
+        if register_map.rotation == "incremental":
+            return 1
+        return ViewVector.latency_for(register_map.formats) + \
+            DotProduct.latency_for(**ViewUnit._dot_parameters(register_map))
+
     @property
     def latency(self):
-        return sum(part.latency for part in self._parts) if self._parts else 1
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()
@@ -115,7 +126,7 @@ class ViewUnit(wiring.Component):
         if self._map.rotation == "incremental":
             self._elaborate_incremental(m)
             return m
-        m.submodules.view = view = self._view
+        m.submodules.view = view = ViewVector(self._formats)
         m.d.comb += [
             view.first_col.eq(self.first_col), view.first_row.eq(self.first_row),
             view.v0.eq(regs.v0), view.w0.eq(regs.w0), view.pitch.eq(regs.pitch),
@@ -123,8 +134,8 @@ class ViewUnit(wiring.Component):
         canonical = self._map.rotation == "canonical"
         if canonical:
             m.d.comb += view.u3.eq(regs.u3)
-        for i, dot in enumerate(self._dots):
-            m.submodules[f"row{i}"] = dot
+        for i in range(3):
+            m.submodules[f"row{i}"] = dot = DotProduct(**self._dot_parameters(self._map))
             columns = range(3) if canonical else range(1, 3)
             for t, j in enumerate(columns):
                 m.d.comb += [dot.a[t].eq(regs[f"a{3 * i + j}"]), dot.b[t].eq(view.vv[j])]

@@ -165,15 +165,15 @@ def test_random_and_corners_full_width():
 
 def test_latency_follows_formats():
     # The magnitude stage, the overflow stage, and one stage per quotient bit.
-    assert Divider.for_formats(F).latency == 2 + F.lam.width
-    assert Divider.for_formats(F, "sphere").latency == 2 + F.lam.width
-    assert Divider(f_bits=6, g_bits=6, q_bits=4, shift=2).latency == 6
+    assert Divider.latency_for(**Divider.parameters_for(F)) == 2 + F.lam.width
+    assert Divider.latency_for(**Divider.parameters_for(F, "sphere")) == 2 + F.lam.width
+    assert Divider.latency_for(f_bits=6, g_bits=6, q_bits=4, shift=2) == 6
 
 
 def test_refuses_bad_parameters():
     with pytest.raises(ValueError, match=r"^divider q_bits must be an integer of at least 2, "
                                          r"not 1$"):
-        Divider(f_bits=8, g_bits=8, q_bits=1, shift=0)
+        Divider.latency_for(f_bits=8, g_bits=8, q_bits=1, shift=0)
     with pytest.raises(ValueError, match=r"^divider shift must be a non-negative integer, "
                                          r"not -1$"):
-        Divider(f_bits=8, g_bits=8, q_bits=4, shift=-1)
+        Divider.latency_for(f_bits=8, g_bits=8, q_bits=4, shift=-1)

@@ -6,6 +6,7 @@ import re
 
 import numpy as np
 import pytest
+from amaranth.hdl import Fragment
 
 from golden.fixed import isqrt
 from golden.formats import Formats
@@ -78,12 +79,13 @@ def test_golden_to_its_limit():
 @pytest.mark.parametrize("x_bits", [2, 3, 10, FULL_BITS])
 def test_root_width(x_bits):
     dut = SquareRoot(x_bits=x_bits)
+    Fragment.get(dut, None)
     assert len(dut.r) == math.isqrt((1 << x_bits) - 1).bit_length()
-    assert dut.latency == len(dut.r)
+    assert dut.latency == SquareRoot.latency_for(x_bits=x_bits) == len(dut.r)
 
 
 @pytest.mark.parametrize("x_bits", [1, 0, 4.0])
 def test_refuses_bad_width(x_bits):
     with pytest.raises(ValueError, match=r"^square-root width must be an integer of at least 2, "
                                          rf"not {re.escape(repr(x_bits))}$"):
-        SquareRoot(x_bits=x_bits)
+        SquareRoot.latency_for(x_bits=x_bits)

@@ -48,9 +48,9 @@ def test_latency_worked_by_hand():
     # Two synchronizer cycles, one to see the edge and divisor // 2 - 1 more to the start bit's
     # sample, nine bit times to the stop bit's, one to register valid: with divisor 4,
     # 2 + 2 + 36 + 1.
-    assert UARTReceiver(divisor=4).latency == 41
-    assert UARTReceiver(divisor=5).latency == 50
-    assert UARTReceiver(divisor=25).latency == 240
+    assert UARTReceiver.latency_for(divisor=4) == 41
+    assert UARTReceiver.latency_for(divisor=5) == 50
+    assert UARTReceiver.latency_for(divisor=25) == 240
 
 
 @pytest.mark.parametrize("divisor", [4, 5, 8, 13])
@@ -98,7 +98,7 @@ def test_glitch_is_not_a_start_bit():
 def test_refuses_a_short_divisor():
     with pytest.raises(ValueError, match=r"^UART divisor must be an integer of at least 4 "
                                          r"cycles per bit, not 3$"):
-        UARTReceiver(divisor=3)
+        UARTReceiver.latency_for(divisor=3)
 
 
 @pytest.mark.parametrize("divisor", [4, 7])
