@@ -3,6 +3,7 @@ from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from .surface import ANSWER
+from .tournament import Tournament
 
 
 __all__ = ["NearestHit"]
@@ -13,16 +14,14 @@ class NearestHit(wiring.Component):
 
     The units' answers are registered first, beside the comparators: the units lie apart on
     an FPGA, and the route from them would otherwise share a cycle with the comparison (on
-    ECP5-85k it was the critical path, 6.1-6.7 ns of routing). Then a tournament over the keys
-    (overflow, q), pairs of units and then pairs of winners: an overflowing quotient, lambda
-    beyond its range, counts as larger than every quotient, and the right one of a pair wins
-    only if its key is strictly smaller, so the lowest index wins a tie, as
-    ``golden.fixed.nearest``. Each level takes two cycles, the comparison and then the choice,
-    so that no carry chain shares a cycle with a multiplexer's fan-out (the two together were
-    the critical path on ECP5-85k, 7.2 ns). Beside the first comparisons, whether each unit's
-    answer is a hit's: no overflow, certain and no nearer than ``q_min`` (lambda_min,
-    ``golden.bound``). The last choice registers the pixel's fields as the processor outputs
-    them, so that they can travel to the output with no logic in front of the route.
+    ECP5-85k it was the critical path, 6.1-6.7 ns of routing). Then a tournament
+    (``hdl.tournament.Tournament``, two cycles a level) for the smallest key (overflow, q) of
+    the units that meet: an overflowing quotient, lambda beyond its range, counts as larger
+    than every quotient, and the lowest index wins a tie, as ``golden.fixed.nearest``. Beside
+    the first comparisons, whether each unit's answer is a hit's: no overflow, certain and no
+    nearer than ``q_min`` (lambda_min, ``golden.bound``). The register after the last choice
+    holds the pixel's fields as the processor outputs them, so that they can travel to the
+    output with no logic in front of the route.
     The object units (indices K to K + O - 1) stand first in the tournament, so that an object
     wins a tie with a surface (a runway on the ground), as ``golden.fixed.nearest``'s order.
     Latency 1 + 2·ceil(log2 (K + O)), at least 3.
@@ -64,14 +63,11 @@ class NearestHit(wiring.Component):
     """
 
     def __init__(self, *, surfaces, q_bits, objects=0, face_bits=1):
-        if not isinstance(surfaces, int) or surfaces < 1:
-            raise ValueError(f"the number of surfaces must be a positive integer, "
-                             f"not {surfaces!r}")
-        if not isinstance(objects, int) or objects < 0:
-            raise ValueError(f"the number of objects must be a non-negative integer, "
-                             f"not {objects!r}")
+        self._latency = self.latency_for(surfaces=surfaces, q_bits=q_bits, objects=objects,
+                                         face_bits=face_bits)
         self._surfaces = surfaces
         self._objects = objects
+        self._candidate = self._candidate_for(surfaces, q_bits, objects, face_bits)
         units = surfaces + objects
         super().__init__({
             "q": In(data.ArrayLayout(q_bits, units)),
@@ -96,13 +92,38 @@ class NearestHit(wiring.Component):
     def object_bits(objects):
         return max(1, objects.bit_length())
 
-    @property
-    def latency(self):
-        return 1 + 2 * self._levels
+    @staticmethod
+    def _candidate_for(surfaces, q_bits, objects, face_bits):
+        """A unit's entry in the tournament: its key, whether it meets (``valid``), whether
+        its answer is a hit's, and what the answer names."""
+        return data.StructLayout({"key": q_bits + 1, "valid": 1, "ok": 1,
+                                  "index": NearestHit.index_bits(surfaces),
+                                  "object": NearestHit.object_bits(objects),
+                                  "face": face_bits})
+
+    @staticmethod
+    def latency_for(*, surfaces, q_bits, objects=0, face_bits=1):
+        """The latency of a ``NearestHit`` of these parameters: the answers' registers, the
+        tournament's, and the output's registers.
+
+        Raises
+        ------
+        ValueError
+            As the constructor, which calls it.
+        """
+        if not isinstance(surfaces, int) or surfaces < 1:
+            raise ValueError(f"the number of surfaces must be a positive integer, "
+                             f"not {surfaces!r}")
+        if not isinstance(objects, int) or objects < 0:
+            raise ValueError(f"the number of objects must be a non-negative integer, "
+                             f"not {objects!r}")
+        layout = NearestHit._candidate_for(surfaces, q_bits, objects, face_bits)
+        return 1 + Tournament.latency_for(layout=layout, count=surfaces + objects,
+                                          pick="min") + 1
 
     @property
-    def _levels(self):
-        return max(1, (self._surfaces + self._objects - 1).bit_length())
+    def latency(self):
+        return self._latency
 
     def elaborate(self, platform):
         m = Module()
@@ -112,55 +133,28 @@ class NearestHit(wiring.Component):
             m.d.sync += near[name].eq(getattr(self, name))
         q_min = Signal.like(self.q_min, name="near_q_min", reset_less=True)
         m.d.sync += q_min.eq(self.q_min)
-        candidate = data.StructLayout({"key": len(self.best_q) + 1, "met": 1, "ok": 1,
-                                       "index": len(self.index), "object": len(self.object),
-                                       "face": len(self.best_face)})
-
-        def register(value, name):
-            reg = Signal(candidate, name=name, reset_less=True)
-            m.d.sync += reg.eq(value)
-            return reg
 
         # The leaves, the objects first: each unit's key and whether its answer is a hit's,
         # decided in the first level's comparison cycle.
         q, meets, overflow, certain = near["q"], near["meets"], near["overflow"], near["certain"]
-        cands = []
         units = self._surfaces + self._objects
-        for k in [*range(self._surfaces, units), *range(self._surfaces)]:
-            leaf = Signal(candidate, name=f"leaf{k}")
-            m.d.comb += [leaf.key.eq(Cat(q[k], overflow[k])), leaf.met.eq(meets[k]),
+        m.submodules.tournament = tournament = Tournament(layout=self._candidate, count=units,
+                                                          pick="min")
+        order = [*range(self._surfaces, units), *range(self._surfaces)]
+        for leaf, k in zip(tournament.candidates, order):
+            m.d.comb += [leaf.key.eq(Cat(q[k], overflow[k])), leaf.valid.eq(meets[k]),
                          leaf.ok.eq(~overflow[k] & certain[k] & (q[k] >= q_min)),
                          leaf.index.eq(k if k < self._surfaces else 0),
                          leaf.object.eq(k - self._surfaces + 1 if k >= self._surfaces else 0),
                          leaf.face.eq(near["face"][k])]
-            cands.append(leaf)
-        for level in range(self._levels):
-            last = level == self._levels - 1
-            winners = []
-            for j in range(0, len(cands), 2):
-                left, *right = cands[j:j + 2]
-                name = f"l{level}_{j // 2}"
-                if not right:
-                    won = register(left, f"{name}_a")
-                else:
-                    right, = right
-                    # The comparison in one cycle, the choice in the next.
-                    take = Signal(name=f"{name}_take", reset_less=True)
-                    m.d.sync += take.eq(right.met & (~left.met | (right.key < left.key)))
-                    left, right = register(left, f"{name}_left"), register(right, f"{name}_right")
-                    won = Signal(candidate, name=f"{name}_won")
-                    m.d.comb += [won.eq(Mux(take, right, left)),
-                                 won.met.eq(left.met | right.met)]
-                winners.append(won if last else register(won, name))
-            cands = winners
-        best, = cands
-        hit = best.met & best.ok
+        best = tournament.best
+        hit = best.valid & best.ok
         m.d.sync += [
             self.hit.eq(hit),
-            self.oor.eq(best.met & ~best.ok),
+            self.oor.eq(best.valid & ~best.ok),
             self.best_q.eq(Mux(hit, best.key[:len(self.best_q)], 0)),
-            self.index.eq(Mux(best.met, best.index, 0)),
-            self.object.eq(Mux(best.met, best.object, 0)),
-            self.best_face.eq(Mux(best.met, best.face, 0)),
+            self.index.eq(Mux(best.valid, best.index, 0)),
+            self.object.eq(Mux(best.valid, best.object, 0)),
+            self.best_face.eq(Mux(best.valid, best.face, 0)),
         ]
         return m

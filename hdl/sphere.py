@@ -28,8 +28,8 @@ class SphereUnit(wiring.Component):
       plane unit's divider.
 
     ``certain`` is disc >= (s << e_shift) + d0 (``golden.bound``): where it holds, the ray meets
-    the exact sphere and lambda keeps the accuracy rule's bound. Exactly ``golden.fixed.sphere_unit``.
-    Latency: the two dot products' and then the products', the later of the two paths; one
+    the exact sphere and lambda keeps the accuracy rule's bound. Exactly
+    ``golden.fixed.sphere_unit``. Latency: the two dot products' and then the products', the later of the two paths; one
     for disc, the square root's, one for G, and the divider's.
 
     Parameters

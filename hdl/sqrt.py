@@ -7,8 +7,9 @@ __all__ = ["RootStep", "SquareRoot"]
 
 
 class RootStep(wiring.Component):
-    """Stage ``i`` (``RootStep(i=i)``) of the restoring square root, combinational: the next two bits of the
-    radicand join the partial remainder, and 4·root + 1 is subtracted where it fits.
+    """Stage ``i`` (``RootStep(i=i)``) of the restoring square root, combinational: the next
+    two bits of the radicand join the partial remainder, and 4·root + 1 is subtracted where it
+    fits.
 
     With ``trial = 4·rem + pair``: ``fits = trial >= 4·root + 1``,
     ``rem_out = trial - fits·(4·root + 1)`` and ``root_out = 2·root + fits``. Where
