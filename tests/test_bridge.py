@@ -1,5 +1,3 @@
-# amaranth: UnusedElaboratable=no
-# (Bridges are also built for their receiver's latency alone, and to have parameters refused.)
 """The register bridge: the protocol's bytes worked by hand and its CRC against binascii; the
 golden parser and the hardware, fed the same serial line, against hand-worked outcomes and each
 other; and a real register file behind the bridge."""
@@ -14,8 +12,9 @@ from hypothesis import given, settings, strategies as st
 
 from golden.bridge import PREAMBLE, Protocol, crc16, packet, parse
 from golden.formats import Formats
-from hdl.bridge import RegisterBridge
+from hdl.bridge import CRC16, RegisterBridge
 from hdl.regs import RegisterFile, RegisterMap
+from hdl.uart import UARTReceiver
 from sim.host import register_writes
 from tests.conftest import examples
 from tests.test_uart import serial_line
@@ -51,6 +50,35 @@ def test_crc_against_binascii():
     for n in [0, 1, 2, 3, 17, 64, 255]:
         data = rng.integers(0, 256, n, dtype=np.uint8).tobytes()
         assert crc16(data) == binascii.crc_hqx(data, 0xFFFF)
+
+
+def test_crc_register_against_golden():
+    """The parser's CRC register, byte by byte, against golden's CRC; it holds without an
+    update."""
+    dut = CRC16()
+    data = np.random.default_rng(6).integers(0, 256, 40).tolist()
+    got = []
+
+    async def testbench(ctx):
+        ctx.set(dut.start, 1)
+        await ctx.tick()
+        ctx.set(dut.start, 0)
+        for i, byte in enumerate(data):
+            ctx.set(dut.byte, byte)
+            ctx.set(dut.update, i % 3 != 2)
+            got.append((ctx.get(dut.value), ctx.get(dut.next)))
+            await ctx.tick()
+
+    sim = Simulator(dut)
+    sim.add_clock(1e-6)
+    sim.add_testbench(testbench)
+    sim.run()
+    want, taken = [], []
+    for i, byte in enumerate(data):
+        want.append((crc16(taken), crc16(taken + [byte])))
+        if i % 3 != 2:
+            taken.append(byte)
+    assert got == want
 
 
 def test_packet_worked_by_hand():
@@ -160,8 +188,7 @@ def line_for(chunks, speed=1.0):
     frames = [(gap if i == 0 else 0, byte, 1) for gap, bytes_ in chunks
               for i, byte in enumerate(bytes_)]
     levels, falls = serial_line(frames, DIVISOR * speed)
-    latency = RegisterBridge(MAP, divisor=DIVISOR, timeout=TIMEOUT,
-                             max_writes=MAX_WRITES).rx_latency
+    latency = UARTReceiver.latency_for(divisor=DIVISOR)
     return levels, [(fall + latency, byte) for fall, (_, byte, _) in zip(falls, frames)]
 
 
@@ -238,6 +265,7 @@ def test_replay_cycles():
     want += [(ends[1] + dut.latency, *W2[0]), (ends[1] + dut.latency + 1, MAP.commit_address, 0)]
     assert (writes, accepted, dropped) == (want, 2, 1)
     assert dut.latency == 3
+    assert dut.rx_latency == UARTReceiver.latency_for(divisor=DIVISOR)
 
 
 def test_packet_during_a_replay():
@@ -333,16 +361,17 @@ def test_register_file_behind_the_bridge():
 def test_bridge_refuses_bad_parameters():
     with pytest.raises(ValueError, match=r"^UART divisor must be an integer of at least 4 "
                                          r"cycles per bit, not 3$"):
-        RegisterBridge(MAP, divisor=3, timeout=100, max_writes=4)
+        RegisterBridge.protocol_for(MAP, divisor=3, timeout=100, max_writes=4)
     with pytest.raises(ValueError, match=r"^bridge timeout must be an integer of at least "
                                          r"11 \* divisor = 44 cycles, a byte and a bit, "
                                          r"not 43$"):
-        RegisterBridge(MAP, divisor=4, timeout=43, max_writes=4)
+        RegisterBridge.protocol_for(MAP, divisor=4, timeout=43, max_writes=4)
     with pytest.raises(ValueError, match=r"^max_writes must be an integer in \[1, 255\], "
                                          r"not 0$"):
-        RegisterBridge(MAP, divisor=4, timeout=44, max_writes=0)
+        RegisterBridge.protocol_for(MAP, divisor=4, timeout=44, max_writes=0)
     with pytest.raises(ValueError, match=r"^a replay of max_writes \+ 1 = 80 cycles must be "
                                          r"shorter than the preamble's two byte times, "
                                          r"20 \* divisor = 80 cycles$"):
-        RegisterBridge(MAP, divisor=4, timeout=44, max_writes=79)
-    RegisterBridge(MAP, divisor=4, timeout=44, max_writes=78)
+        RegisterBridge.protocol_for(MAP, divisor=4, timeout=44, max_writes=79)
+    assert RegisterBridge.protocol_for(MAP, divisor=4, timeout=44, max_writes=78) == \
+        Protocol(MAP.addr_bits, MAP.data_bits, MAP.commit_address, 78)
