@@ -154,6 +154,27 @@ def decode(symbols, *, limit=20):
         If ``symbols`` is not an (N, 3) array of integers from 0 to 1023, or ``limit`` is
         not a positive integer.
     """
+    symbols = _checked(symbols, limit)
+    control = _CONTROL[symbols]
+    kind = np.where(control >= 0, _CONTROL_KIND,
+                    np.where(_VALID[symbols], _DATA_KIND, _INVALID_KIND))
+    data = kind == _DATA_KIND
+    de = data.sum(axis=1) >= 2
+    rgb = np.where(data & de[:, None], _BYTE[symbols], 0)[:, ::-1].astype(np.uint8)
+    hsync, vsync = _sync_levels(kind[:, 0] == _CONTROL_KIND, control[:, 0])
+
+    # A lane's data period lasts until its next control symbol: an invalid symbol in it
+    # still counts towards the disparity.
+    period = kind != _CONTROL_KIND
+    disparity, first = _running_disparity(period, symbols)
+    found = (_symbol_faults(symbols, kind, control, limit) +
+             _disparity_faults(symbols, kind, disparity, first, limit))
+    errors = [message for *_, message in sorted(found)[:limit]]
+    return Decoded(de, hsync, vsync, rgb, kind == _INVALID_KIND, disparity, errors)
+
+
+def _checked(symbols, limit):
+    """``symbols`` as an (N, 3) int64 array, after checking it and ``limit`` (:func:`decode`)."""
     symbols = np.asarray(symbols)
     if symbols.ndim != 2 or symbols.shape[1] != 3:
         raise ValueError(f"symbols must be an (N, 3) array, one symbol per clock and lane, "
@@ -167,25 +188,43 @@ def decode(symbols, *, limit=20):
                          f"lane {lane}")
     if not isinstance(limit, int) or limit < 1:
         raise ValueError(f"limit must be a positive integer, not {limit!r}")
-    symbols = symbols.astype(np.int64)
+    return symbols.astype(np.int64)
 
-    control = _CONTROL[symbols]
-    kind = np.where(control >= 0, _CONTROL_KIND,
-                    np.where(_VALID[symbols], _DATA_KIND, _INVALID_KIND))
-    data = kind == _DATA_KIND
-    de = data.sum(axis=1) >= 2
-    rgb = np.where(data & de[:, None], _BYTE[symbols], 0)[:, ::-1].astype(np.uint8)
 
-    cycles = np.arange(len(symbols))
-    lane0 = kind[:, 0] == _CONTROL_KIND
-    last = np.maximum.accumulate(np.where(lane0, cycles, -1))
-    level = np.where(last >= 0, control[np.maximum(last, 0), 0], 0)
-    hsync, vsync = (level & 1).astype(bool), (level >> 1).astype(bool)
+def _sync_levels(is_control, control):
+    """The hsync and vsync levels of lane 0, whose symbols are control symbols where
+    ``is_control``, with C1C0 ``control``: each held from the last control symbol, low before
+    the first."""
+    cycles = np.arange(is_control.size)
+    last = np.maximum.accumulate(np.where(is_control, cycles, -1))
+    level = np.where(last >= 0, control[np.maximum(last, 0)], 0)
+    return (level & 1).astype(bool), (level >> 1).astype(bool)
 
-    # A lane's data period lasts until its next control symbol: an invalid symbol in it
-    # still counts towards the disparity.
+
+def _symbol_faults(symbols, kind, control, limit):
+    """Invalid symbols, lanes that disagree on DE, and control symbols other than C1C0 = 00 on
+    lanes 1 and 2, the first ``limit`` of each: (cycle, lane, fault, message) each."""
+    found = []
+    for t, lane in np.argwhere(kind == _INVALID_KIND)[:limit]:
+        found.append((t, lane, 0, f"cycle {t}, lane {lane}: 0b{symbols[t, lane]:010b} is "
+                                  f"neither a control nor a data symbol"))
+    disagree = np.flatnonzero((kind == _DATA_KIND).any(axis=1) &
+                              (kind == _CONTROL_KIND).any(axis=1))
+    for t in disagree[:limit]:
+        lanes = ", ".join(f"lane {lane} {_KIND_NAMES[kind[t, lane]]}" for lane in range(3))
+        found.append((t, -1, 1, f"cycle {t}: the lanes disagree on DE ({lanes})"))
+    for t, lane in np.argwhere(control[:, 1:] > 0)[:limit]:
+        found.append((t, lane + 1, 2, f"cycle {t}, lane {lane + 1}: control C1C0 = "
+                                      f"{control[t, lane + 1]:02b}, not 00"))
+    return found
+
+
+def _disparity_faults(symbols, kind, disparity, first, limit):
+    """Data symbols in the other form than a compliant encoder sends at the running disparity
+    before them, and each cycle a lane's running disparity goes beyond ``DISPARITY_BOUND``, in
+    the data periods that began in the stream (``first``, from :func:`_running_disparity`), the
+    first ``limit`` of each: (cycle, lane, fault, message) each."""
     period = kind != _CONTROL_KIND
-    disparity, first = _running_disparity(period, symbols)
     checked = period & (first > 0)
     before = disparity - _DISPARITY[symbols] * period
     balance = _BALANCE[symbols]
@@ -193,21 +232,10 @@ def decode(symbols, *, limit=20):
     # At disparity 0 the form is fixed, bit 9 = not bit 8; elsewhere it pulls towards 0.
     wants_inverted = np.where(before == 0, (symbols >> 8 & 1) == 0,
                               (before > 0) == (balance > 0))
-    wrong_form = checked & data & (balance != 0) & (inverted != wants_inverted)
+    wrong_form = checked & (kind == _DATA_KIND) & (balance != 0) & (inverted != wants_inverted)
     beyond = checked & (np.abs(disparity) > DISPARITY_BOUND)
     crossing = beyond & ~np.vstack([np.zeros((1, 3), dtype=bool), beyond[:-1]])
-
     found = []
-    for t, lane in np.argwhere(kind == _INVALID_KIND)[:limit]:
-        found.append((t, lane, 0, f"cycle {t}, lane {lane}: 0b{symbols[t, lane]:010b} is "
-                                  f"neither a control nor a data symbol"))
-    disagree = np.flatnonzero(data.any(axis=1) & (kind == _CONTROL_KIND).any(axis=1))
-    for t in disagree[:limit]:
-        lanes = ", ".join(f"lane {lane} {_KIND_NAMES[kind[t, lane]]}" for lane in range(3))
-        found.append((t, -1, 1, f"cycle {t}: the lanes disagree on DE ({lanes})"))
-    for t, lane in np.argwhere(control[:, 1:] > 0)[:limit]:
-        found.append((t, lane + 1, 2, f"cycle {t}, lane {lane + 1}: control C1C0 = "
-                                      f"{control[t, lane + 1]:02b}, not 00"))
     for t, lane in np.argwhere(wrong_form)[:limit]:
         found.append((t, lane, 3, f"cycle {t}, lane {lane}: at running disparity "
                                   f"{before[t, lane]:+d} a compliant encoder sends byte "
@@ -217,8 +245,7 @@ def decode(symbols, *, limit=20):
     for t, lane in np.argwhere(crossing)[:limit]:
         found.append((t, lane, 4, f"cycle {t}, lane {lane}: running disparity "
                                   f"{disparity[t, lane]:+d}, beyond ±{DISPARITY_BOUND}"))
-    errors = [message for *_, message in sorted(found)[:limit]]
-    return Decoded(de, hsync, vsync, rgb, kind == _INVALID_KIND, disparity, errors)
+    return found
 
 
 @dataclass(frozen=True)
@@ -300,49 +327,82 @@ def recover_timing(decoded):
         frame differs from the first: its hsync or vsync period or pulse, its active pixels'
         number or place, its active lines' number, succession or place after the vsync pulse.
     """
-    de, n = decoded.de, decoded.de.size
+    hsync_high, starts, h_total, hsync_length = _horizontal(decoded)
+    rises, width = _active_lines(decoded.de, starts, h_total)
+    vsync_high, vstarts, frame_period, vsync_length = _vertical(decoded, starts, h_total)
+    lead, height = _frame_lines(rises, vstarts, starts, h_total)
+    head = vstarts[0] + lead
+    hsync_start = int((starts[0] - head) % h_total)
+    vsync_start = int((vstarts[1] - head) // h_total)
+    vsync_stop = int((vstarts[1] + vsync_length - head) // h_total)
+    return VideoTiming(width=width, height=int(height), h_total=h_total,
+                       v_total=int(frame_period) // h_total,
+                       hsync=(hsync_start, hsync_start + hsync_length),
+                       vsync=(vsync_start, vsync_stop),
+                       hsync_active_high=hsync_high, vsync_active_high=vsync_high)
+
+
+def _where(starts, t):
+    """Cycle ``t`` and its line, as the errors name them: lines counted from the stream's
+    start, each hsync pulse (starting at ``starts``) starting the next."""
+    return f"cycle {t}, line {_line(starts, t)}"
+
+
+def _line(starts, t):
+    """The line of cycle ``t``, for hsync pulses that start at ``starts`` (:func:`_where`)."""
+    return int(np.searchsorted(starts, t, side="right"))
+
+
+def _horizontal(decoded):
+    """hsync's polarity (True: high pulses), its pulses' starts, the line's period and the
+    pulse's length, the same on every line (:func:`recover_timing`)."""
+    n = decoded.de.size
     hsync_high = _polarity(decoded.hsync, "hsync")
     starts, falls = _edges(decoded.hsync == hsync_high)
     if starts.size < 2:
         raise DecodeError(f"no complete line in {n} clocks: hsync pulses start at cycles "
                           f"{starts.tolist()}")
-
-    def line(t):
-        return int(np.searchsorted(starts, t, side="right"))
-
-    def where(t):
-        return f"cycle {t}, line {line(t)}"
-
     periods = np.diff(starts)
     h_total = int(periods[0])
     i = _first_other(periods)
     if i is not None:
-        raise DecodeError(f"{where(starts[i])}: {periods[i]} clocks to the next hsync pulse, "
-                          f"not {h_total} as on line 1")
+        raise DecodeError(f"{_where(starts, starts[i])}: {periods[i]} clocks to the next hsync "
+                          f"pulse, not {h_total} as on line 1")
     pulses, lengths = _complete(starts, falls)
     i = _first_other(lengths)
     if i is not None:
-        raise DecodeError(f"{where(pulses[i])}: hsync pulse {lengths[i]} clocks long, not "
-                          f"{lengths[0]} as on line 1")
-    hsync_length = int(lengths[0])
+        raise DecodeError(f"{_where(starts, pulses[i])}: hsync pulse {lengths[i]} clocks long, "
+                          f"not {lengths[0]} as on line 1")
+    return hsync_high, starts, h_total, int(lengths[0])
 
+
+def _active_lines(de, starts, h_total):
+    """The cycles at which the complete active lines start, and their active pixels, the same
+    number at the same place on every line (:func:`recover_timing`)."""
     rises, widths = _complete(*_edges(de))
     if not rises.size:
-        raise DecodeError(f"no complete active line in {n} clocks")
-    width, first = int(widths[0]), line(rises[0])
+        raise DecodeError(f"no complete active line in {de.size} clocks")
+    width, first = int(widths[0]), _line(starts, rises[0])
     if width >= h_total:
-        raise DecodeError(f"{where(rises[0])}: {width} active pixels in a row, more than a "
-                          f"line of {h_total} clocks holds")
+        raise DecodeError(f"{_where(starts, rises[0])}: {width} active pixels in a row, more "
+                          f"than a line of {h_total} clocks holds")
     i = _first_other(widths)
     if i is not None:
-        raise DecodeError(f"{where(rises[i])}: {widths[i]} active pixels, not {width} as on "
-                          f"line {first}")
+        raise DecodeError(f"{_where(starts, rises[i])}: {widths[i]} active pixels, not {width} "
+                          f"as on line {first}")
     offsets = (rises - starts[0]) % h_total
     i = _first_other(offsets)
     if i is not None:
-        raise DecodeError(f"{where(rises[i])}: active pixels start {offsets[i]} clocks after "
-                          f"the hsync pulse, not {offsets[0]} as on line {first}")
+        raise DecodeError(f"{_where(starts, rises[i])}: active pixels start {offsets[i]} clocks "
+                          f"after the hsync pulse, not {offsets[0]} as on line {first}")
+    return rises, width
 
+
+def _vertical(decoded, starts, h_total):
+    """vsync's polarity (True: high pulses), its pulses' starts, the frame's period, a whole
+    number of ``h_total``-clock lines, and the pulse's length, the same on every frame
+    (:func:`recover_timing`)."""
+    n = decoded.de.size
     vsync_high = _polarity(decoded.vsync, "vsync")
     pulse = decoded.vsync == vsync_high
     vstarts, vends = _edges(pulse)
@@ -357,45 +417,43 @@ def recover_timing(decoded):
     frame_periods = np.diff(vstarts)
     i = _first_other(frame_periods)
     if i is not None:
-        raise DecodeError(f"{where(vstarts[i])}: {frame_periods[i]} clocks to the next vsync "
-                          f"pulse, not {frame_periods[0]} as from cycle {vstarts[0]}")
+        raise DecodeError(f"{_where(starts, vstarts[i])}: {frame_periods[i]} clocks to the next "
+                          f"vsync pulse, not {frame_periods[0]} as from cycle {vstarts[0]}")
     if frame_periods[0] % h_total:
-        raise DecodeError(f"{where(vstarts[0])}: {frame_periods[0]} clocks to the next vsync "
-                          f"pulse, not a whole number of {h_total}-clock lines")
+        raise DecodeError(f"{_where(starts, vstarts[0])}: {frame_periods[0]} clocks to the next "
+                          f"vsync pulse, not a whole number of {h_total}-clock lines")
     i = _first_other(vlengths)
     if i is not None:
-        raise DecodeError(f"{where(vpulses[i])}: vsync pulse {vlengths[i]} clocks long, not "
-                          f"{vlengths[0]} as at cycle {vpulses[0]}")
+        raise DecodeError(f"{_where(starts, vpulses[i])}: vsync pulse {vlengths[i]} clocks "
+                          f"long, not {vlengths[0]} as at cycle {vpulses[0]}")
+    return vsync_high, vstarts, frame_periods[0], vlengths[0]
 
-    lead = height = None            # the first frame's, in clocks and lines
+
+def _frame_lines(rises, vstarts, starts, h_total):
+    """The first frame's clocks from its vsync pulse's start to its first active line, and its
+    active lines, the same in every frame, one line apart (:func:`recover_timing`); the
+    active lines start at ``rises``, the frames at ``vstarts``."""
+    lead = height = None
     for start, stop in zip(vstarts[:-1], vstarts[1:]):
         lines = rises[(rises >= start) & (rises < stop)]
         if not lines.size:
-            raise DecodeError(f"{where(start)}: no active line before the next vsync pulse")
+            raise DecodeError(f"{_where(starts, start)}: no active line before the next vsync "
+                              f"pulse")
         gaps = np.diff(lines)
         i = _first_other(np.concatenate([[h_total], gaps]))
         if i is not None:
-            raise DecodeError(f"{where(lines[i])}: {gaps[i - 1]} clocks after the active line "
-                              f"before it, not one line of {h_total}")
+            raise DecodeError(f"{_where(starts, lines[i])}: {gaps[i - 1]} clocks after the "
+                              f"active line before it, not one line of {h_total}")
         if height is None:
             lead, height = lines[0] - start, lines.size
         if lines.size != height:
-            raise DecodeError(f"{where(start)}: {lines.size} active lines to the next vsync "
-                              f"pulse, not {height} as from cycle {vstarts[0]}")
+            raise DecodeError(f"{_where(starts, start)}: {lines.size} active lines to the next "
+                              f"vsync pulse, not {height} as from cycle {vstarts[0]}")
         if lines[0] - start != lead:
-            raise DecodeError(f"{where(lines[0])}: the frame's first active line starts "
-                              f"{lines[0] - start} clocks after its vsync pulse, not {lead} as "
-                              f"after the one at cycle {vstarts[0]}")
-
-    head = vstarts[0] + lead
-    hsync_start = int((starts[0] - head) % h_total)
-    vsync_start = int((vstarts[1] - head) // h_total)
-    vsync_stop = int((vstarts[1] + vlengths[0] - head) // h_total)
-    return VideoTiming(width=width, height=int(height), h_total=h_total,
-                       v_total=int(frame_periods[0]) // h_total,
-                       hsync=(hsync_start, hsync_start + hsync_length),
-                       vsync=(vsync_start, vsync_stop),
-                       hsync_active_high=hsync_high, vsync_active_high=vsync_high)
+            raise DecodeError(f"{_where(starts, lines[0])}: the frame's first active line "
+                              f"starts {lines[0] - start} clocks after its vsync pulse, not "
+                              f"{lead} as after the one at cycle {vstarts[0]}")
+    return lead, height
 
 
 def frames(decoded, timing):
