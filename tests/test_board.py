@@ -353,7 +353,11 @@ def test_missed_timing_is_a_one_line_error_after_the_report(tmp_path, monkeypatc
 
 def test_met_timing_gives_the_bitstream_and_its_report(tmp_path, monkeypatch):
     stand_in_tools(tmp_path, monkeypatch, "150.00", "PASS", 0)
-    report = build_board(small_texture_scene(), "640x480@60", tmp_path / "build")
+    told = []
+    report = build_board(small_texture_scene(), "640x480@60", tmp_path / "build",
+                         progress=lambda *a: told.append(a))
+    assert [stage for stage, seconds in told if seconds == 0] == ["yosys", "nextpnr-ecp5",
+                                                                  "ecppack"]
     assert (tmp_path / "build" / "cpproc.bit").read_bytes() == b"bit"
     assert report["timing_met"]
     assert report["clocks"]["bit"]["fmax_mhz"] == 150.0
@@ -393,3 +397,22 @@ def test_a_failing_tool_is_a_one_line_error(tmp_path, monkeypatch):
     with pytest.raises(BoardError, match=rf"^yosys failed \(see {out}\): Module `cpproc` not "
                                          rf"found!$"):
         build_board(small_texture_scene(), "640x480@60", tmp_path / "build")
+
+
+def test_where_abc9_fails_the_classic_abc_maps_the_luts(tmp_path, monkeypatch):
+    # yosys 0.70's ABC9 assertion: the stand-in fails so unless the script maps LUTs with abc.
+    stand_in_tools(tmp_path, monkeypatch, "150.00", "PASS", 0)
+    monkeypatch.setenv("YOSYS", stand_in(tmp_path / "tools" / "abc9-yosys", """\
+if 'abc -lut 4' not in open('cpproc.ys').read():
+    open('cpproc.rpt', 'w').write('2.46. Executing ABC9 pass.\\nERROR: Assert failed.\\n')
+    print('ERROR: Assert failed.')
+    sys.exit(1)
+open('cpproc.rpt', 'w').write('mapped by abc\\n')
+open('cpproc.json', 'w').write('{}')
+"""))
+    report = build_board(small_texture_scene(), "640x480@60", tmp_path / "build")
+    assert report["mapper"] == "abc (abc9 failed: see cpproc-abc9.rpt)"
+    assert "Executing ABC9 pass" in (tmp_path / "build" / "cpproc-abc9.rpt").read_text()
+    assert (tmp_path / "build" / "cpproc.rpt").read_text() == "mapped by abc\n"
+    assert list(report["seconds"]) == ["elaboration", "yosys", "nextpnr-ecp5", "ecppack",
+                                       "total"]

@@ -19,7 +19,6 @@ import json
 import os
 import re
 import shutil
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -28,8 +27,9 @@ from amaranth_boards.ulx3s import ULX3S_85F_Platform
 
 from hdl.board.top import ULX3STop
 
-from .synth import (TARGETS, abc9_failed, classic_lut_mapping, first_error,
-                    parse_utilisation_log, parse_yosys_stat)
+from .synth import (TARGETS, classic_lut_mapping, parse_utilisation_log, parse_yosys_stat,
+                    run_yosys)
+from .tools import Runner, ToolError, installed
 
 
 __all__ = ["BoardError", "TOOLS", "NAME", "build_board", "parse_clocks", "summary"]
@@ -54,7 +54,7 @@ _FMAX = re.compile(r"^(?:Info|Warning|ERROR): Max frequency for clock\s+'(.+)': 
 _CROSS = re.compile(r"^Info: Max delay (.+?)\s+-> (.+?)\s*: ([\d.]+) ns$")
 
 
-class BoardError(RuntimeError):
+class BoardError(ToolError):
     """The bitstream was not built: a tool is missing or failed, or the design misses a clock's
     constraint. The message is one line."""
 
@@ -70,8 +70,7 @@ def _command(name, environ):
             raise BoardError(f"{name}: {environ[variable]!r}, named by ${variable}, not found")
         return found
     yowasp = f"yowasp-{name}"
-    beside = Path(sys.executable).parent / yowasp
-    found = str(beside) if beside.exists() else shutil.which(yowasp)
+    found = installed(yowasp)
     if found is None:
         raise BoardError(f"{name}: {yowasp} not found beside {sys.executable} or on PATH; "
                          f"install the PyPI package {TOOLS[name]}, or name a {name} in "
@@ -142,20 +141,7 @@ def parse_clocks(log, report, clocks):
     return found, paths
 
 
-def _run(command, cwd, environ, deadline, timeout_s):
-    """Run ``command``; (return code, output, seconds)."""
-    remaining = None if deadline is None else max(deadline - time.monotonic(), 0.0)
-    start = time.monotonic()
-    try:
-        done = subprocess.run(command, cwd=cwd, env=environ, capture_output=True, text=True,
-                              timeout=remaining)
-    except subprocess.TimeoutExpired:
-        raise BoardError(f"{Path(command[0]).name} did not finish within the build's "
-                         f"{timeout_s:g} s") from None
-    return done.returncode, done.stdout + done.stderr, time.monotonic() - start
-
-
-def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None):
+def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None, progress=None):
     """Build the ULX3S (LFE5U-85F) bitstream of the processor for ``scene`` in video ``mode``.
 
     Writes, in ``out_dir``: the platform's files (``cpproc.il``, ``cpproc.lpf``, the build
@@ -176,6 +162,9 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None):
         The serial line's rate (``ULX3STop``).
     timeout_s : float, optional
         Time for the tools, no limit by default.
+    progress : callable, optional
+        ``progress(stage, seconds)`` while a tool runs (:class:`sim.fpga.tools.Runner`); the
+        stages are the tools, ``"yosys"``, ``"nextpnr-ecp5"`` and ``"ecppack"``.
 
     Returns
     -------
@@ -198,64 +187,16 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None):
     out_dir.mkdir(parents=True, exist_ok=True)
     for product in (f"{NAME}.bit", "timing.json", "stat.json", "report.json", "summary.md"):
         (out_dir / product).unlink(missing_ok=True)
-    deadline = None if timeout_s is None else time.monotonic() + timeout_s
-    seconds = {}
+    runner = Runner(out_dir, flow="build", timeout_s=timeout_s, env=environ, error=BoardError,
+                    progress=progress)
 
     start = time.monotonic()
-    platform = ULX3S_85F_Platform()
-    plan = platform.build(top, name=NAME, do_build=False,
-                          script_after_synth="tee -q -o stat.json stat -json",
-                          nextpnr_opts="--router router2 --report timing.json")
-    plan.extract(out_dir)
-    seconds["elaboration"] = time.monotonic() - start
-    commands = json.loads((out_dir / f"{plan.script}.json").read_text())["commands"]
+    platform, commands = _plan(top, out_dir)
+    elaboration = time.monotonic() - start
+    mapper, nextpnr_output = _run_commands(runner, tools, commands, out_dir)
+    seconds = {"elaboration": elaboration, **runner.seconds, "total": time.monotonic() - start}
 
-    nextpnr_failed = None
-    mapper = "abc9"
-    for command in commands:
-        name = command[0]
-        code, output, seconds[name] = _run([tools[name], *command[1:]], out_dir, environ,
-                                           deadline, timeout_s)
-        if code != 0 and name == "yosys" and abc9_failed(out_dir / f"{NAME}.rpt"):
-            # yosys 0.70's ABC9 assertion (sim.fpga.synth): the platform's script again, its
-            # LUT mapping by the classic ABC.
-            (out_dir / f"{NAME}.rpt").rename(out_dir / f"{NAME}-abc9.rpt")
-            script = out_dir / f"{NAME}.ys"
-            synth = f"synth_ecp5 -top {NAME}"
-            text = script.read_text()
-            line = next(x for x in text.splitlines() if x.split() == synth.split())
-            script.write_text(text.replace(line, classic_lut_mapping(synth, synth)))
-            mapper = f"abc (abc9 failed: see {NAME}-abc9.rpt)"
-            code, output, retry = _run([tools[name], *command[1:]], out_dir, environ,
-                                       deadline, timeout_s)
-            seconds[name] += retry
-        if code != 0 and name != "nextpnr-ecp5":
-            raise BoardError(f"{name} failed (see {out_dir}): {first_error(output)}")
-        if code != 0:
-            # A missed clock is a nonfatal error of nextpnr's: read its report before saying.
-            nextpnr_failed = first_error(output)
-            break
-    seconds["total"] = time.monotonic() - start
-
-    log_file = out_dir / f"{NAME}.tim"
-    log = log_file.read_text() if log_file.exists() else ""
-    placed = json.loads((out_dir / "timing.json").read_text()) \
-        if (out_dir / "timing.json").exists() else None
-    clocks, cross = parse_clocks(log, placed, {"pixel": float(top.clocks.pixel_mhz),
-                                               "bit": float(top.clocks.bit_mhz)})
-    failed = [name for name in CLOCKS if clocks[name] is not None and not clocks[name]["met"]]
-    if nextpnr_failed is not None and not failed:
-        raise BoardError(f"nextpnr-ecp5 failed (see {log_file}): {nextpnr_failed}")
-    missing = [name for name in CLOCKS if clocks[name] is None]
-    if missing:
-        raise BoardError(f"nextpnr-ecp5 reported no Fmax for the {' and '.join(missing)} "
-                         f"clock (see {log_file})")
-
-    utilisation = placed["utilization"] if placed is not None else parse_utilisation_log(log)
-    stat = out_dir / "stat.json"
-    cells = parse_yosys_stat(json.loads(stat.read_text()), TARGETS["ecp5-85k"])[0] \
-        if stat.exists() else {}
-    s = top.clocks
+    clocks, cross, failed, utilisation = _timing(runner, top, out_dir, nextpnr_output)
     report = {
         "board": "ULX3S",
         "device": platform.device,
@@ -265,15 +206,9 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None):
         "timing_met": not failed,
         "clocks": clocks,
         "cross_domain": cross,
-        "pll": {"input_mhz": float(s.input_mhz), "clki_div": s.clki_div,
-                "clkfb_div": s.clkfb_div, "clkop_div": s.clkop_div, "clkos_div": s.clkos_div,
-                "clkos2_div": s.clkos2_div, "vco_mhz": float(s.vco_mhz),
-                "bit_mhz": float(s.bit_mhz), "pixel_mhz": float(s.pixel_mhz),
-                "mode_pixel_mhz": scene.timing.pixel_clock_mhz},
-        "serial": {"baud": top.baud, "divisor": top.divisor,
-                   "timeout_cycles": top.bridge.timeout},
+        **_pll_and_serial(top, scene),
         "utilisation": {name: utilisation[name] for name in RESOURCES if name in utilisation},
-        "cells": cells,
+        "cells": _cells(out_dir),
         "seconds": seconds,
         "tool_cache": cache,
         "mapper": mapper,
@@ -286,6 +221,110 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None):
                                for name in failed)
         raise BoardError(f"timing failed: {shortfalls} (see {out_dir / 'summary.md'})")
     return report
+
+
+def _plan(top, out_dir):
+    """The board's platform, and its build commands for ``top``, whose files it writes in
+    ``out_dir``: each command a list, the tool's name first."""
+    platform = ULX3S_85F_Platform()
+    plan = platform.build(top, name=NAME, do_build=False,
+                          script_after_synth="tee -q -o stat.json stat -json",
+                          nextpnr_opts="--router router2 --report timing.json")
+    plan.extract(out_dir)
+    return platform, json.loads((out_dir / f"{plan.script}.json").read_text())["commands"]
+
+
+def _run_commands(runner, tools, commands, out_dir):
+    """Run the platform's ``commands``, each by its tool of ``tools``, until nextpnr fails.
+
+    Returns
+    -------
+    (str, str or None)
+        What mapped the LUTs (:func:`sim.fpga.synth.run_yosys`), and nextpnr's output if it
+        failed: a missed clock is a nonfatal error of nextpnr's, to be read from its report.
+
+    Raises
+    ------
+    BoardError
+        If another tool fails.
+    """
+    mapper = "abc9"
+    for command in commands:
+        name = command[0]
+        run = [tools[name], *command[1:]]
+        if name == "yosys":
+            code, output, _, mapper = run_yosys(runner, run, out_dir / f"{NAME}.rpt",
+                                                mapper=mapper,
+                                                classic=lambda: _classic_script(out_dir, run))
+        else:
+            code, output = runner.run(name, run)
+        if code != 0 and name != "nextpnr-ecp5":
+            raise runner.failure(name, out_dir, output)
+        if code != 0:
+            return mapper, output
+    return mapper, None
+
+
+def _classic_script(out_dir, command):
+    """Rewrite the platform's yosys script with its LUT mapping by the classic ABC
+    (:func:`sim.fpga.synth.classic_lut_mapping`); ``command``, which runs it."""
+    script = out_dir / f"{NAME}.ys"
+    synth = f"synth_ecp5 -top {NAME}"
+    text = script.read_text()
+    line = next(x for x in text.splitlines() if x.split() == synth.split())
+    script.write_text(text.replace(line, classic_lut_mapping(synth, synth)))
+    return command
+
+
+def _timing(runner, top, out_dir, nextpnr_output):
+    """Each clock's timing and the cross-domain paths (:func:`parse_clocks`), the clocks that
+    missed their constraints, and the utilisation, from nextpnr's log and report in
+    ``out_dir``.
+
+    Raises
+    ------
+    BoardError
+        If nextpnr failed (its ``nextpnr_output`` not None) with every clock it reported met,
+        or did not report a clock.
+    """
+    log_file = out_dir / f"{NAME}.tim"
+    log = log_file.read_text() if log_file.exists() else ""
+    placed = json.loads((out_dir / "timing.json").read_text()) \
+        if (out_dir / "timing.json").exists() else None
+    clocks, cross = parse_clocks(log, placed, {"pixel": float(top.clocks.pixel_mhz),
+                                               "bit": float(top.clocks.bit_mhz)})
+    failed = [name for name in CLOCKS if clocks[name] is not None and not clocks[name]["met"]]
+    if nextpnr_output is not None and not failed:
+        raise runner.failure("nextpnr-ecp5", log_file, nextpnr_output)
+    missing = [name for name in CLOCKS if clocks[name] is None]
+    if missing:
+        raise BoardError(f"nextpnr-ecp5 reported no Fmax for the {' and '.join(missing)} "
+                         f"clock (see {log_file})")
+    utilisation = placed["utilization"] if placed is not None else parse_utilisation_log(log)
+    return clocks, cross, failed, utilisation
+
+
+def _pll_and_serial(top, scene):
+    """The report's ``pll``, ``top``'s PLL settings with the pixel clock of ``scene``'s mode,
+    and its ``serial``, the serial line's."""
+    s = top.clocks
+    return {
+        "pll": {"input_mhz": float(s.input_mhz), "clki_div": s.clki_div,
+                "clkfb_div": s.clkfb_div, "clkop_div": s.clkop_div, "clkos_div": s.clkos_div,
+                "clkos2_div": s.clkos2_div, "vco_mhz": float(s.vco_mhz),
+                "bit_mhz": float(s.bit_mhz), "pixel_mhz": float(s.pixel_mhz),
+                "mode_pixel_mhz": scene.timing.pixel_clock_mhz},
+        "serial": {"baud": top.baud, "divisor": top.divisor,
+                   "timeout_cycles": top.bridge.timeout},
+    }
+
+
+def _cells(out_dir):
+    """yosys's cell counts by report category (:func:`sim.fpga.synth.parse_yosys_stat`), empty
+    if it wrote none."""
+    stat = out_dir / "stat.json"
+    return parse_yosys_stat(json.loads(stat.read_text()), TARGETS["ecp5-85k"])[0] \
+        if stat.exists() else {}
 
 
 def summary(report):
