@@ -142,7 +142,8 @@ def _write_synthesis(reports, docs, pixel_clock):
              f"is {BUDGET_MHZ:g} MHz (50 ns).", "",
              "## Targets", "",
              "| target | fits | LUTs | flip-flops | carry cells | multipliers | block RAM | "
-             "Fmax (MHz) | over pixel clock | over 20 MHz |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "Fmax (MHz) | over pixel clock | over 20 MHz |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for target in TARGETS:
         r = reports[("target", target)]
         c, fmax, fits = _row(r)
