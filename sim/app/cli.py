@@ -391,7 +391,7 @@ def cmd_synth(args):
     processor = hardware_from_arguments(args, scene)
     _refuse_undrawable(processor, scene)
     try:
-        report = synthesize(processor, args.target, freq, out,
+        report = synthesize(processor.build(), args.target, freq, out,
                             pixel_clock_mhz=scene.timing.pixel_clock_mhz)
     except OSError as e:
         raise CommandError(f"--out {out!r}: {e.strerror}") from None

@@ -1,5 +1,5 @@
-"""The ULX3S bitstream: the processor for a scene on the board (``hdl.board.top.ULX3STop``),
-built by the board's Amaranth platform with the YoWASP tools, and its report.
+"""The ULX3S bitstream: the processor for a scene on the board (``hdl.board.top.ULX3STop``,
+built from its ``BoardConfig``), built by the board's Amaranth platform with the YoWASP tools, and its report.
 
 The platform writes the design (RTLIL), the constraints (LPF) and its build commands; the flow
 runs them one by one, yosys (``synth_ecp5``), nextpnr-ecp5 and ecppack, each timed and its
@@ -25,7 +25,7 @@ from pathlib import Path
 
 from amaranth_boards.ulx3s import ULX3S_85F_Platform
 
-from hdl.board.top import ULX3STop
+from hdl.board.top import BoardConfig
 
 from .synth import (TARGETS, classic_lut_mapping, parse_utilisation_log, parse_yosys_stat,
                     run_yosys)
@@ -101,7 +101,7 @@ def parse_clocks(log, report, clocks):
     report : dict or None
         nextpnr's ``--report`` JSON; its ``fmax`` wins over the log where it is there.
     clocks : dict
-        Clock name -> its frequency in MHz (``ULX3STop.clocks``); a net is the clock whose
+        Clock name -> its frequency in MHz (``BoardConfig.clocks``); a net is the clock whose
         frequency its constraint is within 0.1 % of.
 
     Returns
@@ -155,11 +155,11 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None, progres
     ----------
     scene : golden.scene.Scene
     mode : str
-        The video mode, the scene's (``ULX3STop``).
+        The video mode, the scene's (``BoardConfig``).
     out_dir : path-like
         Created if missing.
     baud : int
-        The serial line's rate (``ULX3STop``).
+        The serial line's rate (``BoardConfig``).
     timeout_s : float, optional
         Time for the tools, no limit by default.
     progress : callable, optional
@@ -174,12 +174,12 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None, progres
     Raises
     ------
     ValueError
-        From ``ULX3STop``: a scene, mode or baud rate the board cannot take.
+        From ``BoardConfig``: a scene, mode or baud rate the board cannot take.
     BoardError
         If a tool is missing, fails or runs out of time, or a clock misses its constraint
         (the report is written first).
     """
-    top = ULX3STop(scene, mode, baud=baud)
+    top = BoardConfig(scene, mode, baud=baud)
     environ = dict(os.environ)
     tools = {name: _command(name, environ) for name in TOOLS}
     cache = _cache_state(environ)
@@ -191,7 +191,7 @@ def build_board(scene, mode, out_dir, *, baud=1_000_000, timeout_s=None, progres
                     progress=progress)
 
     start = time.monotonic()
-    platform, commands = _plan(top, out_dir)
+    platform, commands = _plan(top.build(), out_dir)
     elaboration = time.monotonic() - start
     mapper, nextpnr_output = _run_commands(runner, tools, commands, out_dir)
     seconds = {"elaboration": elaboration, **runner.seconds, "total": time.monotonic() - start}
@@ -315,7 +315,7 @@ def _pll_and_serial(top, scene):
                 "bit_mhz": float(s.bit_mhz), "pixel_mhz": float(s.pixel_mhz),
                 "mode_pixel_mhz": scene.timing.pixel_clock_mhz},
         "serial": {"baud": top.baud, "divisor": top.divisor,
-                   "timeout_cycles": top.bridge.timeout},
+                   "timeout_cycles": top.serial.timeout},
     }
 
 

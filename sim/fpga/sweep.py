@@ -15,7 +15,7 @@ from golden.accuracy import measure, random_scenes
 from golden.bound import RULE_PX
 from golden.formats import Formats
 from golden.scene import default_scene
-from hdl.processor import Processor
+from hdl.processor import ProcessorConfig
 
 from ..machine import machine
 from .synth import BUDGET_MHZ, TARGETS, synthesize
@@ -68,7 +68,7 @@ def worst_error(formats):
 def _run(job):
     """One flow, in a process of its own: Amaranth's conversion is not made for threads."""
     key, target, processor_kwargs, formats_kwargs, out, pixel_clock = job
-    processor = Processor(Formats(**formats_kwargs), **processor_kwargs)
+    processor = ProcessorConfig(Formats(**formats_kwargs), **processor_kwargs).build()
     # The targets' reports where `cpproc synth` puts them; the others beside them.
     directory = out / (key[1] if key[0] == "target" else
                        "-".join(key).replace(" ", "_").replace("/", "_").replace("=", ""))
@@ -165,7 +165,7 @@ def _write_synthesis(reports, docs, pixel_clock):
         r = reports[("form", name)]
         c, fmax, _ = _row(r)
         lines.append(f"| {name} | {c['multipliers']} | {c['luts']} | {c['flip_flops']} | "
-                     f"{c['carry']} | {fmax} | {Processor(**kwargs).latency} |")
+                     f"{c['carry']} | {fmax} | {ProcessorConfig(**kwargs).latency} |")
     lines += _objects_section({name: reports[("objects", name)] for name in OBJECTS})
     (docs / "synthesis.md").write_text("\n".join(lines) + "\n")
 
@@ -210,7 +210,7 @@ def _objects_section(reports):
         c, fmax, fits = _row(r)
         lines.append(f"| {name} | {fits} | {c['multipliers']} | {c['luts']} | "
                      f"{c['flip_flops']} | {c['carry']} | {fmax} | "
-                     f"{Processor(**OBJECTS[name]).latency} |")
+                     f"{ProcessorConfig(**OBJECTS[name]).latency} |")
     one, two = (reports[name] for name in ("+ an object of 1 slab", "+ an object of 2 slabs"))
     per = {key: (two["cells"][key] - one["cells"][key]) / 2
            for key in ("multipliers", "luts", "flip_flops")}
