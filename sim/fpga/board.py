@@ -1,5 +1,6 @@
 """The ULX3S bitstream: the processor for a scene on the board (``hdl.board.top.ULX3STop``,
-built from its ``BoardConfig``), built by the board's Amaranth platform with the YoWASP tools, and its report.
+built from its ``BoardConfig``), built by the board's Amaranth platform with the YoWASP tools,
+and its report.
 
 The platform writes the design (RTLIL), the constraints (LPF) and its build commands; the flow
 runs them one by one, yosys (``synth_ecp5``), nextpnr-ecp5 and ecppack, each timed and its
