@@ -122,7 +122,7 @@ class ViewUnit(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
-        regs = self.regs
+        regs, rm = self.regs, self._map
         if self._map.rotation == "incremental":
             self._elaborate_incremental(m)
             return m
@@ -138,14 +138,14 @@ class ViewUnit(wiring.Component):
             m.submodules[f"row{i}"] = dot = DotProduct(**self._dot_parameters(self._map))
             columns = range(3) if canonical else range(1, 3)
             for t, j in enumerate(columns):
-                m.d.comb += [dot.a[t].eq(regs[f"a{3 * i + j}"]), dot.b[t].eq(view.vv[j])]
+                m.d.comb += [dot.a[t].eq(regs[rm.a(3 * i + j)]), dot.b[t].eq(view.vv[j])]
             if not canonical:
-                m.d.comb += dot.bias.eq(regs[f"col0_{i}"])
+                m.d.comb += dot.bias.eq(regs[rm.col0(i)])
             m.d.comb += self.vg[i].eq(dot.y)
         return m
 
     def _elaborate_incremental(self, m):
-        regs = self.regs
+        regs, rm = self.regs, self._map
         shift = self._formats.vg_shift
         for i in range(3):
             line = Signal(self._map.exact_sum_shape(), name=f"line{i}")
@@ -154,10 +154,10 @@ class ViewUnit(wiring.Component):
             # reloaded at the next line and frame, so active pixels are always exact.
             with m.If(self.first_col):
                 with m.If(self.first_row):
-                    m.d.sync += [line.eq(regs[f"base{i}"]), total.eq(regs[f"base{i}"])]
+                    m.d.sync += [line.eq(regs[rm.base(i)]), total.eq(regs[rm.base(i)])]
                 with m.Else():
-                    m.d.sync += [line.eq(line - regs[f"drow{i}"]),
-                                 total.eq(line - regs[f"drow{i}"])]
+                    m.d.sync += [line.eq(line - regs[rm.drow(i)]),
+                                 total.eq(line - regs[rm.drow(i)])]
             with m.Else():
-                m.d.sync += total.eq(total + regs[f"dcol{i}"])
+                m.d.sync += total.eq(total + regs[rm.dcol(i)])
             m.d.comb += self.vg[i].eq(total.shift_right(shift))
