@@ -520,12 +520,7 @@ def _add_synth_command(commands):
     synth.set_defaults(run=cmd_synth)
 
 
-def build_parser():
-    parser = _Parser(
-        prog="cpproc", description="A cycle-accurate model of a real-time ray-casting special "
-                                   "processor for flight-simulator visual systems.")
-    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
+def _add_golden_command(commands):
     golden = commands.add_parser("golden", help="trace a frame with the golden model",
                                  description="Trace a frame with the float reference or the "
                                              "bit-exact fixed-point model.")
@@ -537,6 +532,8 @@ def build_parser():
     golden.add_argument("--png", metavar="FILE", help="also draw the frame as a PNG")
     golden.set_defaults(run=cmd_golden)
 
+
+def _add_accuracy_command(commands):
     accuracy = commands.add_parser("accuracy", help="fixed-point error against the float "
                                                     "reference",
                                    description="Check the fixed-point model's points against "
@@ -556,6 +553,9 @@ def build_parser():
                                "horizon)")
     accuracy.set_defaults(run=cmd_accuracy)
 
+
+def _add_sim_command(commands):
+    from ..simulation import BACKENDS, DEFAULT_BACKEND
     sim = commands.add_parser("sim", help="simulate the hardware and compare with the golden "
                                           "model",
                               description="Run whole frames of the scene on the processor in "
@@ -564,7 +564,6 @@ def build_parser():
                                           "DIR/frame.npz, frame.png, diff.png and report.json. "
                                           "Exit status 1 on any mismatch.")
     _scene_argument(sim)
-    from ..simulation import BACKENDS, DEFAULT_BACKEND
     sim.add_argument("--backend", choices=sorted(BACKENDS), default=DEFAULT_BACKEND,
                      help=f"simulator (default: {DEFAULT_BACKEND})")
     sim.add_argument("--out", default="build/sim", metavar="DIR",
@@ -574,9 +573,16 @@ def build_parser():
     sim.add_argument("--vcd", metavar="FILE", help="write a waveform")
     sim.add_argument("--vcd-window", metavar="FIRST:LAST",
                      help="only these cycles in the waveform")
+    sim.add_argument("--no-psnr", action="store_true",
+                     help="skip the PSNR of the texture filtering, and reference.png (the "
+                          "supersampled reference is computed once per scene and cached in "
+                          "build/reference/)")
     add_hardware_arguments(sim)
     sim.set_defaults(run=cmd_sim)
 
+
+def _add_fly_command(commands):
+    from ..simulation import BACKENDS, DEFAULT_BACKEND
     fly = commands.add_parser("fly", help="a fly-through drawn by the hardware model",
                               description="Fly the aircraft along a path (a flight path file, "
                                           "or forward, climbing, banking into a turn and out), "
@@ -598,6 +604,8 @@ def build_parser():
     add_hardware_arguments(fly)
     fly.set_defaults(run=cmd_fly)
 
+
+def _add_verilog_command(commands):
     verilog = commands.add_parser("verilog", help="write the processor's Verilog",
                                   description="Write the synthesizable Verilog of the top "
                                               "level for the scene's configuration.")
@@ -607,6 +615,8 @@ def build_parser():
     add_hardware_arguments(verilog)
     verilog.set_defaults(run=cmd_verilog)
 
+
+def _add_texture_command(commands):
     texture = commands.add_parser(
         "texture", help="write the texture's mip levels as the hardware holds them",
         description="Write every mip level of the scene's texture (its [shading] texture, or "
@@ -617,7 +627,16 @@ def build_parser():
     texture.add_argument("--out", required=True, metavar="DIR", help="output directory")
     texture.set_defaults(run=cmd_texture)
 
-    _add_synth_command(commands)
+
+def build_parser():
+    parser = _Parser(
+        prog="cpproc", description="A cycle-accurate model of a real-time ray-casting special "
+                                   "processor for flight-simulator visual systems.")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for add in (_add_golden_command, _add_accuracy_command, _add_sim_command,
+                _add_fly_command, _add_verilog_command, _add_texture_command,
+                _add_synth_command):
+        add(commands)
     for command in commands.choices.values():
         command.set_defaults(command_parser=command)
     _add_board_command(commands)
