@@ -85,7 +85,7 @@ class FrameRegisters:
         The smallest lambda whose point keeps the accuracy rule, ``Formats.lam``, at least 1.
     objects : tuple of tuples of ObjectSlab
         Per object, its slabs in order.
-    colour : golden.shading.ColourRegisters or None
+    colour : golden.colour_registers.ColourRegisters or None
         The colour stage's, where the processor has one.
     """
     a: tuple

@@ -18,7 +18,8 @@ import numpy as np
 from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M, Formats
 from .objects import (FACET_VERTEX_LIMIT, OBJECT_LIMIT, SLAB_LIMIT, ObjectError, box, facet,
                       solid)
-from .shading import Shading, ShadingError
+from .shading import ShadingError
+from .shading_table import Shading
 
 
 __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry",
@@ -26,7 +27,7 @@ __all__ = ["SceneError", "Timing", "Surface", "SphereGeometry", "sphere_geometry
            "DEFAULT_SCENE_TOML", "RADIUS_LIMITS_M", "MIN_ALTITUDE_M", "PLANE_CLEARANCE_M",
            "BUDGET_NS", "SCREEN_LIMIT_PX", "SURFACE_LIMIT", "PIXEL_CLOCK_LIMIT_MHZ",
            "SCENE_FILE_LIMIT_BYTES", "load_scene", "parse_scene", "check_scene", "default_scene",
-           "resized",
+           "resized", "Fields",
            "attitude_matrix"]
 
 
@@ -250,7 +251,7 @@ def _fmt(value):
     return repr(value)
 
 
-class _Fields:
+class Fields:
     """One TOML table being read: every read is checked, and what was not read is unknown."""
 
     def __init__(self, table, path):
@@ -326,12 +327,12 @@ _POSITION = f"must be 3 finite numbers in metres, each within ±{POSITION_LIMIT_
 
 def parse_scene(document, source="<scene>"):
     """Build a :class:`Scene` from a parsed TOML document (a dict), checking every field."""
-    top = _Fields(document, "")
+    top = Fields(document, "")
     sections = ("aircraft", "eye", "screen", "timing", "surface", "object", "shading")
     for key in sections[:-3]:
         top.raw(key, "the section is required")
 
-    aircraft = _Fields(document["aircraft"], "aircraft")
+    aircraft = Fields(document["aircraft"], "aircraft")
     position = aircraft.vector("position_m", _POSITION, POSITION_LIMIT_M)
     yaw = aircraft.number("yaw_deg", "must be a finite number of degrees in [-360, 360]",
                           -360, 360)
@@ -341,12 +342,12 @@ def parse_scene(document, source="<scene>"):
                            -180, 180)
     aircraft.done()
 
-    eye = _Fields(document["eye"], "eye")
+    eye = Fields(document["eye"], "eye")
     offset = eye.vector("offset_m", f"must be 3 finite numbers in metres, each within "
                                     f"±{EYE_LIMIT_M:g}", EYE_LIMIT_M)
     eye.done()
 
-    screen = _Fields(document["screen"], "screen")
+    screen = Fields(document["screen"], "screen")
     size = f"must be a positive integer number of pixels, at most {SCREEN_LIMIT_PX}"
     width = screen.integer("width_px", size, high=SCREEN_LIMIT_PX)
     height = screen.integer("height_px", size, high=SCREEN_LIMIT_PX)
@@ -361,7 +362,7 @@ def parse_scene(document, source="<scene>"):
                          f"U_3 + U_h must exceed the eye's U_h = {offset[0]!r}; "
                          f"the eye is behind or on the screen")
 
-    timing = _parse_timing(_Fields(document["timing"], "timing"), width, height)
+    timing = _parse_timing(Fields(document["timing"], "timing"), width, height)
 
     surfaces = top.raw("surface", "at least one [[surface]] is required")
     if not isinstance(surfaces, list) or not surfaces:
@@ -370,17 +371,17 @@ def parse_scene(document, source="<scene>"):
     if len(surfaces) > SURFACE_LIMIT:
         raise SceneError(f"surface: {len(surfaces)} [[surface]] tables: a scene has at most "
                          f"{SURFACE_LIMIT}, each drawn by a surface unit of its own")
-    surfaces = tuple(_parse_surface(_Fields(s, f"surface[{i}]")) for i, s in enumerate(surfaces))
+    surfaces = tuple(_parse_surface(Fields(s, f"surface[{i}]")) for i, s in enumerate(surfaces))
     objects = top.raw("object", "") if top.has("object") else []
     if not isinstance(objects, list):
         raise SceneError(f"object = {_fmt(objects)}: must be [[object]] tables")
     if len(objects) > OBJECT_LIMIT:
         raise SceneError(f"object: {len(objects)} [[object]] tables: a scene has at most "
                          f"{OBJECT_LIMIT}, each drawn by an object unit of its own")
-    objects = tuple(_parse_object(_Fields(o, f"object[{i}]")) for i, o in enumerate(objects))
+    objects = tuple(_parse_object(Fields(o, f"object[{i}]")) for i, o in enumerate(objects))
     shading = None
     if top.has("shading"):
-        fields = _Fields(top.raw("shading", ""), "shading")
+        fields = Fields(top.raw("shading", ""), "shading")
         base = Path(source).parent if not source.startswith("<") else Path(".")
         try:
             shading = Shading.parse(fields, base)

@@ -35,22 +35,27 @@ bilinear weights and blends):
 
 A hit shows its hazed colour (the texture on a surface, the face's colour on an object), a pixel
 out of range the haze colour, and the sky its gradient.
+
+Colours are 8-bit channels; a register or texture word packs them as (r << 16) | (g << 8) | b,
+:func:`pack_rgb`.
+
+The scene's ``[shading]`` table is read by ``golden.shading_table``, the built-in texture drawn by
+``golden.artwork``, the frame's registers quantized by ``golden.colour_registers``; the float
+picture that the filtering is measured against is ``golden.render``'s, measured by
+``golden.psnr``.
 """
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 
-__all__ = ["WEIGHT_BITS", "LOG_FRAC", "HAZE_LOG_RANGE", "HAZE_ENTRIES", "HAZE_TABLE", "SKY_SHIFT",
-           "SKY_SCALE_BITS", "SKY_VY_BITS", "OFFSET_BITS", "sky_pre", "TEXTURE_SIZES",
-           "TEXEL_EXPONENTS", "COLOUR_FIELDS", "Texture", "Shading", "ShadingError",
-           "ColourRegisters", "colour_registers", "log2_fixed", "lerp", "default_texture_image",
-           "shade", "face_colours", "OBJECT_COLOURS", "SUN", "render_float", "psnr",
-           "REFERENCE_SAMPLES", "filtering_psnr", "LOG_MANTISSA_BITS", "LOG_TABLE",
-           "MAGNIFY_LIMIT", "sharpen"]
+__all__ = ["WEIGHT_BITS", "LOG_FRAC", "LOG_MANTISSA_BITS", "LOG_TABLE", "MAGNIFY_LIMIT",
+           "HAZE_LOG_RANGE", "HAZE_ENTRIES", "HAZE_TABLE", "SKY_SHIFT", "SKY_SCALE_BITS",
+           "OFFSET_BITS", "SKY_VY_BITS", "TEXTURE_SIZES", "TEXEL_EXPONENTS", "COLOUR_FIELDS",
+           "ShadingError", "Texture", "sky_pre", "pack_rgb", "log2_fixed", "sharpen", "lerp",
+           "shade"]
 
 
 WEIGHT_BITS = 8
@@ -83,10 +88,6 @@ TEXTURE_SIZES = (4, 8, 16, 32, 64, 128, 256)
 TEXEL_EXPONENTS = range(-4, 9)
 #: The colour stage's output fields.
 COLOUR_FIELDS = ("r", "g", "b")
-
-#: Objects by kind, and towards the sun: a face's colour is its kind's, lit by its normal.
-OBJECT_COLOURS = {"facet": (95, 95, 100), "box": (205, 130, 95), "solid": (105, 135, 75)}
-SUN = np.array([-0.6, 0.7, 0.35]) / np.linalg.norm([-0.6, 0.7, 0.35])
 
 
 class ShadingError(ValueError):
@@ -158,192 +159,28 @@ class Texture:
         return hash(self.key())
 
 
-def default_texture_image(size=256):
-    """The built-in texture: fields in stripes of crops between roads, and a runway along X
-    through the origin with its centreline, edge lines and threshold bars (texel (0, 0) is the
-    origin's; with 4 m texels, 44 m wide and 800 m long, repeated every 1024 m as the texture
-    tiles)."""
-    i = np.arange(size)
-    col, row = np.meshgrid(i, i)
-    # Fields: a 4 x 4 grid of blocks, each with its own crop and furrow direction.
-    block = size // 4
-    field = (row // block) * 4 + (col // block)
-    crops = np.array([[96, 140, 60], [150, 140, 80], [70, 110, 50], [130, 160, 70],
-                      [160, 120, 80], [90, 130, 70], [120, 150, 60], [110, 100, 60]])
-    rgb = crops[(field * 5) % len(crops)].astype(np.int64)
-    furrows = np.where(field % 2 == 0, col, row)
-    furrow = (furrows // max(1, size // 128)) % 2
-    rgb = rgb - 25 * furrow[..., None]
-    # Roads on the blocks' edges, 2 texels wide.
-    road = ((row % block) < 2) | ((col % block) < 2)
-    rgb[road] = (120, 118, 112)
-    # The runway: 11 texels wide centred on row 0 (wrapping), columns -100..99.
-    half_w, half_l = size * 11 // 512, size * 100 // 256
-    across = (row + size // 2) % size - size // 2
-    along = (col + size // 2) % size - size // 2
-    runway = (np.abs(across) <= half_w) & (along >= -half_l) & (along < half_l)
-    rgb[runway] = (70, 70, 74)
-    white = (255, 255, 250)
-    rgb[runway & (np.abs(across) == half_w)] = white
-    rgb[runway & (across == 0) & ((along // 6) % 2 == 0) & (np.abs(along) < half_l - 12)] = white
-    bars = runway & (np.abs(across) < half_w - 1) & (across % 2 == 0) & \
-        ((along < -half_l + 6) | (along >= half_l - 6))
-    rgb[bars] = white
-    return np.clip(rgb, 0, 255).astype(np.uint8)
-
-
-def _colour(value, field):
-    if not isinstance(value, list) or len(value) != 3 or any(
-            isinstance(c, bool) or not isinstance(c, int) or not 0 <= c <= 255 for c in value):
-        raise ShadingError(f"{field} = {value!r}: must be 3 integers, red, green and blue, each "
-                           f"0 to 255")
-    return tuple(value)
-
-
-@dataclass(frozen=True)
-class Shading:
-    """How the scene is coloured: the ``[shading]`` table (``docs/scene.md``)."""
-    texture: Texture
-    haze_m: float = 12000.0
-    sky_horizon: tuple = (175, 200, 230)
-    sky_zenith: tuple = (60, 100, 180)
-    haze: tuple = (195, 205, 215)
-
-    @classmethod
-    def default(cls):
-        return cls(Texture(default_texture_image(), 2))
-
-    @classmethod
-    def parse(cls, fields, base):
-        """From a scene's ``[shading]`` table (``golden.scene._Fields``); ``base`` the directory
-        that a relative texture path is taken from."""
-        texel = fields.number("texel_m", f"must be a power of two from "
-                                         f"{2.0 ** TEXEL_EXPONENTS[0]:g} to "
-                                         f"{2.0 ** TEXEL_EXPONENTS[-1]:g} metres",
-                              2.0 ** TEXEL_EXPONENTS[0], 2.0 ** TEXEL_EXPONENTS[-1]) \
-            if fields.has("texel_m") else 4.0
-        exp = math.frexp(texel)[1] - 1
-        if texel != 2.0 ** exp:
-            raise ShadingError(f"{fields.name('texel_m')} = {texel!r}: must be a power of two "
-                               f"from {2.0 ** TEXEL_EXPONENTS[0]:g} to "
-                               f"{2.0 ** TEXEL_EXPONENTS[-1]:g} metres (the hardware shifts "
-                               f"X and Z by it)")
-        if fields.has("texture"):
-            path = fields.raw("texture", "must be the path of a PNG image")
-            if not isinstance(path, str) or not path:
-                raise ShadingError(f"{fields.name('texture')} = {path!r}: must be the path of a "
-                                   f"PNG image")
-            texture = Texture(_read_png(Path(base) / path, fields.name("texture")), exp,
-                              str(path))
-        else:
-            texture = Texture(default_texture_image(), exp)
-        haze_m = fields.number("haze_m", "must be 0 (no haze) or a finite number of metres "
-                                         "from 1 to 1e6", 0.0, 1e6) \
-            if fields.has("haze_m") else cls.haze_m
-        if 0 < haze_m < 1:
-            raise ShadingError(f"{fields.name('haze_m')} = {haze_m!r}: must be 0 (no haze) or a "
-                               f"finite number of metres from 1 to 1e6")
-        colours = {name: _colour(fields.raw(name, ""), fields.name(name)) if fields.has(name)
-                   else getattr(cls, name) for name in ("sky_horizon", "sky_zenith", "haze")}
-        return cls(texture, haze_m, **colours)
-
-
-def _read_png(path, field):
-    from PIL import Image, UnidentifiedImageError
-    try:
-        with Image.open(path) as image:
-            if image.format != "PNG":
-                raise ShadingError(f"{field} = {str(path)!r}: a {image.format} image; it must "
-                                   f"be a PNG")
-            return np.asarray(image.convert("RGB"))
-    except FileNotFoundError:
-        raise ShadingError(f"{field} = {str(path)!r}: no such file") from None
-    except UnidentifiedImageError:
-        raise ShadingError(f"{field} = {str(path)!r}: not an image; it must be a PNG") from None
-    except OSError as e:
-        raise ShadingError(f"{field} = {str(path)!r}: cannot read it: {e.strerror or e}") \
-            from None
-
-
-def face_colours(obj):
-    """(index, (r, g, b)) of each face of a ``golden.objects.Solid``: its kind's colour lit
-    by the sun, in float."""
-    base = np.asarray(OBJECT_COLOURS[obj.kind], dtype=np.float64)
-    return [(index, base * (0.55 + 0.45 * max(0.0, float(normal @ SUN))))
-            for index, normal, _ in obj.faces()]
-
-
-@dataclass(frozen=True)
-class ColourRegisters:
-    """The colour stage's per-frame registers, as integers; colours are (r, g, b).
-
-    Members
-    -------
-    lod_offset : int
-        Added to L(lambda) - L(|V_y|) for the level of detail, LOG_FRAC fraction bits.
-    haze_offset : int
-        Added to L(lambda) for the haze table's index.
-    haze_on : bool
-    sky_scale : int
-        Scales V_y to 256·sin(elevation), unsigned ``SKY_SCALE_BITS``.
-    sky_horizon, sky_zenith, haze : tuple of 3 int
-    faces : tuple of tuples of (r, g, b)
-        Per object, per face (2·slab + side), its colour; an open face's is black.
-    """
-    lod_offset: int
-    haze_offset: int
-    haze_on: bool
-    sky_scale: int
-    sky_horizon: tuple
-    sky_zenith: tuple
-    haze: tuple
-    faces: tuple
-
-
 def sky_pre(formats):
     """V_y's shift before the sky's gradient multiplies it."""
     return max(0, formats.vg.width - SKY_VY_BITS)
 
 
-def _centre_distance(scene):
-    return float(np.linalg.norm(np.asarray(scene.screen_center_m) -
-                                np.asarray(scene.eye_offset_m)))
+def pack_rgb(rgb):
+    """(r << 16) | (g << 8) | b: a colour as its registers and texture words hold it.
 
-
-def colour_registers(scene, formats):
-    """Quantize the scene's shading for one frame, as the host does.
+    Parameters
+    ----------
+    rgb : sequence of 3 int
+        Red, green and blue, each 0 to 255.
 
     Raises
     ------
-    ShadingError
-        If the eye is so near the screen that the sky's scale overflows its register.
+    ValueError
+        If a channel is out of range.
     """
-    shading = scene.shading
-    centre = _centre_distance(scene)
-    stretch = (math.log2(centre) + formats.vg.frac_bits) * 3 / 4
-    lod_offset = round((math.log2(scene.pixel_pitch_m / shading.texture.texel_m) -
-                        formats.lam.frac_bits + stretch) * (1 << LOG_FRAC))
-    haze_on = shading.haze_m > 0
-    haze_offset = round((math.log2(centre / shading.haze_m) - formats.lam.frac_bits -
-                         HAZE_LOG_RANGE[0]) * (1 << LOG_FRAC)) if haze_on else 0
-    for name, value in (("lod", lod_offset), ("haze", haze_offset)):
-        if not -(1 << (OFFSET_BITS - 1)) <= value < 1 << (OFFSET_BITS - 1):
-            raise ShadingError(f"shading: the {name} offset {value} does not fit its "
-                               f"{OFFSET_BITS}-bit register; the pixel pitch, texel size or "
-                               f"haze distance is too extreme")
-    scale = 2.0 ** (SKY_SHIFT + WEIGHT_BITS + sky_pre(formats) - formats.vg.frac_bits)
-    sky_scale = round(scale / centre)
-    if sky_scale >= 1 << SKY_SCALE_BITS:
-        raise ShadingError(f"screen.center_m: the screen, {centre:.4g} m from the eye, is too "
-                           f"near for the sky's gradient register; it must be at least "
-                           f"{scale / ((1 << SKY_SCALE_BITS) - 0.5):.3g} m")
-    faces = []
-    for obj in scene.objects:
-        colours = dict(face_colours(obj))
-        faces.append(tuple(tuple(int(c) for c in np.round(colours.get(f, (0.0, 0.0, 0.0))))
-                           for f in range(2 * len(obj.slabs))))
-    return ColourRegisters(lod_offset, haze_offset, haze_on, sky_scale, shading.sky_horizon,
-                           shading.sky_zenith, shading.haze, tuple(faces))
+    r, g, b = (int(c) for c in rgb)
+    if not all(0 <= c <= 255 for c in (r, g, b)):
+        raise ValueError(f"a colour's channels must be 0 to 255, not {(r, g, b)!r}")
+    return (r << 16) | (g << 8) | b
 
 
 def log2_fixed(x):
@@ -395,8 +232,9 @@ def _bilinear(texture, formats, x, z, d, magnify):
 
 def shade(raw, colour, texture, formats, vy):
     """The colour of every pixel, {"r", "g", "b"} of int64 arrays, from the geometry's
-    ``raw`` fields (``golden.fixed.trace_fixed_raw``), the frame's :class:`ColourRegisters`,
-    the hardware's texture and V_y (``Formats.vg``) of every pixel."""
+    ``raw`` fields (``golden.fixed.trace_fixed_raw``), the frame's registers
+    (``golden.colour_registers.ColourRegisters``), the hardware's texture and V_y
+    (``Formats.vg``) of every pixel."""
     hit, oor = np.asarray(raw["hit"], dtype=bool), np.asarray(raw["oor"], dtype=bool)
     lam = np.asarray(raw["lam"], dtype=np.int64)
     vy = np.asarray(vy, dtype=np.int64)
@@ -428,81 +266,3 @@ def shade(raw, colour, texture, formats, vy):
     sky = lerp(np.asarray(colour.sky_horizon), np.asarray(colour.sky_zenith), w)
     rgb = np.where(hit[..., None], lit, np.where(oor[..., None], haze, sky))
     return {name: rgb[..., i] for i, name in enumerate(COLOUR_FIELDS)}
-
-
-def render_float(scene, samples=1, band_rays=1 << 18):
-    """The float reference's picture of ``scene``: samples x samples rays through each pixel,
-    each ray's colour the nearest texel of level 0 (an object's face its colour, in float),
-    hazed by exactly 1 - exp(-distance / haze_m), the sky by sin(elevation); their mean,
-    (height, width, 3) float64 in [0, 255]. One sample is point sampling; 8 x 8 is the
-    measure of the filtered frames."""
-    from .reference import trace_rays
-    shading, texture = scene.shading, scene.shading.texture
-    level0 = texture.levels[0].astype(np.float64)
-    n = texture.size
-    offsets = ((np.arange(samples) + 0.5) / samples - 0.5) * scene.pixel_pitch_m
-    attitude = scene.attitude()
-    image = np.empty((scene.height_px, scene.width_px, 3))
-    band = max(1, band_rays // (scene.width_px * samples * samples))
-    for first in range(0, scene.height_px, band):
-        rows = np.arange(first, min(scene.height_px, first + band))
-        vv = scene.view_vectors(rows)[:, :, None, None, :] + np.stack(np.broadcast_arrays(
-            0.0, -offsets[:, None], offsets[None, :]), axis=-1)
-        view = vv @ attitude.T
-        frame = trace_rays(scene, view)
-        colour = np.zeros(view.shape)
-        on = frame.hit & (frame.surface < len(scene.surfaces))
-        i = np.floor(frame.x[on] / texture.texel_m).astype(np.int64) % n
-        j = np.floor(frame.z[on] / texture.texel_m).astype(np.int64) % n
-        colour[on] = level0[j, i]
-        for k, obj in enumerate(scene.objects):
-            for face, rgb in face_colours(obj):
-                colour[frame.hit & (frame.surface == len(scene.surfaces) + k) &
-                       (frame.face == face)] = rgb
-        norm = np.linalg.norm(view, axis=-1)
-        if shading.haze_m > 0:
-            distance = np.where(frame.hit, frame.lam, 0.0) * norm
-            h = (1 - np.exp(-distance / shading.haze_m))[..., None]
-            colour = colour + (np.asarray(shading.haze) - colour) * h
-        w = np.clip(view[..., 1] / norm, 0.0, 1.0)[..., None]
-        sky = np.asarray(shading.sky_horizon) + \
-            (np.asarray(shading.sky_zenith) - np.asarray(shading.sky_horizon)) * w
-        colour = np.where(frame.hit[..., None], colour, sky)
-        image[rows] = colour.mean(axis=(2, 3))
-    return image
-
-
-def psnr(image, reference, where=None):
-    """Peak signal-to-noise ratio of ``image`` against ``reference`` (both (..., 3) in
-    [0, 255]), in dB, over the pixels ``where`` (all by default); inf where they are equal."""
-    error = (np.asarray(image, dtype=np.float64) - reference) ** 2
-    if where is not None:
-        error = error[np.asarray(where, dtype=bool)]
-    mse = float(np.mean(error))
-    return math.inf if mse == 0 else 10 * math.log10(255.0 ** 2 / mse)
-
-
-#: The rays per pixel side of the reference that filtered frames are measured against.
-REFERENCE_SAMPLES = 8
-
-
-def filtering_psnr(scene, image):
-    """How well ``image`` (the hardware's or the fixed model's frame of ``scene``) filters the
-    texture, against the float reference supersampled ``REFERENCE_SAMPLES`` x
-    ``REFERENCE_SAMPLES``, beside point sampling (the float reference's one ray per pixel):
-    {"filtered_db", "point_db", "gain_db"}, each over the whole frame, and the same over the
-    ground where the texture is minified (the pixel's footprint lambda·pitch beyond a texel),
-    where point sampling aliases ("..._minified_db"); and the reference image itself."""
-    from .reference import trace_float
-    reference = render_float(scene, REFERENCE_SAMPLES)
-    point = render_float(scene, 1)
-    frame = trace_float(scene)
-    minified = frame.hit & (frame.surface < len(scene.surfaces)) & \
-        (np.nan_to_num(frame.lam) * scene.pixel_pitch_m > scene.shading.texture.texel_m)
-    figures = {}
-    for suffix, where in (("", None), ("_minified", minified)):
-        filtered, sampled = psnr(image, reference, where), psnr(point, reference, where)
-        figures.update({f"filtered{suffix}_db": filtered, f"point{suffix}_db": sampled,
-                        f"gain{suffix}_db": filtered - sampled})
-    figures["minified_pixels"] = int(minified.sum())
-    return figures, reference

@@ -17,8 +17,9 @@ from amaranth.lib import io
 from amaranth.sim import Simulator
 from amaranth_boards.ulx3s import ULX3S_85F_Platform
 
+from golden.artwork import default_texture_image
 from golden.scene import DEFAULT_SCENE_TOML, MODES, default_scene, parse_scene, resized
-from golden.shading import Texture, default_texture_image
+from golden.shading import Texture
 from golden.tmds import CONTROL_SYMBOLS, SYMBOL_BITS
 from hdl.board.pll import (BIT_RATIO, OUTPUT_MHZ, PFD_MHZ, TOLERANCE, VCO_MHZ, PLLSettings,
                            pll_settings)

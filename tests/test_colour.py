@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 
 from golden.formats import Formats
-from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, OFFSET_BITS, SKY_SCALE_BITS,
-                            ColourRegisters, Texture, default_texture_image, lerp, shade)
+from golden.artwork import default_texture_image
+from golden.colour_registers import ColourRegisters
+from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, OFFSET_BITS, SKY_SCALE_BITS, Texture,
+                            lerp, shade)
 from hdl.colour import ColourStage, texture_banks
 from tests.rtl import run_pipeline
 

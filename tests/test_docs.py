@@ -85,7 +85,8 @@ def test_pending_bank_size_matches():
 
 
 def test_colour_table_matches_the_stage():
-    from golden.shading import default_texture_image, Texture
+    from golden.artwork import default_texture_image
+    from golden.shading import Texture
     from hdl.colour import ColourStage
     text = DOC.read_text().split("## The colour stage", 1)[1].split("\n## ", 1)[0]
     rows = re.findall(r"^\| (\d+) → (\d+) \|.*\| (\d+) \|$", text, re.M)

@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from golden.colour_registers import colour_registers
 from golden.fixed import frame_registers, trace_fixed_raw
 from golden.formats import Formats
+from golden.psnr import filtering_psnr
+from golden.render import render_float
 from golden.scene import DEFAULT_SCENE_TOML, SceneError, default_scene, load_scene
 from golden.shading import (HAZE_ENTRIES, HAZE_LOG_RANGE, HAZE_TABLE, LOG_FRAC, COLOUR_FIELDS,
-                            ShadingError, Texture, colour_registers, filtering_psnr,
-                            log2_fixed, render_float, sharpen)
+                            ShadingError, Texture, log2_fixed, sharpen)
 
 
 F = Formats()

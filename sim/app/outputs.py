@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from golden.shading import REFERENCE_SAMPLES, filtering_psnr
+from golden.psnr import REFERENCE_SAMPLES, filtering_psnr
 
 from .render import render, render_diff, save_png
 

@@ -12,7 +12,8 @@ import numpy as np
 from golden.fixed import frame_registers
 from golden.frames import COMMIT_LEAD, START_CYCLES, frame_sets, frame_starts
 from golden.scene import SceneError
-from golden.shading import ShadingError, colour_registers
+from golden.colour_registers import colour_registers
+from golden.shading import ShadingError
 
 from .registers import check_timing, register_values, register_writes
 

@@ -13,7 +13,8 @@ import numpy as np
 from PIL import Image
 
 from golden.scene import load_scene
-from golden.shading import REFERENCE_SAMPLES, filtering_psnr, render_float
+from golden.psnr import REFERENCE_SAMPLES, filtering_psnr
+from golden.render import render_float
 
 from ..app.cli import build_parser, hardware_from_arguments
 from ..simulation import simulate
