@@ -23,13 +23,9 @@ bits:
      not meet, or a parallel one (G = 0) with the eye outside it, blocks the ray. The object
      meets where some entered face meets, nothing blocks, and entry <= exit; its q, overflow
      and face are the entry's; always certain.
-4. The nearest: the smallest q among the units that meet, an overflow counting as larger than
-   every quotient; the objects first, so that on a tie an object wins over a surface (a runway
-   on the ground), and among objects or surfaces the lowest index (eq. 3).
-5. The pixel is a *hit* if the nearest neither overflows nor is uncertain and q >= lam_min
-   (``golden.bound``); it is *out of range* (``oor``) if some surface is met but the nearest is
-   not a hit; otherwise it is sky.
-6. P = r_h + (lambda·V_g) >> p_shift, in range by construction of the formats.
+4. The nearest of the units that meet (eq. 3), and from it the pixel's answer, a *hit*, *out of
+   range* (``oor``) or sky, against lam_min (``golden.bound``): ``golden.nearest``.
+5. P = r_h + (lambda·V_g) >> p_shift, in range by construction of the formats.
 
 On sky and out of range the hardware drives lambda and P to zero. On a hit and out of range
 the nearest is named by ``surface``, its index where it is a surface, and ``object``, j + 1
@@ -44,13 +40,14 @@ import numpy as np
 
 from .bound import frame_bounds
 from .frame import Frame
+from .nearest import nearest_hit
 from .scene import check_pitch
 from .shading import shade
 
 
 __all__ = ["FrameRegisters", "ObjectSlab", "object_slabs", "frame_registers", "view_vectors", "rotate", "dot_normal",
            "divide", "divide_int", "isqrt", "plane_unit", "sphere_unit", "object_unit",
-           "nearest", "intersect",
+           "intersect",
            "trace_fixed_raw", "decode", "trace_fixed", "PIXEL_FIELDS"]
 
 
@@ -274,24 +271,6 @@ def object_unit(formats, slabs, vg):
             np.where(met, face, 0))
 
 
-def nearest(qs, meets, overflows, order=None):
-    """Eq. 3 over K units (first axis): (index, any met) of the nearest, an overflow counting
-    as larger than every quotient; on a tie the unit earlier in ``order`` (default: the lowest
-    index) wins."""
-    keys = np.where(np.asarray(overflows), 1 << 62, np.asarray(qs))
-    meets = np.asarray(meets)
-    order = list(range(len(keys))) if order is None else list(order)
-    first = order[0]
-    best_key, best_meets = keys[first], meets[first]
-    best_index = np.full(best_key.shape, first, dtype=np.int16)
-    for k in order[1:]:
-        take = meets[k] & (~best_meets | (keys[k] < best_key))
-        best_key = np.where(take, keys[k], best_key)
-        best_index = np.where(take, k, best_index).astype(np.int16)
-        best_meets = best_meets | meets[k]
-    return best_index, best_meets
-
-
 def intersect(formats, eye, lam, vg):
     """P = r_h + lambda·V_g (eq. 20), products truncated to ``Formats.point``."""
     return np.asarray(eye, dtype=np.int64) + \
@@ -310,22 +289,12 @@ def trace_fixed_raw(regs, formats, rows, cols, texture=None):
                                           regs.d0s)]
     units += [object_unit(formats, slabs, vg) for slabs in regs.objects]
     qs, meets, overflows, certains, faces = (np.stack(x) for x in zip(*units))
-    surfaces = len(regs.kinds)
-    index, met = nearest(qs, meets, overflows,
-                         order=[*range(surfaces, len(units)), *range(surfaces)])
-
-    def pick(values):
-        return np.take_along_axis(values, index[None].astype(np.int64), axis=0)[0]
-
-    lam = pick(qs)
-    hit = met & ~pick(overflows) & pick(certains) & (lam >= regs.lam_min)
-    oor = met & ~hit
-    lam = np.where(hit, lam, 0)
-    point = np.where(hit[..., None], intersect(formats, regs.eye, lam, vg), 0)
-    raw = {"hit": hit, "oor": oor,
-           "surface": np.where(met & (index < surfaces), index, 0).astype(np.int16),
-           "object": np.where(met & (index >= surfaces), index - surfaces + 1, 0),
-           "face": np.where(met, pick(faces), 0), "lam": lam,
+    near = nearest_hit(qs, meets, overflows, certains, faces, regs.lam_min,
+                       surfaces=len(regs.kinds))
+    hit = near["hit"]
+    point = np.where(hit[..., None], intersect(formats, regs.eye, near["best_q"], vg), 0)
+    raw = {"hit": hit, "oor": near["oor"], "surface": near["index"], "object": near["object"],
+           "face": near["best_face"], "lam": near["best_q"],
            "x": point[..., 0], "y": point[..., 1], "z": point[..., 2]}
     if texture is not None:
         raw.update(shade(raw, regs.colour, texture, formats, vg[..., 1]))

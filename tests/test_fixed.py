@@ -6,9 +6,10 @@ import re
 import numpy as np
 import pytest
 
-from golden.fixed import divide, dot_normal, intersect, nearest, rotate, view_vectors
+from golden.fixed import divide, dot_normal, intersect, rotate, view_vectors
 from golden.fixed import FrameRegisters, frame_registers, trace_fixed_raw
 from golden.formats import Formats
+from golden.nearest import nearest
 from golden.scene import SceneError
 from tests.conftest import small_scene
 

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from golden.fixed import ObjectSlab, nearest, object_slabs, object_unit
+from golden.fixed import ObjectSlab, object_slabs, object_unit
+from golden.nearest import nearest
 from golden.formats import Formats
 from golden.objects import Slab, Solid, box
 from hdl.nearest import NearestHit

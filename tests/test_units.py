@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from golden.fixed import frame_registers, intersect, nearest, plane_unit, rotate, view_vectors
+from golden.fixed import frame_registers, intersect, plane_unit, rotate, view_vectors
+from golden.nearest import nearest
 from golden.formats import Formats
 from hdl.intersect import Intersect
 from hdl.nearest import NearestHit
