@@ -17,14 +17,14 @@ class NearestHit(wiring.Component):
     (overflow, q), pairs of units and then pairs of winners: an overflowing quotient, lambda
     beyond its range, counts as larger than every quotient, and the right one of a pair wins
     only if its key is strictly smaller, so the lowest index wins a tie, as
-    ``golden.fixed.nearest``. Each level takes two cycles, the comparison and then the choice,
+    ``golden.nearest.nearest``. Each level takes two cycles, the comparison and then the choice,
     so that no carry chain shares a cycle with a multiplexer's fan-out (the two together were
     the critical path on ECP5-85k, 7.2 ns). Beside the first comparisons, whether each unit's
     answer is a hit's: no overflow, certain and no nearer than ``q_min`` (lambda_min,
     ``golden.bound``). The last choice registers the pixel's fields as the processor outputs
     them, so that they can travel to the output with no logic in front of the route.
     The object units (indices K to K + O - 1) stand first in the tournament, so that an object
-    wins a tie with a surface (a runway on the ground), as ``golden.fixed.nearest``'s order.
+    wins a tie with a surface (a runway on the ground), as ``golden.nearest.nearest``'s order.
     Latency 1 + 2·ceil(log2 (K + O)), at least 3.
 
     Parameters

@@ -18,7 +18,7 @@ def write_outputs(result, scene, out_dir, video=False):
     """DIR/frame.npz and frame.png (the last frame the hardware completed, if it completed
     one; stale ones are removed), diff.png and report.json. frame.png is the hardware's own
     colours where it has a colour stage, and the report then holds the PSNR of its filtering
-    (``golden.shading.filtering_psnr``) and DIR/reference.png the frame it is measured
+    (``golden.psnr.filtering_psnr``) and DIR/reference.png the frame it is measured
     against; without one, the host draws frame.png from the geometry. With ``video``,
     :func:`write_video`'s files too. Returns the names written."""
     out_dir = Path(out_dir)
