@@ -45,10 +45,10 @@ from .scene import check_pitch
 from .shading import shade
 
 
-__all__ = ["FrameRegisters", "ObjectSlab", "object_slabs", "frame_registers", "view_vectors", "rotate", "dot_normal",
-           "divide", "divide_int", "isqrt", "plane_unit", "sphere_unit", "object_unit",
-           "intersect",
-           "trace_fixed_raw", "decode", "trace_fixed", "PIXEL_FIELDS"]
+__all__ = ["FrameRegisters", "ObjectSlab", "object_slabs", "frame_registers", "view_vectors",
+           "rotate", "dot_normal", "divide", "divide_int", "isqrt", "plane_unit", "sphere_unit",
+           "object_unit", "intersect", "trace_fixed_raw", "decode", "trace_fixed",
+           "PIXEL_FIELDS"]
 
 
 #: The integer fields of every pixel, as the hardware outputs them.
@@ -143,7 +143,8 @@ def frame_registers(scene, formats):
         if surface.is_plane:
             kinds.append("plane")
             normals.append(tuple(int(x) for x in formats.coef.quantize(surface.normal)))
-            offsets.append(formats.offset.quantize(surface.d_m - float(np.dot(surface.normal, eye))))
+            offsets.append(formats.offset.quantize(surface.d_m -
+                                                   float(np.dot(surface.normal, eye))))
             ks.append(0)
             d0s.append(0)
         else:
