@@ -9,9 +9,11 @@ import pytest
 from golden.fixed import divide, dot_normal, intersect, rotate, view_vectors
 from golden.fixed import FrameRegisters, frame_registers, trace_fixed_raw
 from golden.formats import Formats
-from golden.nearest import nearest
+from golden.nearest import nearest, nearest_hit
 from golden.scene import SceneError
+from hdl.nearest import NearestHit
 from tests.conftest import small_scene
+from tests.rtl import run_pipeline
 
 
 F = Formats()
@@ -127,6 +129,75 @@ def test_nearest_takes_smallest_quotient_lowest_index_on_tie():
     index, met = nearest(qs, meets, overflows)
     assert index.tolist() == [2, 1, 1, 0, 1, 0, 0, 1, 0]
     assert met.tolist() == [True, True, True, False, True, True, True, True, True]
+
+
+
+# The units' answers of K = 2 surfaces and O = 1 object, (q, meets, overflow, certain, face)
+# per unit, as the units give them (q is 0 unless the unit meets without overflow), with
+# q_min = 5, and the answer that NearestHit gives, worked by hand.
+Q_MIN = 5
+MISS = (0, False, False, True, 0)
+NEAREST_CASES = {
+    # The smallest q is surface 1's, exactly q_min: a hit.
+    "nearest_at_q_min": ([(10, 1, 0, 1, 0), (5, 1, 0, 1, 0), MISS],
+                         dict(hit=1, oor=0, best_q=5, index=1, object=0, best_face=0)),
+    # Surface 0 and the object tie: the object stands first and wins, with its face.
+    "object_wins_a_tie": ([(7, 1, 0, 1, 0), MISS, (7, 1, 0, 1, 3)],
+                          dict(hit=1, oor=0, best_q=7, index=0, object=1, best_face=3)),
+    # Two surfaces tie: the lower index wins.
+    "lower_surface_wins_a_tie": ([(6, 1, 0, 1, 0), (6, 1, 0, 1, 0), MISS],
+                                 dict(hit=1, oor=0, best_q=6, index=0, object=0, best_face=0)),
+    # Nearer than q_min: out of range, q driven to 0, the surface still named.
+    "below_q_min": ([(4, 1, 0, 1, 0), MISS, MISS],
+                    dict(hit=0, oor=1, best_q=0, index=0, object=0, best_face=0)),
+    # Only an overflow: it meets, and is out of range.
+    "only_an_overflow": ([MISS, (0, 1, 1, 1, 0), MISS],
+                         dict(hit=0, oor=1, best_q=0, index=1, object=0, best_face=0)),
+    # An overflow is farther than every quotient: surface 0 is the nearest.
+    "overflow_is_farthest": ([(30, 1, 0, 1, 0), MISS, (0, 1, 1, 1, 1)],
+                             dict(hit=1, oor=0, best_q=30, index=0, object=0, best_face=0)),
+    # The nearest is uncertain: out of range, though a farther surface is certain.
+    "uncertain_nearest": ([(20, 1, 0, 1, 0), (8, 1, 0, 0, 0), MISS],
+                          dict(hit=0, oor=1, best_q=0, index=1, object=0, best_face=0)),
+    # The object wins the tie below q_min: out of range, named with its face.
+    "object_below_q_min": ([MISS, (4, 1, 0, 1, 0), (4, 1, 0, 1, 2)],
+                           dict(hit=0, oor=1, best_q=0, index=0, object=1, best_face=2)),
+    # Nothing meets: sky, every field 0.
+    "sky": ([MISS, MISS, MISS],
+            dict(hit=0, oor=0, best_q=0, index=0, object=0, best_face=0)),
+}
+
+
+def golden_nearest_hit(cases):
+    # (field, unit, case): each field of the answers, a unit a row, a case a column.
+    q, meets, overflow, certain, face = np.array([units for units, _ in cases]).transpose(2, 1, 0)
+    out = nearest_hit(q, meets.astype(bool), overflow.astype(bool), certain.astype(bool), face,
+                      Q_MIN, surfaces=2)
+    return [{name: int(value[t]) for name, value in out.items()} for t in range(len(cases))]
+
+
+def rtl_nearest_hit(cases):
+    dut = NearestHit(surfaces=2, q_bits=F.lam.width, objects=1, face_bits=2)
+
+    def bits(flags):
+        return sum(int(flag) << k for k, flag in enumerate(flags))
+    inputs = []
+    for units, _ in cases:
+        q, meets, overflow, certain, face = zip(*units)
+        inputs.append([(dut.q[k], q[k]) for k in range(3)] +
+                      [(dut.face[k], face[k]) for k in range(3)] +
+                      [(dut.meets, bits(meets)), (dut.overflow, bits(overflow)),
+                       (dut.certain, bits(certain)), (dut.q_min, Q_MIN)])
+    return run_pipeline(dut, inputs, {name: getattr(dut, name) for name in cases[0][1]},
+                        dut.latency)
+
+
+@pytest.mark.parametrize("implementation", [golden_nearest_hit, rtl_nearest_hit])
+def test_nearest_hit_hand_worked(implementation):
+    cases = [NEAREST_CASES[name] for name in sorted(NEAREST_CASES)]
+    got = implementation(cases)
+    assert dict(zip(sorted(NEAREST_CASES), got)) == \
+        {name: NEAREST_CASES[name][1] for name in sorted(NEAREST_CASES)}
 
 
 ONE = 1 << F.coef_frac

@@ -1,9 +1,11 @@
-"""golden.shading: the texture and its levels, Mitchell's logarithm, the haze table, the
-[shading] table's checks, and the filtering's measured gain, against hand-worked values and
-independent computations."""
+"""golden.shading and the modules around it: the texture and its levels, Mitchell's logarithm,
+the haze table, the packing of a colour, the [shading] table's checks (golden.shading_table), the
+float picture (golden.render), the filtering's measured gain and the reference's cache
+(golden.psnr), against hand-worked values and independent computations."""
 
 import math
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,11 +14,14 @@ from PIL import Image
 from golden.colour_registers import colour_registers
 from golden.fixed import frame_registers, trace_fixed_raw
 from golden.formats import Formats
-from golden.psnr import filtering_psnr
-from golden.render import render_float
+from golden import psnr
+from golden.psnr import filtering_psnr, reference_image, reference_key
+from golden.render import point_sampled, render_float
+from golden.reference import trace_float
 from golden.scene import DEFAULT_SCENE_TOML, SceneError, default_scene, load_scene
 from golden.shading import (HAZE_ENTRIES, HAZE_LOG_RANGE, HAZE_TABLE, LOG_FRAC, COLOUR_FIELDS,
-                            ShadingError, Texture, log2_fixed, sharpen)
+                            ShadingError, Texture, log2_fixed, pack_rgb, sharpen)
+from tests.conftest import small_scene
 
 
 F = Formats()
@@ -73,6 +78,19 @@ def test_haze_table():
     # At distance = haze_m, log2 = 0: entry 9·32, 256·(1 - e^-1) = 161.8 a step either way.
     i = -HAZE_LOG_RANGE[0] * 32
     assert HAZE_TABLE[i - 1] <= round(256 * (1 - math.exp(-1))) <= HAZE_TABLE[i]
+
+
+@pytest.mark.parametrize("rgb, word", [((0, 0, 0), 0), ((1, 2, 3), 0x010203),
+                                       ((255, 0, 128), 0xFF0080), ((255, 255, 255), 0xFFFFFF)])
+def test_pack_rgb_hand_worked(rgb, word):
+    assert pack_rgb(rgb) == word
+
+
+@pytest.mark.parametrize("rgb", [(256, 0, 0), (0, -1, 0)])
+def test_pack_rgb_refuses_a_channel_out_of_range(rgb):
+    message = f"a colour's channels must be 0 to 255, not {rgb!r}"
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
+        pack_rgb(rgb)
 
 
 @pytest.mark.parametrize("shape, message", [
@@ -142,7 +160,6 @@ def test_shading_table_refuses(tmp_path, shading, message):
 def test_point_sampling_of_a_flat_texture_is_its_colour():
     scene = default_scene()
     flat = Texture(np.full((4, 4, 3), 77, dtype=np.uint8), 2)
-    from dataclasses import replace
     scene = replace(scene, shading=replace(scene.shading, texture=flat, haze_m=0.0))
     image = render_float(scene, 1)
     frame_hit = image[-1]                      # the bottom row is all ground
@@ -154,10 +171,112 @@ def test_filtering_gains_six_db_on_the_default_scene():
     # cpproc sim); the issue asks for 6 dB over point sampling.
     scene = default_scene()
     regs = frame_registers(scene, F)
-    from dataclasses import replace
     regs = replace(regs, colour=colour_registers(scene, F))
     raw = trace_fixed_raw(regs, F, np.arange(scene.height_px), np.arange(scene.width_px),
                           scene.shading.texture)
     image = np.stack([raw[name] for name in COLOUR_FIELDS], axis=-1)
     figures, _ = filtering_psnr(scene, image)
     assert figures["gain_db"] >= 6 and figures["gain_minified_db"] >= 6
+
+
+def test_render_is_the_same_in_any_tiles():
+    scene = small_scene(24, 16)
+    progress = []
+    whole = render_float(scene, 3, tile_rays=1 << 20, progress=lambda *a: progress.append(a))
+    assert progress == [(24 * 16, 24 * 16)]
+    # Tiles of a pixel, of part of a row and of rows: the same picture to float64's rounding.
+    for tile_rays in (1, 100, 9 * 24 * 5):
+        progress = []
+        tiled = render_float(scene, 3, tile_rays=tile_rays,
+                             progress=lambda *a: progress.append(a))
+        np.testing.assert_allclose(tiled, whole, rtol=0, atol=1e-9)
+        done = [d for d, _ in progress]
+        assert done == sorted(done) and len(done) > 1 and progress[-1] == (24 * 16, 24 * 16)
+
+
+def test_point_sampled_frame_is_trace_float():
+    scene = small_scene(24, 16)
+    image, frame = point_sampled(scene)
+    want = trace_float(scene)
+    for name in frame.FIELDS:
+        np.testing.assert_array_equal(getattr(frame, name), getattr(want, name))
+    np.testing.assert_array_equal(image, render_float(scene, 1))
+
+
+def _fail_render(*args, **kwargs):
+    raise AssertionError("rendered, not read from the cache")
+
+
+def test_reference_cache_reads_the_file_the_second_time(tmp_path, monkeypatch):
+    scene = small_scene(16, 12)
+    first = reference_image(scene, 2, cache_dir=tmp_path / "cache")
+    files = list((tmp_path / "cache").iterdir())
+    assert [f.name for f in files] == [f"reference-{reference_key(scene, 2)}.npy"]
+    np.testing.assert_array_equal(np.load(files[0]), render_float(scene, 2))
+    monkeypatch.setattr(psnr, "render_float", _fail_render)
+    progress = []
+    again = reference_image(scene, 2, cache_dir=tmp_path / "cache",
+                            progress=lambda *a: progress.append(a))
+    np.testing.assert_array_equal(again, first)
+    assert progress == [(16 * 12, 16 * 12)]
+    # The same scene and texture read from other files are the same picture.
+    texture = scene.shading.texture
+    same = replace(scene, source="elsewhere.toml", shading=replace(
+        scene.shading, texture=Texture(texture.levels[0], texture.texel_exp, "ground.png")))
+    np.testing.assert_array_equal(reference_image(same, 2, cache_dir=tmp_path / "cache"), first)
+
+
+def _changed_scenes(scene):
+    shading, texture = scene.shading, scene.shading.texture
+    other = texture.levels[0].copy()
+    other[3, 5, 1] ^= 1
+    return {
+        "yaw": replace(scene, yaw_deg=scene.yaw_deg + 0.5),
+        "yaw by a hair": replace(scene, yaw_deg=scene.yaw_deg + 1e-9),
+        "position": replace(scene, position_m=(0.0, 300.5, 0.0)),
+        "pitch of a pixel": replace(scene, pixel_pitch_m=scene.pixel_pitch_m * 1.01),
+        "timing": replace(scene, timing=replace(scene.timing, h_total=scene.timing.h_total + 1)),
+        "surface": replace(scene, surfaces=(replace(scene.surfaces[0], d_m=-1.0),)),
+        "one texel": replace(scene, shading=replace(
+            shading, texture=Texture(other, texture.texel_exp))),
+        "texture": replace(scene, shading=replace(
+            shading, texture=Texture(255 - texture.levels[0], texture.texel_exp))),
+        "texel size": replace(scene, shading=replace(
+            shading, texture=Texture(texture.levels[0], 3))),
+        "haze": replace(scene, shading=replace(shading, haze_m=9000.0)),
+        "sky": replace(scene, shading=replace(shading, sky_zenith=(60, 100, 181))),
+    }
+
+
+def test_reference_key_changes_with_what_changes_the_picture(monkeypatch):
+    scene = small_scene(16, 12)
+    key = reference_key(scene, 2)
+    changed = {name: reference_key(s, 2) for name, s in _changed_scenes(scene).items()}
+    changed["samples"] = reference_key(scene, 3)
+    monkeypatch.setattr(psnr, "REFERENCE_VERSION", psnr.REFERENCE_VERSION + 1)
+    changed["version"] = reference_key(scene, 2)
+    assert [name for name, k in changed.items() if k == key] == []
+    assert len(set(changed.values())) == len(changed)
+
+
+@pytest.mark.parametrize("change", ["yaw", "texture"])
+def test_reference_cache_misses_on_a_change(tmp_path, change):
+    scene = small_scene(16, 12)
+    reference_image(scene, 2, cache_dir=tmp_path)
+    other = _changed_scenes(scene)[change]
+    image = reference_image(other, 2, cache_dir=tmp_path)
+    np.testing.assert_array_equal(image, render_float(other, 2))
+    assert not np.array_equal(image, render_float(scene, 2))
+    assert sorted(f.name for f in tmp_path.iterdir()) == sorted(
+        f"reference-{reference_key(s, 2)}.npy" for s in (scene, other))
+
+
+def test_filtering_psnr_is_the_same_from_the_cache(tmp_path, monkeypatch):
+    scene = small_scene(16, 12)
+    image = np.full((12, 16, 3), 128, dtype=np.uint8)
+    figures, reference = filtering_psnr(scene, image)
+    filtering_psnr(scene, image, cache_dir=tmp_path)
+    monkeypatch.setattr(psnr, "render_float", _fail_render)
+    cached, cached_reference = filtering_psnr(scene, image, cache_dir=tmp_path)
+    assert cached == figures
+    np.testing.assert_array_equal(cached_reference, reference)
