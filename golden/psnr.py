@@ -57,10 +57,6 @@ def _canonical(value):
                 hashlib.sha256(np.ascontiguousarray(value).tobytes()).hexdigest())
     if isinstance(value, (tuple, list)):
         return tuple(_canonical(v) for v in value)
-    if isinstance(value, dict):
-        return tuple(sorted((k, _canonical(v)) for k, v in value.items()))
-    if isinstance(value, np.generic):
-        return _canonical(value.item())
     if isinstance(value, float):
         return value.hex()
     if value is None or isinstance(value, (bool, int, str)):
