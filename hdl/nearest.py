@@ -17,13 +17,13 @@ class NearestHit(wiring.Component):
     ECP5-85k it was the critical path, 6.1-6.7 ns of routing). Then a tournament
     (``hdl.tournament.Tournament``, two cycles a level) for the smallest key (overflow, q) of
     the units that meet: an overflowing quotient, lambda beyond its range, counts as larger
-    than every quotient, and the lowest index wins a tie, as ``golden.fixed.nearest``. Beside
+    than every quotient, and the lowest index wins a tie, as ``golden.nearest.nearest``. Beside
     the first comparisons, whether each unit's answer is a hit's: no overflow, certain and no
     nearer than ``q_min`` (lambda_min, ``golden.bound``). The register after the last choice
     holds the pixel's fields as the processor outputs them, so that they can travel to the
     output with no logic in front of the route.
     The object units (indices K to K + O - 1) stand first in the tournament, so that an object
-    wins a tie with a surface (a runway on the ground), as ``golden.fixed.nearest``'s order.
+    wins a tie with a surface (a runway on the ground), as ``golden.nearest.nearest``'s order.
     Latency 1 + 2·ceil(log2 (K + O)), at least 3.
 
     Parameters

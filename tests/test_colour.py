@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from golden.formats import Formats
+from golden.artwork import default_texture_image
+from golden.colour_registers import ColourRegisters
 from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, LOG_FRAC, LOG_MANTISSA_BITS,
-                            MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, WEIGHT_BITS,
-                            ColourRegisters, Texture, default_texture_image, lerp, log2_fixed,
-                            shade, sharpen)
+                            MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, WEIGHT_BITS, Texture,
+                            lerp, log2_fixed, shade, sharpen)
 from hdl.colour import ColourStage, Lerp, Log2, Sharpen, texture_banks
 from tests.rtl import run_pipeline
 
