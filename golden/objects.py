@@ -24,7 +24,7 @@ import numpy as np
 
 from .formats import POSITION_LIMIT_M
 
-__all__ = ["Slab", "Solid", "ObjectError", "box", "solid", "facet", "OBJECT_LIMIT",
+__all__ = ["Slab", "Solid", "ObjectError", "box", "solid", "facet", "unit_plane", "OBJECT_LIMIT",
            "SLAB_LIMIT", "FACET_VERTEX_LIMIT", "COPLANAR_M", "MIN_SIZE_M"]
 
 
@@ -94,14 +94,22 @@ class Solid:
         return np.max(np.stack([point @ n - d for _, n, d in self.faces()]), axis=0)
 
 
-def _unit(vector):
-    """``vector`` over its length, scaled first so that no square overflows; None if zero."""
-    v = np.asarray(vector, dtype=np.float64)
+def unit_plane(normal, d):
+    """The plane ``normal``·r = ``d`` as written, with a unit normal: (n/|n|, d/|n|), n scaled
+    first so that no square overflows or underflows; None if n is zero."""
+    v = np.asarray(normal, dtype=np.float64)
     big = float(np.max(np.abs(v)))
     if big == 0:
         return None
     v = v / big
-    return v / np.linalg.norm(v)
+    norm = float(np.linalg.norm(v))
+    return v / norm, float(d) / big / norm
+
+
+def _unit(vector):
+    """``vector`` over its length (:func:`unit_plane`); None if zero."""
+    plane = unit_plane(vector, 0.0)
+    return None if plane is None else plane[0]
 
 
 def _ordered(slabs):
@@ -213,12 +221,11 @@ def solid(planes):
     """The convex solid {r: n_i·r <= d_i} of ``planes``, each (n, d) with n not zero."""
     unit = []
     for i, (n, d) in enumerate(planes):
-        u = _unit(n)
-        if u is None:
+        plane = unit_plane(n, d)
+        if plane is None:
             raise ObjectError(f"planes[{i}]", "the normal is zero; a plane [n_x, n_y, n_z, d_m] "
                                               "needs a normal n that is not zero")
-        scale = float(np.max(np.abs(n)))
-        offset = float(d) / scale / float(np.linalg.norm(np.asarray(n, dtype=np.float64) / scale))
+        u, offset = plane
         if abs(offset) > POSITION_LIMIT_M:
             raise ObjectError(f"planes[{i}]", f"the plane is {abs(offset):.6g} m from the "
                                               f"origin; it must be within {POSITION_LIMIT_M:g} m")

@@ -17,7 +17,7 @@ import numpy as np
 
 from .formats import EYE_LIMIT_M, POSITION_LIMIT_M, VIEW_NORM_LIMIT_M, Formats
 from .objects import (FACET_VERTEX_LIMIT, OBJECT_LIMIT, SLAB_LIMIT, ObjectError, box, facet,
-                      solid)
+                      solid, unit_plane)
 from .shading import Shading, ShadingError
 
 
@@ -140,7 +140,8 @@ class SphereGeometry:
 @dataclass(frozen=True)
 class Surface:
     """A displayed surface. Planes (``horizontal`` and ``plane``) are ``r·normal = d_m`` with a unit
-    normal; a ``sphere`` of ``radius_m`` touches the plane XZ at the origin from below."""
+    normal: the plane the scene wrote as n·r = d, both divided by |n|; a ``sphere`` of
+    ``radius_m`` touches the plane XZ at the origin from below."""
     kind: str
     normal: tuple = None
     d_m: float = None
@@ -474,13 +475,18 @@ def _parse_surface(fields):
         return Surface(kind, (0.0, 1.0, 0.0), height)
     if kind == "plane":
         normal = fields.vector("normal", "must be 3 finite numbers, not all zero")
-        norm = math.hypot(*normal)
-        if norm == 0:
+        if not any(normal):
             raise SceneError(f"{fields.name('normal')} = {list(normal)!r}: must be 3 finite "
                              f"numbers, not all zero")
-        d = fields.number("d_m", limit, -POSITION_LIMIT_M, POSITION_LIMIT_M)
+        d = fields.number("d_m", f"must be a finite number of metres, with |d_m|/|normal| "
+                                 f"within ±{POSITION_LIMIT_M:g}")
         fields.done(["kind", "normal", "d_m"])
-        return Surface(kind, tuple(x / norm for x in normal), d)
+        unit, offset = unit_plane(normal, d)
+        if abs(offset) > POSITION_LIMIT_M:
+            raise SceneError(f"{fields.name('d_m')} = {_fmt(fields.table['d_m'])}: the plane "
+                             f"n·r = d_m is {abs(offset):.6g} m from the origin; it must be "
+                             f"within {POSITION_LIMIT_M:g} m")
+        return Surface(kind, tuple(float(x) for x in unit), offset)
     low, high = RADIUS_LIMITS_M
     radius = fields.number("radius_m", f"must be a finite number of metres in "
                                        f"[{low:g}, {high:g}]", low, high)

@@ -165,7 +165,7 @@ SPHERE_SCENES = {
                                 pitch_deg=-60.0, yaw_deg=90.0), "both_surfaces"),
     # A wall 3-4 cm from the eye: its nearest pixels are nearer than lambda_min.
     "close_to_a_plane": (dict(surfaces=[EARTH, dict(kind="plane", normal=[0.0, 1.0, 1.0],
-                                                    d_m=2.96)],
+                                                    d_m=2.96 * 2 ** 0.5)],
                               position_m=[0.0, 4.0, 0.0], pitch_deg=-60.0, roll_deg=60.0),
                          "out_of_range"),
 }

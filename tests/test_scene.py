@@ -1,12 +1,19 @@
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from golden.fixed import trace_fixed
+from golden.formats import Formats
+from golden.reference import trace_float
 from golden.scene import (MODES, SceneError, attitude_matrix, default_scene, load_scene,
                           parse_scene, resized)
+
+
+SCENES = Path(__file__).parent.parent / "scenes"
 
 
 def test_default_scene():
@@ -156,7 +163,18 @@ BAD = [
     (_set(("surface",), [dict(kind="plane", normal=[0.0, 0.0, 0.0], d_m=0.0)]),
      "surface[0].normal = [0.0, 0.0, 0.0]: must be 3 finite numbers, not all zero"),
     (_set(("surface",), [dict(kind="plane", normal=[0.0, 1.0, 0.0])]),
-     "surface[0].d_m is missing: must be a finite number of metres within ±65536"),
+     "surface[0].d_m is missing: must be a finite number of metres, with |d_m|/|normal| within "
+     "±65536"),
+    (_set(("surface",), [dict(kind="plane", normal=[0.0, 1.0, 0.0], d_m=math.inf)]),
+     "surface[0].d_m = inf: must be a finite number of metres, with |d_m|/|normal| within "
+     "±65536"),
+    # y = 80000 written with a half-length normal; and 70000 m along (0.6, 0, 0.8).
+    (_set(("surface",), [dict(kind="plane", normal=[0.0, 0.5, 0.0], d_m=40000)]),
+     "surface[0].d_m = 40000: the plane n·r = d_m is 80000 m from the origin; it must be within "
+     "65536 m"),
+    (_set(("surface",), [dict(kind="plane", normal=[3.0, 0.0, 4.0], d_m=-350000.0)]),
+     "surface[0].d_m = -350000.0: the plane n·r = d_m is 70000 m from the origin; it must be "
+     "within 65536 m"),
     (_set(("surface",), [dict(kind="horizontal", height_m=0.0), dict(kind="sphere",
                                                                       radius_m=0.5)]),
      "surface[1].radius_m = 0.5: must be a finite number of metres in [1000, 6.71089e+07]"),
@@ -183,11 +201,85 @@ def test_bad_scene_is_refused(default_doc, edit, message):
 
 
 def test_normals_of_any_magnitude_are_normalized(default_doc):
-    for normal, expected in (([1e200, 0.0, 0.0], (1.0, 0.0, 0.0)),
-                             ([0.0, 1e-10, 0.0], (0.0, 1.0, 0.0)),
-                             ([3.0, 0.0, -4.0], (0.6, 0.0, -0.8))):
-        default_doc["surface"] = [dict(kind="plane", normal=normal, d_m=100.0)]
-        assert parse_scene(default_doc).surfaces[0].normal == pytest.approx(expected)
+    # Each the plane 100 m from the origin along the normal: d_m scales with it.
+    for normal, d, expected in (([1e200, 0.0, 0.0], 1e202, (1.0, 0.0, 0.0)),
+                                ([0.0, 1e-10, 0.0], 1e-8, (0.0, 1.0, 0.0)),
+                                ([3.0, 0.0, -4.0], 500.0, (0.6, 0.0, -0.8))):
+        default_doc["surface"] = [dict(kind="plane", normal=normal, d_m=d)]
+        plane = parse_scene(default_doc).surfaces[0]
+        assert plane.normal == pytest.approx(expected)
+        assert plane.d_m == pytest.approx(100.0, rel=1e-15)
+
+
+@pytest.mark.parametrize("normal, d", [([3.0, 0.0, 4.0], 150.0), ([0.6, 0.0, 0.8], 30.0),
+                                       ([300.0, 0.0, 400.0], 15000.0), ([0.03, 0.0, 0.04], 1.5),
+                                       ([-3.0, 0.0, -4.0], -150.0)])
+def test_plane_lies_where_its_equation_puts_it_at_any_scale(default_doc, normal, d):
+    # Level along +x from the eye at (0, 300, 0): the centre pixel of a 3x3 screen looks along
+    # V = (1, 0, 0) and meets 3x + 4z = 150 at z = 0, x = 50, lambda = 50, at every scale of
+    # (n, d). Dividing n alone by its length would put the first plane at 0.6x = 150, x = 250.
+    default_doc["aircraft"].update(yaw_deg=0.0, pitch_deg=0.0, roll_deg=0.0)
+    default_doc["eye"]["offset_m"] = [0.0, 0.0, 0.0]
+    default_doc["screen"].update(width_px=3, height_px=3, center_m=[1.0, 0.0, 0.0])
+    default_doc["timing"] = dict(h_total=4, v_total=4, pixel_clock_mhz=25.0)
+    default_doc["surface"] = [dict(kind="plane", normal=normal, d_m=d)]
+    scene = parse_scene(default_doc)
+    plane = scene.surfaces[0]
+    side = 1.0 if d > 0 else -1.0
+    assert plane.normal == pytest.approx((side * 0.6, 0.0, side * 0.8), rel=1e-15)
+    assert plane.d_m == pytest.approx(side * 30.0, rel=1e-15)
+    assert scene.view_vectors()[1, 1].tolist() == [1.0, 0.0, 0.0]
+    reference = trace_float(scene)
+    assert reference.lam[1, 1] == pytest.approx(50.0, rel=1e-14)
+    assert reference.point()[1, 1] == pytest.approx([50.0, 300.0, 0.0], rel=1e-14)
+    # The fixed model's point within its accuracy rule, 1/8 of lambda·pitch.
+    fixed = trace_fixed(scene, Formats())
+    assert fixed.hit[1, 1]
+    assert np.linalg.norm(fixed.point()[1, 1] - [50.0, 300.0, 0.0]) \
+        <= 50.0 * scene.pixel_pitch_m / 8
+
+
+def test_plane_written_far_but_with_a_long_normal_is_accepted(default_doc):
+    # 2y = 100000 is y = 50000, within the position limit although d_m is not.
+    default_doc["surface"] = [dict(kind="plane", normal=[0.0, 2.0, 0.0], d_m=100000.0)]
+    plane = parse_scene(default_doc).surfaces[0]
+    assert (plane.normal, plane.d_m) == ((0.0, 1.0, 0.0), 50000.0)
+
+
+def test_example_scenes_draw_what_their_comments_say():
+    # valley: the floor's edges at z = +-100 m, the slopes rising 1 in 2 and 1 in 3 beyond them.
+    _, right, left = load_scene(SCENES / "valley.toml").surfaces
+    for plane, edge, rise in ((right, 100.0, 1 / 2), (left, -100.0, -1 / 3)):
+        n_x, n_y, n_z = plane.normal
+        assert n_x == 0.0 and plane.d_m / n_z == pytest.approx(edge, rel=1e-15)
+        assert -n_z / n_y == pytest.approx(rise, rel=1e-15)
+    # approach: 150 m up and 3 km out, 2.9 degrees; the hillside from x = 8 km, 1 in 10.
+    approach = load_scene(SCENES / "approach.toml")
+    assert round(math.degrees(math.atan2(150.0, 3000.0)), 1) == 2.9
+    assert approach.position_m == (-3000.0, 150.0, 0.0)
+    n_x, n_y, n_z = approach.surfaces[1].normal
+    assert n_z == 0.0 and approach.surfaces[1].d_m / n_x == pytest.approx(8000.0, rel=1e-15)
+    assert -n_x / n_y == pytest.approx(0.1, rel=1e-15)
+    # airfield: 3.2 degrees above the threshold; the runway 3 km by 60 m; the tower and the
+    # hangar on the left (-z, the right wing pointing to +z); the pyramid, 500 m high on a base
+    # 3 km square about (10500, 0, -2000), its foot 6 km past the runway's far end.
+    airfield = load_scene(SCENES / "airfield.toml")
+    assert round(math.degrees(math.atan2(50.0, 900.0)), 1) == 3.2
+    runway, tower, hangar, hill = airfield.objects
+    assert np.ptp(np.array(runway.vertices), axis=0).tolist() == [3000.0, 0.0, 60.0]
+    assert (airfield.attitude() @ [0.0, 0.0, 1.0]).tolist() == [0.0, 0.0, 1.0]
+    assert np.mean(tower.vertices, axis=0)[2] == pytest.approx(-150.0)
+    assert np.mean(hangar.vertices, axis=0)[2] == pytest.approx(-260.0)
+    assert sorted(np.round(hill.vertices, 9).tolist()) == [
+        [9000, 0, -3500], [9000, 0, -500], [10500, 500, -2000], [12000, 0, -3500],
+        [12000, 0, -500]]
+    # cruise: the horizon 357 km away and 3.2 degrees below the horizontal.
+    cruise = load_scene(SCENES / "cruise.toml")
+    sphere = cruise.surfaces[0]
+    geometry = sphere.sphere_geometry(cruise.eye_position())
+    assert round(geometry.horizon / 1000) == 357
+    dip = math.acos(sphere.radius_m / (sphere.radius_m + geometry.altitude))
+    assert round(math.degrees(dip), 1) == 3.2
 
 
 def test_load_scene_names_the_file(tmp_path):
