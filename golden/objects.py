@@ -25,7 +25,7 @@ import numpy as np
 from .formats import POSITION_LIMIT_M
 
 __all__ = ["Slab", "Solid", "ObjectError", "box", "solid", "facet", "unit_plane", "OBJECT_LIMIT",
-           "SLAB_LIMIT", "FACET_VERTEX_LIMIT", "COPLANAR_M", "MIN_SIZE_M"]
+           "SLAB_LIMIT", "FACET_VERTEX_LIMIT", "COPLANAR_M", "MIN_SIZE_M", "SHARPEST_DEG"]
 
 
 #: The most objects a scene lists, and the most slabs (face pairs) one object has: each object is
@@ -38,6 +38,12 @@ FACET_VERTEX_LIMIT = SLAB_LIMIT - 1
 COPLANAR_M = 1e-3
 #: The smallest extent of a solid and the shortest edge of a facet, in metres.
 MIN_SIZE_M = 0.01
+#: The sharpest corner or edge of a solid or facet, as the angle of an edge (``_edge_angle``), in
+#: degrees: near a sharper one, a point within the plane bound of every face may lie more than
+#: 1/sin(SHARPEST_DEG/2) times that bound from the object (docs/objects.md).
+SHARPEST_DEG = 1.0
+#: A corner keeps every half-space, and lies on a face, to within this distance, in metres.
+_CORNER_M = 1e-6
 #: Two unit normals this close to opposite share a slab.
 _PARALLEL = 1e-12
 
@@ -132,7 +138,7 @@ def _vertices(planes):
                 if abs(np.linalg.det(m)) < 1e-9:
                     continue
                 p = np.linalg.solve(m, np.array([planes[i][1], planes[j][1], planes[k][1]]))
-                if all(float(n @ p) - d <= 1e-6 for n, d in planes) and \
+                if all(float(n @ p) - d <= _CORNER_M for n, d in planes) and \
                         not any(np.linalg.norm(p - q) < 1e-6 for q in found):
                     found.append(p)
     return found
@@ -192,6 +198,49 @@ def _pair(planes):
     return slabs
 
 
+def _edge_angle(normals):
+    """The sharpness of the corner where faces of these outward unit normals meet, as the angle
+    of an edge as sharp, in degrees: 2·asin(h), h the distance from the origin to the normals'
+    convex hull. Near the corner a point within e of every face's half-space lies within e/h of
+    the solid (Hoffman's bound), and near an edge of angle theta, whose two normals are
+    pi - theta apart, h = sin(theta/2) and the bound is reached. The hull's point nearest the
+    origin is the origin's projection onto a normal, a segment or a triangle of them, where it
+    falls inside; the origin itself is outside the hull at a corner of a solid that is not
+    flat."""
+    points = [np.asarray(n, dtype=np.float64) for n in normals]
+    nearest = min(float(np.linalg.norm(p)) for p in points)
+    for a, b in itertools.combinations(points, 2):
+        e = b - a
+        if e @ e > 0 and 0 < -(a @ e) / (e @ e) < 1:
+            nearest = min(nearest, float(np.linalg.norm(a - (a @ e) / (e @ e) * e)))
+    for a, b, c in itertools.combinations(points, 3):
+        e = np.array([b - a, c - a])
+        gram = e @ e.T
+        if np.linalg.det(gram) <= 1e-12:
+            continue
+        w = np.linalg.solve(gram, -(e @ a))
+        if w.min() > 0 and w.sum() < 1:
+            nearest = min(nearest, float(np.linalg.norm(a + w @ e)))
+    return math.degrees(2 * math.asin(min(nearest, 1.0)))
+
+
+def _check_sharpness(field, kind, corners):
+    """Refuse an object with a corner sharper than :data:`SHARPEST_DEG`; ``corners`` holds
+    (where, the outward unit normals of the faces meeting there) per corner, ``where`` naming
+    the corner in the message. On a tie the first corner is named."""
+    angle, where = min(((_edge_angle(normals), where) for where, normals in corners),
+                       key=lambda corner: corner[0])
+    if angle < SHARPEST_DEG:
+        raise ObjectError(field, f"the {kind} is too sharp: {where} it is as sharp as an edge "
+                                 f"of {angle:.3g}°, and the least allowed is {SHARPEST_DEG:g}°")
+
+
+def _listed(indices):
+    """The indices in words: "0, 1 and 3"."""
+    *rest, last = (str(i) for i in indices)
+    return f"{', '.join(rest)} and {last}" if rest else last
+
+
 def _check_slabs(slabs, field):
     if len(slabs) > SLAB_LIMIT:
         raise ObjectError(field, f"{len(slabs)} slabs (pairs of opposite faces, or single "
@@ -242,6 +291,10 @@ def solid(planes):
     if len(corners) < 4 or _width(corners, [n for n, _ in unit]) < MIN_SIZE_M:
         raise ObjectError("planes", f"the solid is flat: it must be at least {MIN_SIZE_M:g} m "
                                     f"thick in every direction (a facet draws a flat polygon)")
+    meeting = [[i for i, (n, d) in enumerate(unit) if abs(float(n @ c) - d) <= _CORNER_M]
+               for c in corners]
+    _check_sharpness("planes", "solid", [(f"where planes {_listed(m)} meet",
+                                          [unit[i][0] for i in m]) for m in meeting])
     slabs = _pair(unit)
     _check_slabs(slabs, "planes")
     return Solid("solid", _ordered(slabs), tuple(corners))
@@ -294,6 +347,10 @@ def facet(vertices):
         if m @ (centre - v[i]) > 0:
             m = -m
         sides.append((m, float(m @ v[i])))
+    # At vertex i: the plane (its upper face; the lower one mirrors it) and edges i - 1 and i.
+    _check_sharpness("vertices_m", "facet", [(f"at vertex {i}", [normal, sides[i - 1][0],
+                                                                 sides[i][0]])
+                                             for i in range(count)])
     slabs = [Slab(tuple(float(x) for x in normal), d_hi=d, d_lo=d)] + _pair(sides)
     _check_slabs(slabs, "vertices_m")
     return Solid("facet", _ordered(slabs), tuple(v))

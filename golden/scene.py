@@ -139,8 +139,8 @@ class SphereGeometry:
 
 @dataclass(frozen=True)
 class Surface:
-    """A displayed surface. Planes (``horizontal`` and ``plane``) are ``r·normal = d_m`` with a unit
-    normal: the plane the scene wrote as n·r = d, both divided by |n|; a ``sphere`` of
+    """A displayed surface. Planes (``horizontal`` and ``plane``) are ``r·normal = d_m`` with a
+    unit normal: the plane the scene wrote as n·r = d, both divided by |n|; a ``sphere`` of
     ``radius_m`` touches the plane XZ at the origin from below."""
     kind: str
     normal: tuple = None

@@ -8,10 +8,12 @@ decides. Then trace_float on a small frame: a runway on the ground, a hangar, a 
 """
 
 import math
+import re
 import tomllib
 
 import numpy as np
 import pytest
+from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 from scipy.spatial.transform import Rotation
 
@@ -151,36 +153,21 @@ def bounded(planes):
 
 def random_solid(rng, floor=False):
     """(golden's solid, its planes, a point inside), drawing until golden accepts one; golden
-    must refuse exactly the unbounded."""
+    refuses the unbounded and the too sharp, which test_random_solids_are_refused_exactly_...
+    judges."""
     while True:
         planes, center, _ = random_solid_planes(rng, floor=floor)
         expect = bounded(planes)
         try:
             obj = objects.solid([(p[:3], p[3]) for p in planes])
         except objects.ObjectError as e:
-            assert expect is not True, f"{e} for bounded {planes!r}"
-            assert "unbounded" in str(e)
+            # Too near to call (None): nearly unbounded, and so perhaps very sharp.
+            allowed = {True: ["too sharp"], False: ["unbounded"],
+                       None: ["unbounded", "too sharp"]}[expect]
+            assert any(f"the solid is {why}" in str(e) for why in allowed), f"{e} for {planes!r}"
             continue
         assert expect is not False, f"unbounded {planes!r} accepted"
         return obj, planes, center
-
-
-def test_random_solids_are_refused_exactly_when_unbounded():
-    # With 4 to 6 directions about half the solids are unbounded.
-    rng = np.random.default_rng(14)
-    verdicts = {True: 0, False: 0}
-    for _ in range(300):
-        planes, _, _ = random_solid_planes(rng, directions=(4, 6))
-        expect = bounded(planes)
-        if expect is None:
-            continue
-        try:
-            objects.solid([(p[:3], p[3]) for p in planes])
-            assert expect, f"unbounded {planes!r} accepted"
-        except objects.ObjectError as e:
-            assert not expect and "unbounded" in str(e), f"{e} for {planes!r}"
-        verdicts[expect] += 1
-    assert min(verdicts.values()) >= 50
 
 
 def corners(planes, inside):
@@ -188,6 +175,52 @@ def corners(planes, inside):
     them."""
     normals, offsets = unit_planes(planes)
     return HalfspaceIntersection(np.column_stack([normals, -offsets]), inside).intersections
+
+
+def sharpest(planes, inside):
+    """The sharpest corner of the polytope of ``planes`` as the angle of an edge as sharp
+    (docs/objects.md), in degrees: at each corner qhull finds, 2·asin(h), h the distance from
+    the origin to the hull of the unit normals of the planes through it, found as non-negative
+    least squares with their weights' sum, 1, as a heavily weighted row."""
+    normals, offsets = unit_planes(planes)
+    worst = 180.0
+    for corner in corners(planes, inside):
+        through = normals[np.abs(normals @ corner - offsets) <= 1e-6]
+        weight = 1e6
+        w, _ = nnls(np.vstack([through.T, np.full(len(through), weight)]),
+                    np.array([0.0, 0.0, 0.0, weight]))
+        h = np.linalg.norm(through.T @ (w / w.sum()))
+        worst = min(worst, math.degrees(2 * math.asin(min(h, 1.0))))
+    return worst
+
+
+def test_random_solids_are_refused_exactly_when_unbounded_or_too_sharp():
+    # With 4 to 6 directions about half the solids are unbounded, and a few of the others have a
+    # corner sharper than the limit.
+    rng = np.random.default_rng(14)
+    verdicts = {"unbounded": 0, "sharp": 0, "accepted": 0}
+    for _ in range(300):
+        planes, center, _ = random_solid_planes(rng, directions=(4, 6))
+        expect = bounded(planes)
+        if expect is None:
+            continue
+        angle = sharpest(planes, center) if expect else None
+        if expect and abs(angle - objects.SHARPEST_DEG) < 1e-3:
+            continue
+        verdict = "unbounded" if not expect else \
+            "sharp" if angle < objects.SHARPEST_DEG else "accepted"
+        try:
+            objects.solid([(p[:3], p[3]) for p in planes])
+            assert verdict == "accepted", f"{verdict} {planes!r} accepted"
+        except objects.ObjectError as e:
+            why = {"unbounded": "unbounded", "sharp": "too sharp"}.get(verdict)
+            assert why and f"the solid is {why}" in str(e), f"{e} for {verdict} {planes!r}"
+            if verdict == "sharp":
+                # golden's angle, printed to 3 digits, is the test's own.
+                found = re.search(r"as sharp as an edge of ([0-9.e-]+)°", str(e))
+                assert float(found[1]) == pytest.approx(angle, rel=5e-3), (str(e), angle)
+        verdicts[verdict] += 1
+    assert verdicts["unbounded"] >= 50 and verdicts["accepted"] >= 50 and verdicts["sharp"] >= 1
 
 
 def face_plane(obj, face, planes):
@@ -376,6 +409,56 @@ def test_rays_into_a_pyramid_on_its_base(eye, view, lam, face):
     got_lam, got_face = object_lambda(pyramid, np.array(eye), np.array([view]))
     assert got_face.tolist() == [face]
     assert np.allclose(got_lam, [lam], rtol=1e-15, atol=0, equal_nan=True)
+
+
+# A block 2 m square and 2 m tall on the ground, a corner cut off by x + y <= 2.5, its planes
+# written in an order and at scales that exercise every rule of docs/objects.md's face numbers:
+# (plane, a point inside its face by hand, its documented face). The floor, y >= 0, looks
+# straight down and starts the horizontal slab as its side 1, its partner y <= 2 side 0, and
+# that slab goes first; x <= 1 then starts slab 1 with x >= -1 its partner, z <= 1 slab 2 with
+# z >= -1, and the cut, with no partner, slab 3.
+BLOCK = [([1, 0, 0, 1], (1.0, 0.5, 0.0), 2),
+         ([0, 0, 2, 2], (0.0, 1.0, 1.0), 4),
+         ([0, -1, 0, 0], (0.0, 0.0, 0.0), 1),
+         ([-1, 0, 0, 1], (-1.0, 1.0, 0.0), 3),
+         ([0, 3, 0, 6], (-0.5, 2.0, 0.0), 0),
+         ([0, 0, -1, 1], (0.0, 1.0, -1.0), 5),
+         ([1, 1, 0, 2.5], (0.75, 1.75, 0.0), 6)]
+# Facets: (vertices, a point inside, the normal a ray comes from for face 0, its faces from that
+# side and from the other). A square on the ground, and a triangle in x + y = 10 either way
+# round: face 0 seen from above. A vertical triangle in x = 5 with no level edge: face 0 seen
+# from +x. A wall in z = 0: its top and bottom edges make the first slab, horizontal, and its
+# plane is slab 1, faces 2 (from +z) and 3.
+TRIANGLE = [[10, 0, 0], [0, 10, 0], [5, 5, 10]]
+FACETS = [([[0, 0, 0], [10, 0, 0], [10, 0, 10], [0, 0, 10]], (5.0, 0.0, 5.0), (0, 1, 0), (0, 1)),
+          (TRIANGLE, (5.0, 5.0, 10 / 3), (1, 1, 0), (0, 1)),
+          (TRIANGLE[::-1], (5.0, 5.0, 10 / 3), (1, 1, 0), (0, 1)),
+          ([[5, 0, 0], [5, 4, 8], [5, 9, 1]], (5.0, 13 / 3, 3.0), (1, 0, 0), (0, 1)),
+          ([[0, 0, 0], [10, 0, 0], [10, 5, 0], [0, 5, 0]], (5.0, 2.5, 0.0), (0, 0, 1), (2, 3))]
+
+
+def test_a_solids_faces_are_numbered_as_documented():
+    block = objects.solid([(p[:3], p[3]) for p, _, _ in BLOCK])
+    normals, offsets = unit_planes([p for p, _, _ in BLOCK])
+    for (plane, point, face), normal, offset in zip(BLOCK, normals, offsets):
+        # The face of that number is the plane as written, and a ray into the point, along the
+        # plane's inward normal from 5 m out, enters the block there through that face.
+        index, = (i for i, n, d in block.faces() if np.allclose(n, normal, rtol=0, atol=1e-15)
+                  and d == pytest.approx(offset, rel=1e-15))
+        assert index == face, (plane, index)
+        eye = np.asarray(point) + 5 * normal
+        lam, got = object_lambda(block, eye, -2 * normal[None, :])
+        assert got.tolist() == [face] and lam == pytest.approx([2.5], rel=1e-12), plane
+
+
+@pytest.mark.parametrize("vertices, point, up, faces", FACETS)
+def test_a_facets_faces_are_numbered_as_documented(vertices, point, up, faces):
+    facet = objects.facet(vertices)
+    normal = np.asarray(up, dtype=np.float64) / np.linalg.norm(up)
+    for side, face in zip((1, -1), faces):
+        eye = np.asarray(point) + 5 * side * normal
+        lam, got = object_lambda(facet, eye, -side * normal[None, :])
+        assert got.tolist() == [face] and lam == pytest.approx([5.0], rel=1e-12), side
 
 
 # A small frame, 300 m of runway and a hangar beside it in view, the ground beyond, and a wall

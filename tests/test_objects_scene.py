@@ -2,13 +2,14 @@
 is allowed; a good one gives the slabs worked out by hand."""
 
 import copy
+import math
 import re
 import tomllib
 
 import numpy as np
 import pytest
 
-from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
+from golden.objects import OBJECT_LIMIT, SHARPEST_DEG, SLAB_LIMIT
 from golden.scene import DEFAULT_SCENE_TOML, SceneError, load_scene, parse_scene
 
 
@@ -49,6 +50,27 @@ FLAT = ("the solid is flat: it must be at least 0.01 m thick in every direction 
 #: (x, z) of eight directions around the vertical.
 RING = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)]
 VERTICES = "must be a list of 3 to 7 vertices, each 3 finite numbers in metres within ±65536"
+SHARP = "it is as sharp as an edge of {}, and the least allowed is 1°"
+
+
+def wedge(run):
+    """A wedge on the ground along z, |z| <= 1: y >= 0, run·y <= x and x <= 100; its edge on the
+    z axis is atan(1/run) sharp."""
+    return [[0, -1, 0, 0], [-1, run, 0, 0], [1, 0, 0, 100], [0, 0, 1, 1], [0, 0, -1, 1]]
+
+
+def sliver(half):
+    """A triangle on the ground from the origin to x = 100, ``half`` wide either side there:
+    2·atan(half/100) sharp at vertex 0."""
+    return [[0, 0, 0], [100, 0, half], [100, 0, -half]]
+
+
+def with_a_square_end(theta):
+    """The sharpness of a corner where an edge of ``theta`` radians ends on a face at right
+    angles to both its faces, as the angle of an edge (docs/objects.md): the hull of the three
+    normals is nearest the origin at h = sin(theta/2)/sqrt(1 + sin(theta/2)^2), in degrees."""
+    half = math.sin(theta / 2)
+    return math.degrees(2 * math.asin(half / math.sqrt(1 + half * half)))
 
 
 def refusal(objects, message):
@@ -176,6 +198,17 @@ BAD = [
     vertices_refusal([[0, 0, 0], [5, 0, 0], [10, 0, 0], [10, 0, 10], [0, 0, 10]],
                      "the polygon is not convex: its edges must all turn the same way, with no "
                      "three vertices in a line"),
+    # Sharp: the wedge's edge of atan(1/200) = 0.2865°, which ends square on z <= 1 in a corner
+    # of 0.2865° (with_a_square_end), the first of two alike; a needle 1000 m tall on a base
+    # 14 m square, its side faces 90° apart but its apex 2·atan(0.007) = 0.802° sharp; a
+    # triangle 2·atan(0.5/100) = 0.573° sharp at vertex 0, its plane square to its edges.
+    planes_refusal(wedge(200), "the solid is too sharp: where planes 0, 1 and 3 meet "
+                               + SHARP.format("0.286°")),
+    planes_refusal([[0, -1, 0, 0], [1, 0.007, 0, 1007], [-1, 0.007, 0, -993], [0, 0.007, 1, 7],
+                    [0, 0.007, -1, 7]],
+                   "the solid is too sharp: where planes 1, 2, 3 and 4 meet "
+                   + SHARP.format("0.802°")),
+    vertices_refusal(sliver(0.5), "the facet is too sharp: at vertex 0 " + SHARP.format("0.573°")),
     # Unknown fields, in each kind.
     refusal([box(colour="red")], "object[0].colour = 'red': unknown field; object[0] has "
                                  "center_m, kind, size_m, yaw_deg"),
@@ -410,8 +443,38 @@ def test_facet_of_seven_vertices_fills_the_slab_limit(doc):
 
 
 def test_triangle_with_a_one_centimetre_edge_is_accepted(doc):
-    obj, = parse_with(doc, facet([[0, 0, 0], [0.01, 0, 0], [0, 0, 10]])).objects
+    # 10 cm tall: 2·atan(0.005/0.1) = 5.7° at its apex, clear of the sharpness limit.
+    obj, = parse_with(doc, facet([[0, 0, 0], [0.01, 0, 0], [0.005, 0, 0.1]])).objects
     assert obj.kind == "facet" and len(obj.slabs) == 4
+
+
+@pytest.mark.parametrize("run", [50, 57, 58, 60])
+def test_wedge_is_refused_exactly_when_sharper_than_the_limit(doc, run):
+    # Corners of 1.146°, 1.005°, 0.988° and 0.955°, worked out by hand.
+    corner = with_a_square_end(math.atan(1 / run))
+    if corner >= SHARPEST_DEG:
+        obj, = parse_with(doc, solid(wedge(run))).objects
+        assert len(obj.vertices) == 6
+        return
+    message = (f"object[0].planes = {wedge(run)!r}: the solid is too sharp: where planes 0, 1 "
+               f"and 3 meet {SHARP.format(f'{corner:.3g}°')}")
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
+        parse_with(doc, solid(wedge(run)))
+
+
+@pytest.mark.parametrize("half", [1.0, 0.88, 0.87, 0.8])
+def test_sliver_facet_is_refused_exactly_when_sharper_than_the_limit(doc, half):
+    # 1.146°, 1.008°, 0.997° and 0.917° at vertex 0: its edges' faces meet there at the
+    # polygon's angle, and its plane is square to both.
+    corner = with_a_square_end(2 * math.atan(half / 100))
+    if corner >= SHARPEST_DEG:
+        obj, = parse_with(doc, facet(sliver(half))).objects
+        assert len(obj.slabs) == 4
+        return
+    message = (f"object[0].vertices_m = {sliver(half)!r}: the facet is too sharp: at vertex 0 "
+               f"{SHARP.format(f'{corner:.3g}°')}")
+    with pytest.raises(SceneError, match=f"^{re.escape(message)}$"):
+        parse_with(doc, facet(sliver(half)))
 
 
 @pytest.mark.parametrize("table, first", [

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from golden.fixed import trace_fixed
 from golden.formats import Formats
+from golden.objects import _edge_angle
 from golden.reference import trace_float
 from golden.scene import (MODES, SceneError, attitude_matrix, default_scene, load_scene,
                           parse_scene, resized)
@@ -262,7 +263,8 @@ def test_example_scenes_draw_what_their_comments_say():
     assert -n_x / n_y == pytest.approx(0.1, rel=1e-15)
     # airfield: 3.2 degrees above the threshold; the runway 3 km by 60 m; the tower and the
     # hangar on the left (-z, the right wing pointing to +z); the pyramid, 500 m high on a base
-    # 3 km square about (10500, 0, -2000), its foot 6 km past the runway's far end.
+    # 3 km square about (10500, 0, -2000), its foot 6 km past the runway's far end, and 13.1
+    # degrees sharp at the corners of its base (docs/objects.md).
     airfield = load_scene(SCENES / "airfield.toml")
     assert round(math.degrees(math.atan2(50.0, 900.0)), 1) == 3.2
     runway, tower, hangar, hill = airfield.objects
@@ -273,6 +275,8 @@ def test_example_scenes_draw_what_their_comments_say():
     assert sorted(np.round(hill.vertices, 9).tolist()) == [
         [9000, 0, -3500], [9000, 0, -500], [10500, 500, -2000], [12000, 0, -3500],
         [12000, 0, -500]]
+    corners = [[n for _, n, d in hill.faces() if abs(n @ c - d) < 1e-6] for c in hill.vertices]
+    assert round(min(_edge_angle(normals) for normals in corners), 1) == 13.1
     # cruise: the horizon 357 km away and 3.2 degrees below the horizontal.
     cruise = load_scene(SCENES / "cruise.toml")
     sphere = cruise.surfaces[0]
