@@ -211,8 +211,9 @@ def _edge_angle(normals):
     nearest = min(float(np.linalg.norm(p)) for p in points)
     for a, b in itertools.combinations(points, 2):
         e = b - a
-        if e @ e > 0 and 0 < -(a @ e) / (e @ e) < 1:
-            nearest = min(nearest, float(np.linalg.norm(a - (a @ e) / (e @ e) * e)))
+        t = -(a @ e) / (e @ e) if e @ e > 0 else 0.0
+        if 0 < t < 1:
+            nearest = min(nearest, float(np.linalg.norm(a + t * e)))
     for a, b, c in itertools.combinations(points, 3):
         e = np.array([b - a, c - a])
         gram = e @ e.T
