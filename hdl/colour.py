@@ -17,7 +17,7 @@ from amaranth.lib.wiring import In, Out
 
 from golden.shading import (HAZE_ENTRIES, HAZE_TABLE, LOG_FRAC, LOG_MANTISSA_BITS, LOG_TABLE,
                             MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, SKY_SHIFT, WEIGHT_BITS,
-                            sky_pre)
+                            pack_rgb, sky_pre)
 
 from .delay import Delay
 from .shapes import shape_of
@@ -27,10 +27,6 @@ __all__ = ["ColourStage", "texture_banks", "Lerp", "Log2", "LevelOfDetail", "Haz
            "TexelIndices", "Sharpen", "TextureBanks", "TexelFetch", "Bilinear", "Trilinear",
            "Sky", "Shade"]
 
-
-def _packed(rgb):
-    r, g, b = (int(c) for c in rgb)
-    return (r << 16) | (g << 8) | b
 
 
 def texture_banks(texture):
@@ -48,7 +44,7 @@ def texture_banks(texture):
         bases.append(len(banks[d % 2, 0]))
         for b in range(4):
             a, c = b & 1, b >> 1
-            banks[d % 2, b] += [_packed(level[2 * jj + c, 2 * ii + a])
+            banks[d % 2, b] += [pack_rgb(level[2 * jj + c, 2 * ii + a])
                                 for jj in range(n // 2) for ii in range(n // 2)]
     return banks, tuple(bases)
 
@@ -148,9 +144,7 @@ class Log2(wiring.Component):
     """
 
     def __init__(self, *, width):
-        if width <= LOG_MANTISSA_BITS:
-            raise ValueError(f"log2 width must be more than {LOG_MANTISSA_BITS} bits, not "
-                             f"{width!r}")
+        self.latency_for(width=width)
         self._width = width
         super().__init__({"x": In(width), "log": Out(self.log_shape(width))})
 
@@ -161,6 +155,9 @@ class Log2(wiring.Component):
 
     @staticmethod
     def latency_for(*, width):
+        if width <= LOG_MANTISSA_BITS:
+            raise ValueError(f"log2 width must be more than {LOG_MANTISSA_BITS} bits, not "
+                             f"{width!r}")
         return 4
 
     @property

@@ -5,21 +5,18 @@ golden.shading's functions."""
 import numpy as np
 import pytest
 
-from golden.formats import Formats
 from golden.artwork import default_texture_image
 from golden.colour_registers import ColourRegisters
+from golden.formats import Formats
 from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, LOG_FRAC, LOG_MANTISSA_BITS,
                             MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, WEIGHT_BITS, Texture,
-                            lerp, log2_fixed, shade, sharpen)
+                            lerp, log2_fixed, pack_rgb, shade, sharpen)
 from hdl.colour import ColourStage, Lerp, Log2, Sharpen, texture_banks
 from tests.rtl import run_pipeline
 
 
 F = Formats()
 
-
-def _packed(rgb):
-    return (int(rgb[0]) << 16) | (int(rgb[1]) << 8) | int(rgb[2])
 
 
 def random_answers(rng, n, faces):
@@ -58,10 +55,10 @@ def rtl_shade(texture, faces, raw, colour, vy):
                (dut.z, int(raw["z"][i])), (dut.vy, int(vy[i]))] for i in range(n)]
     constants = [(dut.lod_offset, colour.lod_offset), (dut.haze_offset, colour.haze_offset),
                  (dut.haze_on, int(colour.haze_on)), (dut.sky_scale, colour.sky_scale),
-                 (dut.sky_horizon, _packed(colour.sky_horizon)),
-                 (dut.sky_zenith, _packed(colour.sky_zenith)), (dut.haze, _packed(colour.haze))]
+                 (dut.sky_horizon, pack_rgb(colour.sky_horizon)),
+                 (dut.sky_zenith, pack_rgb(colour.sky_zenith)), (dut.haze, pack_rgb(colour.haze))]
     flat = [c for face in colour.faces for c in face]
-    constants += [(dut.face_rgb[i], _packed(c)) for i, c in enumerate(flat)]
+    constants += [(dut.face_rgb[i], pack_rgb(c)) for i, c in enumerate(flat)]
     got = run_pipeline(dut, inputs, {name: dut.rgb[i] for i, name in enumerate(COLOUR_FIELDS)},
                        dut.latency, constants)
     return {name: np.array([g[name] for g in got]) for name in COLOUR_FIELDS}
@@ -97,7 +94,7 @@ def test_log2_matches_golden(width):
 def test_log2_refuses_a_narrow_input():
     with pytest.raises(ValueError, match=rf"^log2 width must be more than {LOG_MANTISSA_BITS} "
                                          rf"bits, not {LOG_MANTISSA_BITS}$"):
-        Log2(width=LOG_MANTISSA_BITS)
+        Log2.latency_for(width=LOG_MANTISSA_BITS)
 
 
 def test_sharpen_matches_golden_exhaustively():
@@ -117,10 +114,10 @@ def test_lerp_matches_golden(weight_bits, frac_bits):
     w = rng.integers(0, min(1 << weight_bits, (1 << frac_bits) + 1), n)
     w[:2] = 0, min((1 << weight_bits) - 1, 1 << frac_bits)
     dut = Lerp(weight_bits=weight_bits, frac_bits=frac_bits)
-    got = run_pipeline(dut, [[(dut.a, _packed(a[i])), (dut.b, _packed(b[i])), (dut.w, int(w[i]))]
+    got = run_pipeline(dut, [[(dut.a, pack_rgb(a[i])), (dut.b, pack_rgb(b[i])), (dut.w, int(w[i]))]
                              for i in range(n)], {"o": dut.o}, dut.latency)
     want = lerp(a, b, w[:, None], frac_bits)
-    assert [g["o"] for g in got] == [_packed(c) for c in want]
+    assert [g["o"] for g in got] == [pack_rgb(c) for c in want]
 
 
 def test_banks_hold_every_texel_once():
@@ -133,7 +130,7 @@ def test_banks_hold_every_texel_once():
             for i in range(n):
                 word = banks[d % 2, (i & 1) | ((j & 1) << 1)][
                     bases[d] + (j >> 1) * (n // 2) + (i >> 1)]
-                assert word == _packed(level[j, i])
+                assert word == pack_rgb(level[j, i])
 
 
 @pytest.mark.parametrize("size, texel_exp, seed", [(4, -4, 1), (16, 0, 2), (32, 8, 3)])

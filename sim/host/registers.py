@@ -3,6 +3,7 @@
 from golden.frames import timing_registers
 from golden.qformat import to_unsigned
 from golden.scene import SceneError
+from golden.shading import pack_rgb
 from hdl.raster import MIN_H_TOTAL
 
 
@@ -117,21 +118,18 @@ def _object_values(register_map, objects):
     return values
 
 
-def _packed(rgb):
-    r, g, b = rgb
-    return (r << 16) | (g << 8) | b
-
 
 def _colour_values(register_map, colour):
     """The colour stage's registers; the faces of units beyond the scene's objects black."""
     values = dict(lod_offset=colour.lod_offset, haze_offset=colour.haze_offset,
                   haze_on=int(colour.haze_on), sky_scale=colour.sky_scale,
-                  sky_horizon=_packed(colour.sky_horizon), sky_zenith=_packed(colour.sky_zenith),
-                  haze=_packed(colour.haze))
+                  sky_horizon=pack_rgb(colour.sky_horizon),
+                  sky_zenith=pack_rgb(colour.sky_zenith),
+                  haze=pack_rgb(colour.haze))
     for j, slabs in enumerate(register_map.slabs):
         faces = colour.faces[j] if j < len(colour.faces) else ()
         for f in range(2 * slabs):
-            values[register_map.face_rgb(j, f)] = _packed(faces[f]) if f < len(faces) else 0
+            values[register_map.face_rgb(j, f)] = pack_rgb(faces[f]) if f < len(faces) else 0
     return values
 
 
