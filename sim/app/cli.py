@@ -249,8 +249,9 @@ def _refuse_long_run(frames, timing):
 
 def cmd_sim(args):
     from ..host import program_for
+    from golden.psnr import REFERENCE_SAMPLES
     from ..simulation import simulate_program
-    from .outputs import summary, write_outputs
+    from .outputs import REFERENCE_CACHE, reference_cached, summary, write_outputs
     from .progress import Progress
     frames = args.frames if args.frames is not None else 1 + (args.video != "none")
     if frames < 1 + (args.video != "none"):
@@ -288,8 +289,15 @@ def cmd_sim(args):
                            f"0 <= FIRST < LAST <= {program.cycles}, the cycles of this run")
     result = simulate_program(processor, program, args.backend, vcd=args.vcd,
                               vcd_window=window, progress=Progress("golden model"))
+    psnr = not args.no_psnr and processor.texture is not None
+    computing = psnr and not reference_cached(scene)
+    if computing:
+        print(f"computing the PSNR's reference of this scene, {REFERENCE_SAMPLES}x"
+              f"{REFERENCE_SAMPLES} rays a pixel, once: it is kept in {REFERENCE_CACHE} "
+              f"(--no-psnr skips the measure)", file=sys.stderr)
     with _writing("--out", args.out):
-        written = write_outputs(result, scene, args.out, video=args.video == "dvi")
+        written = write_outputs(result, scene, args.out, video=args.video == "dvi", psnr=psnr,
+                                progress=Progress("reference") if computing else None)
         if args.backend == "verilator":
             from ..simulation.verilator_backend import verilator_build
             verilog = verilator_build(processor).verilog

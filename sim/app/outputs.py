@@ -6,21 +6,32 @@ from pathlib import Path
 
 import numpy as np
 
-from golden.psnr import REFERENCE_SAMPLES, filtering_psnr
+from golden.psnr import REFERENCE_SAMPLES, filtering_psnr, reference_key
 
 from .render import render, render_diff, save_png
 
 
-__all__ = ["write_outputs", "write_video", "summary"]
+__all__ = ["REFERENCE_CACHE", "reference_cached", "write_outputs", "write_video", "summary"]
 
 
-def write_outputs(result, scene, out_dir, video=False):
+#: Where the supersampled references of the PSNR are kept, one file per scene and pose.
+REFERENCE_CACHE = Path(__file__).resolve().parents[2] / "build" / "reference"
+
+
+def reference_cached(scene):
+    """Whether the PSNR's reference of ``scene`` is in :data:`REFERENCE_CACHE`."""
+    return (REFERENCE_CACHE / f"reference-{reference_key(scene)}.npy").exists()
+
+
+def write_outputs(result, scene, out_dir, *, video=False, psnr=True, progress=None):
     """DIR/frame.npz and frame.png (the last frame the hardware completed, if it completed
     one; stale ones are removed), diff.png and report.json. frame.png is the hardware's own
-    colours where it has a colour stage, and the report then holds the PSNR of its filtering
-    (``golden.psnr.filtering_psnr``) and DIR/reference.png the frame it is measured
-    against; without one, the host draws frame.png from the geometry. With ``video``,
-    :func:`write_video`'s files too. Returns the names written."""
+    colours where it has a colour stage, and then with ``psnr`` the report holds the PSNR of
+    its filtering (``golden.psnr.filtering_psnr``, its reference read from or kept in
+    :data:`REFERENCE_CACHE`, ``progress(done, total)`` while it is computed) and
+    DIR/reference.png the frame it is measured against; without one, the host draws
+    frame.png from the geometry. With ``video``, :func:`write_video`'s files too. Returns the
+    names written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
@@ -32,11 +43,15 @@ def write_outputs(result, scene, out_dir, video=False):
         written.append("frame.npz")
         if result.images:
             save_png(result.images[-1], out_dir / "frame.png")
-            figures, reference = filtering_psnr(scene, result.images[-1])
-            result.report["psnr"] = figures
-            save_png(np.round(reference).astype(np.uint8), out_dir / "reference.png")
-            written += ["frame.png (the hardware's colours)",
-                        f"reference.png ({REFERENCE_SAMPLES}x{REFERENCE_SAMPLES} rays a pixel)"]
+            written.append("frame.png (the hardware's colours)")
+            if psnr:
+                figures, reference = filtering_psnr(scene, result.images[-1],
+                                                    cache_dir=REFERENCE_CACHE,
+                                                    progress=progress)
+                result.report["psnr"] = figures
+                save_png(np.round(reference).astype(np.uint8), out_dir / "reference.png")
+                written.append(f"reference.png ({REFERENCE_SAMPLES}x{REFERENCE_SAMPLES} rays a "
+                               f"pixel)")
         else:
             save_png(render(frame, scene), out_dir / "frame.png")
             written.append("frame.png")
