@@ -173,6 +173,8 @@ def test_clock_lane_is_five_ones_then_five_zeros_and_inversion():
     assert wire[start:start + 30] == ([0] * 5 + [1] * 5) * 3
 
 
+# A serializer whose constructor refuses its port is never elaborated.
+@pytest.mark.filterwarnings("ignore::amaranth.hdl.UnusedElaboratable")
 def test_serializer_parameters():
     with pytest.raises(TypeError, match=r"^port must be an io\.PortLike, not 3$"):
         Serializer(3)

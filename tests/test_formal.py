@@ -149,7 +149,7 @@ class StepSpec(_Harness):
                          Assert(2 * rem + bit == step.rem_out + Mux(step.fits, div, 0))]
             if self.invariant:
                 m.d.comb += Assume(rem < div)
-        for i in range(SquareRoot(x_bits=self.x_bits).root_bits):
+        for i in range(SquareRoot.latency_for(x_bits=self.x_bits)):  # one root bit a stage
             m.submodules[f"root{i}"] = step = RootStep(i=i)
             rem, root, pair = AnySeq(i + 1), AnySeq(max(i, 1)), AnySeq(2)
             fits = step.root_out[0]
@@ -169,19 +169,19 @@ SMALL_DIVIDER = dict(f_bits=8, g_bits=6, q_bits=8, shift=3)
 
 def test_divider_end_to_end_at_8_bits(tmp_path):
     passed, log = prove(DividerSpec(**SMALL_DIVIDER), tmp_path,
-                        depth=Divider(**SMALL_DIVIDER).latency + 2)
+                        depth=Divider.latency_for(**SMALL_DIVIDER) + 2)
     assert passed, log
 
 
 def test_divider_proof_catches_a_wrong_latency(tmp_path):
     # The same check one cycle late must fail: the proof is not vacuous.
     passed, _ = prove(DividerSpec(skew=1, **SMALL_DIVIDER), tmp_path,
-                      depth=Divider(**SMALL_DIVIDER).latency + 3)
+                      depth=Divider.latency_for(**SMALL_DIVIDER) + 3)
     assert not passed
 
 
 def test_square_root_end_to_end_at_12_bits(tmp_path):
-    passed, log = prove(SquareRootSpec(12), tmp_path, depth=SquareRoot(x_bits=12).latency + 2)
+    passed, log = prove(SquareRootSpec(12), tmp_path, depth=SquareRoot.latency_for(x_bits=12) + 2)
     assert passed, log
 
 

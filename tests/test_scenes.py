@@ -1,5 +1,8 @@
 """The example scenes of scenes/: each loads, and the hardware draws it bit for bit, shrunk on
-Amaranth's simulator and at full size on Verilator, with the configuration `cpproc sim` picks."""
+Amaranth's simulator and at full size on Verilator, with the configuration `cpproc sim` picks
+(``hdl.processor.processor_for``). Amaranth's runs leave out the colour stage, which the
+full-size runs in Verilator check on every example, and tests/test_cli.py and
+tests/test_colour.py on Amaranth's simulator."""
 
 import tomllib
 from pathlib import Path
@@ -27,7 +30,7 @@ def test_the_examples_are_there():
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
 def test_shrunk_on_amaranth(path):
     scene = _shrunk(path)
-    result = simulate(processor_for(scene), [scene], backend="amaranth")
+    result = simulate(processor_for(scene, colour=False), [scene], backend="amaranth")
     assert result.report["mismatches"] == 0, result.report["first_mismatches"]
     assert result.frames[0].hit.any()
 
