@@ -306,6 +306,11 @@ class Replay(wiring.Component):
         return m
 
 
+#: A packet's last byte's ``valid`` to its first write: the replay's start, the buffer's read
+#: and the registered port take an edge each.
+_LATENCY = 3
+
+
 class RegisterBridge(wiring.Component):
     """The register bridge: a serial receiver, a packet parser that buffers a packet's writes
     while it checks them, and a replay of an accepted packet's writes into the register port.
@@ -408,9 +413,23 @@ class RegisterBridge(wiring.Component):
         """Cycles from the first low cycle of a byte's start bit at ``rx`` to its ``valid``."""
         return UARTReceiver.latency_for(divisor=self._divisor)
 
+    @staticmethod
+    def latency_for(register_map, *, divisor, timeout, max_writes):
+        """The ``latency`` of a ``RegisterBridge`` of these parameters, which it does not depend
+        on.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`protocol_for`, which it calls.
+        """
+        RegisterBridge.protocol_for(register_map, divisor=divisor, timeout=timeout,
+                                    max_writes=max_writes)
+        return _LATENCY
+
     @property
     def latency(self):
-        return 3
+        return _LATENCY
 
     def elaborate(self, platform):
         m = Module()
