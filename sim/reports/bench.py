@@ -4,8 +4,8 @@ Every measure of hardware is of a processor as ``cpproc`` builds it
 (``hdl.processor.processor_for``), named in the document's first table with its configuration
 and latency. Each benchmark yields rows of (measure, value, target, verdict), and the name and
 elapsed time of each goes to stderr as it is measured. Times are the best of several runs, so
-that a busy moment of the machine does not count against the design; the commands' own runs,
-which take tens of seconds, are timed once.
+that a busy moment of the machine does not count against the design; a cold ``cpproc sim``,
+a ``cpproc fly`` and a cold build, which take tens of seconds or more, are timed once.
 """
 
 import argparse
