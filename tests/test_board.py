@@ -3,6 +3,7 @@ on the wire in Amaranth's simulator with both clocks, the top level elaborated f
 platform (no tools run), and the bitstream flow's report and errors with stand-in tools."""
 
 import dataclasses
+import gc
 import json
 import random
 import re
@@ -187,6 +188,8 @@ def test_serializer_parameters():
     with pytest.raises(ValueError, match=r"^the pixel and bit clocks must be two domains, not "
                                          r"'sync' for both$"):
         Serializer(io.SimulationPort("o", 1), bit_domain="sync")
+    # The refused serializers are collected here, under this test's warning filter.
+    gc.collect()
 
 
 # The top level.

@@ -7,19 +7,22 @@ on tiny ones."""
 
 import math
 import tomllib
+from pathlib import Path
 
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from golden.scene import DEFAULT_SCENE_TOML, SceneError, attitude_matrix, parse_scene, resized
-from hdl.processor import ProcessorConfig
+from golden.scene import (DEFAULT_SCENE_TOML, SceneError, attitude_matrix, load_scene,
+                          parse_scene, resized)
+from hdl.processor import ProcessorConfig, processor_for
 from sim.host import program_for
 from sim.simulation import simulate
 from tests.conftest import examples
 
 
-# (Processor keyword arguments, per object unit: does slab 0 have to be horizontal, its slabs)
-AIRFIELD = dict(surfaces=2, objects=4, slabs=(3, 3, 3, 5), object_horizontal=True)
+#: The airfield's processor as cpproc builds it, its colour stage included: the build that
+#: tests/test_scenes.py runs the airfield on.
+AIRFIELD = Path(__file__).parent.parent / "scenes" / "airfield.toml"
 ANY_SLAB = dict(surfaces=1, objects=2, slabs=4)
 PROCESSORS = {}
 
@@ -135,10 +138,10 @@ def _scene(aircraft, ground, objects, width, height):
 
 def _run(case, backend):
     airfield, aircraft, ground, objects, (width, height) = case
-    kwargs = AIRFIELD if airfield else ANY_SLAB
     key = "airfield" if airfield else "any slab"
     if key not in PROCESSORS:
-        PROCESSORS[key] = ProcessorConfig(**kwargs)
+        PROCESSORS[key] = processor_for(load_scene(AIRFIELD)) if airfield else \
+            ProcessorConfig(**ANY_SLAB)
     processor = PROCESSORS[key]
     try:
         scene = _scene(aircraft, ground, objects, width, height)
