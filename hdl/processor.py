@@ -321,7 +321,7 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
                          f"drawn by a unit of its own; give at least {len(kinds)}, or leave "
                          f"it out")
     surfaces = len(kinds) if surfaces is None else surfaces
-    spheres = min(scene_spheres, surfaces) if spheres is None else spheres
+    spheres = scene_spheres if spheres is None else spheres
     if not 0 <= spheres <= surfaces:
         raise ValueError(f"spheres = {spheres}: must be a number of sphere units in "
                          f"[0, {surfaces}], no more than the surface units")
