@@ -202,9 +202,13 @@ def sharpen(f, magnify):
 
 
 def lerp(a, b, w, bits=WEIGHT_BITS):
-    """a + (((b - a)·w + 2**(bits - 1)) >> bits), element-wise on int64."""
-    a = np.asarray(a, dtype=np.int64)
-    return a + (((np.asarray(b, dtype=np.int64) - a) * w + (1 << (bits - 1))) >> bits)
+    """a + (((b - a)·w + 2**(bits - 1)) >> bits), element-wise on integers: int32 where a, b
+    and w all are (colours and weights of at most 16 bits, whose products fit), else int64."""
+    a, b, w = (np.asarray(x) for x in (a, b, w))
+    kind = np.int32 if all(x.dtype == np.int32 for x in (a, b, w)) else np.int64
+    a = a.astype(kind, copy=False)
+    return a + (((b.astype(kind, copy=False) - a) * w.astype(kind, copy=False) +
+                 kind(1 << (bits - 1))) >> bits)
 
 
 def _bilinear(texture, formats, x, z, d, magnify):
@@ -212,7 +216,7 @@ def _bilinear(texture, formats, x, z, d, magnify):
     int64."""
     shift = formats.pos.frac_bits + texture.texel_exp - WEIGHT_BITS + d
     n = np.int64(texture.size) >> d
-    flat = np.concatenate([level.reshape(-1, 3) for level in texture.levels]).astype(np.int64)
+    flat = np.concatenate([level.reshape(-1, 3) for level in texture.levels]).astype(np.int32)
     starts = np.cumsum([0] + [level.shape[0] ** 2 for level in texture.levels])[:-1]
     base = starts[d]
     half = 1 << (WEIGHT_BITS - 1)
@@ -221,7 +225,7 @@ def _bilinear(texture, formats, x, z, d, magnify):
     mask = (1 << WEIGHT_BITS) - 1
     i0, j0 = (sx >> WEIGHT_BITS) & (n - 1), (sz >> WEIGHT_BITS) & (n - 1)
     i1, j1 = (i0 + 1) & (n - 1), (j0 + 1) & (n - 1)
-    fx, fz = sharpen(sx & mask, magnify)[..., None], sharpen(sz & mask, magnify)[..., None]
+    fx, fz = (sharpen(f & mask, magnify).astype(np.int32)[..., None] for f in (sx, sz))
 
     def texel(i, j):
         return flat[base + j * n + i]
@@ -244,25 +248,29 @@ def shade(raw, colour, texture, formats, vy):
     lod = log_lam - (log_vy - (log_vy >> 2)) + colour.lod_offset
     magnify = np.clip(-lod >> LOG_FRAC, 0, MAGNIFY_LIMIT)
     lod = np.clip(lod, 0, (levels - 1) << LOG_FRAC)
-    d, t = lod >> LOG_FRAC, (lod & ((1 << LOG_FRAC) - 1))[..., None]
+    d, t = lod >> LOG_FRAC, (lod & ((1 << LOG_FRAC) - 1)).astype(np.int32)[..., None]
     near = _bilinear(texture, formats, raw["x"], raw["z"], d, magnify)
     far = _bilinear(texture, formats, raw["x"], raw["z"], np.minimum(d + 1, levels - 1),
                     magnify)
     ground = lerp(near, far, t, LOG_FRAC)
     obj = np.asarray(raw["object"])
-    for j, faces in enumerate(colour.faces):
-        for f, rgb in enumerate(faces):
-            ground = np.where(((obj == j + 1) & (np.asarray(raw["face"]) == f))[..., None],
-                              np.asarray(rgb, dtype=np.int64), ground)
+    if colour.faces:
+        # Row 0 of the table stands for the ground; an object's row j + 1 holds its faces.
+        width = max(len(faces) for faces in colour.faces)
+        table = np.zeros((len(colour.faces) + 1, max(width, 1), 3), dtype=np.int32)
+        for j, faces in enumerate(colour.faces):
+            table[j + 1, :len(faces)] = np.asarray(faces, dtype=np.int32).reshape(-1, 3)
+        painted = table[obj, np.minimum(np.asarray(raw["face"]), table.shape[1] - 1)]
+        ground = np.where((obj > 0)[..., None], painted, ground)
     if colour.haze_on:
         index = np.clip(log_lam + colour.haze_offset, 0, HAZE_ENTRIES - 1)
-        h = np.asarray(HAZE_TABLE, dtype=np.int64)[index][..., None]
+        h = np.asarray(HAZE_TABLE, dtype=np.int32)[index][..., None]
     else:
-        h = np.zeros(lam.shape + (1,), dtype=np.int64)
-    haze = np.asarray(colour.haze, dtype=np.int64)
+        h = np.zeros(lam.shape + (1,), dtype=np.int32)
+    haze = np.asarray(colour.haze, dtype=np.int32)
     lit = lerp(ground, haze, h)
     w = np.clip(((vy >> sky_pre(formats)) * colour.sky_scale) >> SKY_SHIFT, 0,
                 1 << WEIGHT_BITS)[..., None]
     sky = lerp(np.asarray(colour.sky_horizon), np.asarray(colour.sky_zenith), w)
     rgb = np.where(hit[..., None], lit, np.where(oor[..., None], haze, sky))
-    return {name: rgb[..., i] for i, name in enumerate(COLOUR_FIELDS)}
+    return {name: rgb[..., i].astype(np.int64) for i, name in enumerate(COLOUR_FIELDS)}
