@@ -20,17 +20,17 @@ from amaranth.back import verilog
 from amaranth.hdl import Value
 from amaranth.lib import wiring
 
-from sim.simulation.verilator_backend import cached_build
+from sim.simulation.verilator_backend import COMPILE, cached_build
 
 
 __all__ = ["BUILD_ROOT", "VerilatedUnit"]
 
 BUILD_ROOT = Path(__file__).resolve().parent.parent / "build" / "tests" / "verilated"
 TOP = "unit"
-#: ``--output-split 0``: one C++ file, because the PyPI wheel's makefile passes precompiled
-#: headers wrongly to a split build. ``-Wno-fatal`` for Amaranth's WIDTHEXPAND warnings.
-FLAGS = ("--cc", "--exe", "--build", "-O3", "-Wno-fatal", "--output-split", "0", "-j", "2",
-         "--top-module", TOP, "--prefix", f"V{TOP}", "-CFLAGS", "-O3")
+#: Compiled as the processor is (``COMPILE``); ``-Wno-fatal`` for Amaranth's WIDTHEXPAND
+#: warnings.
+FLAGS = ("--cc", "--exe", "--build", "-O3", "-Wno-fatal", "--top-module", TOP, "--prefix",
+         f"V{TOP}", *COMPILE)
 
 HARNESS = """\
 // The harness of one component, written by tests/verilated_unit.py.

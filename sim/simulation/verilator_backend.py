@@ -49,16 +49,24 @@ TOP = "cpproc"
 #: The wrapper around ``TOP`` that Verilator compiles (see ``_wrapper``).
 SIM_TOP = "cpproc_sim"
 
+#: How the C++ that Verilator writes is compiled: in files of a few thousand lines, two at a
+#: time, the model's evaluation at -O2 and its one-time initialization at -O0. The wheel's
+#: makefile leaves CFG_CXXFLAGS_PCH_I empty, so it is given here, or a split build would name its
+#: precompiled header as a file to link. On the airfield's processor this builds in 98 s on one
+#: core where one file at -O3 took 230 s, and runs a frame in 3.3 s where that took 4.3 s;
+#: -O3 makes the evaluation slower, and -O1 builds in half the time but runs 15% slower
+#: (measured with GCC 12 while the other core compiled).
+COMPILE = ("-j", "2", "-MAKEFLAGS", "OPT_FAST=-O2", "-MAKEFLAGS", "OPT_SLOW=-O0",
+           "-MAKEFLAGS", "OPT_GLOBAL=-O2", "-MAKEFLAGS", "CFG_CXXFLAGS_PCH_I=-include")
+
 #: Verilator's options for every build. Tying rst low (``_wrapper``) and ``-fno-dfg`` together
 #: made the model 1.3 times faster than with Verilator's defaults (measured once, on the
 #: processor without its colour stage); DFG helps only while the reset multiplexers are there.
 #: ``--x-assign fast`` and ``--x-initial unique`` change nothing (the Verilog assigns no X, and
-#: every register has an initializer) and are given so that no other default can. One C++ file (``--output-split 0``) because the PyPI wheel's
-#: makefile passes precompiled headers wrongly to a split build. ``-O3`` for the C++ as well.
-FLAGS = ("--cc", "--exe", "--build", "-O3",  "-Wno-fatal", "-j", "2", "--x-assign", "fast",
-         "--x-initial", "unique", "-fno-dfg", "--output-split", "0", "--timescale", "1ps/1ps",
-         "--top-module", SIM_TOP, "--prefix", f"V{TOP}", "-MAKEFLAGS", "OPT_FAST=-O3",
-         "-CFLAGS", "-O3")
+#: every register has an initializer) and are given so that no other default can.
+FLAGS = ("--cc", "--exe", "--build", "-O3", "-Wno-fatal", "--x-assign", "fast",
+         "--x-initial", "unique", "-fno-dfg", "--timescale", "1ps/1ps",
+         "--top-module", SIM_TOP, "--prefix", f"V{TOP}", *COMPILE)
 
 #: Waveform formats by file suffix, and the Verilator option that enables each.
 TRACES = {".vcd": "--trace", ".fst": "--trace-fst"}
