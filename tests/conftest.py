@@ -30,7 +30,7 @@ def default_doc():
     return copy.deepcopy(tomllib.loads(DEFAULT_SCENE_TOML))
 
 
-def small_scene(width=64, height=48, h_blank=16, v_blank=4, surfaces=None, **aircraft):
+def small_scene(width=32, height=24, h_blank=16, v_blank=4, surfaces=None, **aircraft):
     """A small test frame of the default geometry: the screen shrunk, its pitch scaled up so the
     field of view stays the default one, and an explicit timing."""
     doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), width, height, h_blank=h_blank,

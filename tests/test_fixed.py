@@ -282,7 +282,7 @@ def test_intersect_truncates():
 
 
 def test_refuses_a_pitch_too_fine_for_the_view_format():
-    scene = small_scene()
+    scene = small_scene(width=64, height=48)
     fine = scene.__class__(**{**scene.__dict__, "pixel_pitch_m": 1e-9})
     finest = 64 * F.view.lsb * 4
     with pytest.raises(SceneError, match=re.escape(

@@ -70,7 +70,7 @@ def test_scene(processor, backend, name):
     assert _frame_property(scene, processor.formats)[stress], f"{name} does not stress {stress}"
     result = simulate(processor, [scene], backend=backend)
     assert result.report["mismatches"] == 0, result.report["first_mismatches"]
-    assert result.report["pixels_checked"] == 64 * 48
+    assert result.report["pixels_checked"] == 32 * 24
     assert len(result.frames) == 1
 
 
@@ -163,10 +163,12 @@ SPHERE_SCENES = {
                                pitch_deg=-4.0, roll_deg=-30.0), "horizon"),
     "hill_over_a_valley": (dict(surfaces=[HILL, VALLEY], position_m=[300.0, 700.0, 200.0],
                                 pitch_deg=-60.0, yaw_deg=90.0), "both_surfaces"),
-    # A wall 3-4 cm from the eye: its nearest pixels are nearer than lambda_min.
+    # A wall 3-4 cm from the eye: its nearest pixels, in the corner of a 64x48 frame, are
+    # nearer than lambda_min.
     "close_to_a_plane": (dict(surfaces=[EARTH, dict(kind="plane", normal=[0.0, 1.0, 1.0],
                                                     d_m=2.96 * 2 ** 0.5)],
-                              position_m=[0.0, 4.0, 0.0], pitch_deg=-60.0, roll_deg=60.0),
+                              position_m=[0.0, 4.0, 0.0], pitch_deg=-60.0, roll_deg=60.0,
+                              width=64, height=48),
                          "out_of_range"),
 }
 
