@@ -17,7 +17,7 @@ from sim.simulation import simulate
 SCENES = sorted((Path(__file__).parent.parent / "scenes").glob("*.toml"))
 
 
-def _shrunk(path, width=48, height=36):
+def _shrunk(path, width=32, height=24):
     """The scene at a small size with the same field of view and a timing of its own."""
     return parse_scene(resized(tomllib.loads(path.read_text()), width, height),
                        f"{path.name} shrunk")
