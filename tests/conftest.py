@@ -19,6 +19,12 @@ PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "ci" if os.environ.get("CI") else
 settings.load_profile(PROFILE)
 
 
+def pytest_collection_modifyitems(items):
+    """The slow tests first, in their order, then the others in theirs: started last, a test of
+    minutes would keep one worker busy after the other had finished."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+
+
 def examples(n):
     """The number of examples for a property test that draws ``n`` in CI."""
     return 10 * n if PROFILE == "explore" else n

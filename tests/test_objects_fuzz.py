@@ -10,6 +10,7 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from golden.scene import (DEFAULT_SCENE_TOML, SceneError, attitude_matrix, load_scene,
@@ -153,6 +154,7 @@ def _run(case, backend):
     return result
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(80), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(cases(airfield=True))

@@ -5,6 +5,7 @@ in Verilator on small frames. Every pixel and every cycle must equal the golden 
 The processors are the configurations that tests/test_processor.py builds, so the fuzzing
 reuses their Verilator builds."""
 
+import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from golden.scene import SceneError
@@ -58,6 +59,7 @@ def cases(draw):
     return index, surfaces, scene, size
 
 
+@pytest.mark.slow
 @settings(max_examples=examples(300), suppress_health_check=[HealthCheck.too_slow])
 @given(cases())
 def test_any_scene_on_any_processor_matches_golden(case):

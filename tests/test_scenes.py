@@ -35,6 +35,7 @@ def test_shrunk_on_amaranth(path):
     assert result.frames[0].hit.any()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", SCENES, ids=lambda p: p.stem)
 def test_full_size_on_verilator(path):
     from golden.scene import load_scene

@@ -225,6 +225,7 @@ def test_command_refuses_no_surface_units(tmp_path):
         args.run(args)
 
 
+@pytest.mark.slow
 def test_default_processor_does_not_fit_the_ice40(tmp_path, capsys):
     # Without its colour stage, which only adds to what does not fit, and takes yosys minutes.
     args = synth_args(["--target", "ice40-up5k", "--no-colour", "--out", str(tmp_path)])
