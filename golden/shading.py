@@ -213,7 +213,7 @@ def lerp(a, b, w, bits=WEIGHT_BITS):
 
 def _bilinear(texture, formats, x, z, d, magnify):
     """Step 3 at level ``d`` (per pixel), the weights sharpened by ``magnify``: (..., 3)
-    int64."""
+    int32."""
     shift = formats.pos.frac_bits + texture.texel_exp - WEIGHT_BITS + d
     n = np.int64(texture.size) >> d
     flat = np.concatenate([level.reshape(-1, 3) for level in texture.levels]).astype(np.int32)

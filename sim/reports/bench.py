@@ -10,6 +10,7 @@ a ``cpproc fly`` and a cold build, which take tens of seconds or more, are timed
 
 import argparse
 import contextlib
+import os
 import shutil
 import subprocess
 import sys
@@ -235,10 +236,13 @@ def bench_end_to_end(designs):
 
 
 def _cpproc(*arguments):
-    """Seconds for ``cpproc ARGUMENTS`` as a separate process, start to exit."""
+    """Seconds for ``cpproc ARGUMENTS`` as a separate process, start to exit, with Python's
+    bytecode cache on, as a user's is: PYTHONDONTWRITEBYTECODE, which some CI images set, would
+    have it compile every module from source on every run (0.1 s of a warm ``cpproc sim``)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     start = time.perf_counter()
     result = subprocess.run([sys.executable, "-m", "sim.app.cli", *arguments],
-                            capture_output=True, text=True, cwd=ROOT)
+                            capture_output=True, text=True, cwd=ROOT, env=env)
     seconds = time.perf_counter() - start
     if result.returncode != 0:
         raise RuntimeError(f"cpproc {' '.join(arguments)} failed (exit status "
