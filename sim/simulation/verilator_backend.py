@@ -53,9 +53,10 @@ SIM_TOP = "cpproc_sim"
 #: time, the model's evaluation at -O2 and its one-time initialization at -O0. The wheel's
 #: makefile leaves CFG_CXXFLAGS_PCH_I empty, so it is given here, or a split build would name its
 #: precompiled header as a file to link. On the airfield's processor this builds in 98 s on one
-#: core where one file at -O3 took 230 s, and runs a frame in 3.3 s where that took 4.3 s;
-#: -O3 makes the evaluation slower, and -O1 builds in half the time but runs 15% slower
-#: (measured with GCC 12 while the other core compiled).
+#: core where one file at -O3 took 230 s, and runs a frame in 3.3 s where that took 4.3 s.
+#: -O1 compiled the airfield's evaluation in 26 s against -O3's 133 s but ran its frame in
+#: 3.9 s; on the valley's processor it saved 2 s of a 33 s build and ran a third slower
+#: (docs/ARCHITECTURE.md, *Simulation speed*).
 COMPILE = ("-j", "2", "-MAKEFLAGS", "OPT_FAST=-O2", "-MAKEFLAGS", "OPT_SLOW=-O0",
            "-MAKEFLAGS", "OPT_GLOBAL=-O2", "-MAKEFLAGS", "CFG_CXXFLAGS_PCH_I=-include")
 
