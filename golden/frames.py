@@ -4,11 +4,15 @@ register set in force in each frame.
 Cycle t is the state after t clock edges; an input set in cycle t is taken at the edge that
 ends it.
 
-**The raster.** After reset it waits at pixel (0, 0). ``START_CYCLES`` cycles after the first
-cycle ``run`` is high, it shows pixel (0, 0) of a frame, and then one pixel per clock. A frame
-of ``timing.frame_cycles`` cycles ends with its last position; if ``run`` is high in that cycle,
-the next frame follows at once, otherwise the raster waits at (0, 0) again, showing no active
-pixel and no sync pulse, until ``run`` is high once more.
+**The raster.** A processor of N clocks per pixel (``clocks_per_pixel``; 1 is the paper's
+form) shows each raster position for N cycles. After reset it waits at pixel (0, 0).
+``START_CYCLES`` cycles after the first cycle ``run`` is high, it shows pixel (0, 0) of a frame,
+and then one pixel every N clocks. A frame of ``frame_cycles(timing, N)`` cycles ends with the
+last cycle of its last position; if ``run`` is high in that cycle, the next frame follows at
+once, otherwise the raster waits at (0, 0) again, showing no active pixel and no sync pulse,
+until ``run`` is high once more. The pixel at position i of a frame (i = row·h_total + col)
+reaches the raster at the frame's start + N·i and stays for N cycles; so does its result at the
+output, ``latency`` cycles later.
 
 **The register sets.** The host writes registers into a shadow bank, then commits: a write
 to ``RegisterMap.commit_address``. A commit copies the whole shadow bank, every write before
@@ -28,7 +32,7 @@ import numpy as np
 
 
 __all__ = ["SYNC_FIELDS", "TIMING_REGISTERS", "timing_registers", "START_CYCLES", "COMMIT_LEAD",
-           "frame_starts", "sync_signals", "frame_sets"]
+           "frame_cycles", "pixel_cycles", "frame_starts", "sync_signals", "frame_sets"]
 
 #: The raster's signals that travel with every pixel: an active pixel, the horizontal and
 #: vertical sync pulses, and the first pixel of a frame.
@@ -55,7 +59,19 @@ START_CYCLES = 3
 COMMIT_LEAD = 3
 
 
-def frame_starts(timing, run):
+def frame_cycles(timing, clocks_per_pixel=1):
+    """The cycles of one frame of ``timing`` at ``clocks_per_pixel``."""
+    return timing.frame_cycles * clocks_per_pixel
+
+
+def pixel_cycles(timing, rows, cols, clocks_per_pixel=1):
+    """The cycle, counted from its frame's start, of the first of the ``clocks_per_pixel``
+    cycles at which each pixel (``rows`` by ``cols``) is at the raster: (rows, cols) int64."""
+    rows, cols = np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+    return clocks_per_pixel * (rows[:, None] * timing.h_total + cols[None, :])
+
+
+def frame_starts(timing, run, clocks_per_pixel=1):
     """The cycles at which the raster shows pixel (0, 0) of each frame, until the end of
     ``run``, the level of the ``run`` input in every cycle (a bool array)."""
     run = np.asarray(run, dtype=bool)
@@ -70,7 +86,7 @@ def frame_starts(timing, run):
         start = int(high[i]) + START_CYCLES
         while start < cycles:
             starts.append(start)
-            last = start + timing.frame_cycles - 1
+            last = start + frame_cycles(timing, clocks_per_pixel) - 1
             if last >= cycles:
                 return starts
             if not run[last]:
@@ -81,11 +97,13 @@ def frame_starts(timing, run):
         t = last + 1
 
 
-def sync_signals(timing, starts, cycles):
+def sync_signals(timing, starts, cycles, clocks_per_pixel=1):
     """Each of ``SYNC_FIELDS`` at the raster in every one of ``cycles`` cycles, for frames
-    starting at ``starts``: {name: bool array}."""
+    starting at ``starts``: {name: bool array}. ``frame_start`` is high for the first pixel's
+    ``clocks_per_pixel`` cycles, as the others for their pixels'."""
     sync = {name: np.zeros(cycles, dtype=bool) for name in SYNC_FIELDS}
-    position = np.arange(timing.frame_cycles)
+    length = frame_cycles(timing, clocks_per_pixel)
+    position = np.arange(length) // clocks_per_pixel
     row, col = np.divmod(position, timing.h_total)
     frame = {
         "de": (row < timing.height) & (col < timing.width),
@@ -94,7 +112,7 @@ def sync_signals(timing, starts, cycles):
         "frame_start": position == 0,
     }
     for start in starts:
-        n = min(timing.frame_cycles, cycles - start)
+        n = min(length, cycles - start)
         for name in SYNC_FIELDS:
             sync[name][start:start + n] = frame[name][:n]
     return sync

@@ -93,6 +93,10 @@ class SerialConfig:
         return self._processor.register_map
 
     @property
+    def clocks_per_pixel(self):
+        return self._processor.clocks_per_pixel
+
+    @property
     def latency(self):
         return self._processor.latency
 

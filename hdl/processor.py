@@ -1,11 +1,13 @@
-"""The special processor: one ray per pixel, one pixel per clock.
+"""The special processor: one ray per pixel, one pixel per clock or one every N clocks.
 
 A :class:`ProcessorConfig` describes a processor, its register map, latency and ports, without
 building any hardware; :func:`processor_for` chooses the one for a scene; and
 :class:`Processor` is the hardware a configuration describes.
 """
 
-from amaranth.hdl import Module
+from dataclasses import dataclass
+
+from amaranth.hdl import Array, Module, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -25,11 +27,28 @@ from .shapes import shape_of
 from .solid import ObjectUnit
 from .sphere import SphereUnit
 from .surface import ANSWER, SurfaceUnit, answer_members
-from .tmds import DVIEncoder
+from .tmds import DVIEncoder, TMDSEncoder
 from .view import ROTATIONS, ViewUnit
 
 
-__all__ = ["ProcessorConfig", "Processor", "processor_for", "output_layout", "face_bits"]
+__all__ = ["ProcessorConfig", "Processor", "processor_for", "output_layout", "face_bits",
+           "Lane", "CLOCKS_PER_PIXEL_LIMIT"]
+
+
+#: The most clocks per pixel a processor takes.
+CLOCKS_PER_PIXEL_LIMIT = 8
+
+
+@dataclass(frozen=True)
+class Lane:
+    """One unit of the hardware and the faces it serves, one a clock: ``kind`` is a surface
+    unit's (``"sphere"``, ``"horizontal"``, ``"plane"``) or ``"object"``, ``slabs`` an object
+    unit's slabs (0 for a surface unit), ``units`` the indices, among the nearest hit's
+    inputs (the surface units', then the object units'), of the units it serves, in the
+    order of its clocks."""
+    kind: str
+    slabs: int
+    units: tuple
 
 
 def face_bits(slabs):
@@ -66,7 +85,10 @@ class ProcessorConfig:
     are aligned by delaying the shorter ones' results.
 
     Every pixel leaves ``latency`` cycles after the raster reaches it, with its sync signals
-    delayed alike; the pipeline never stalls. The register bank swaps at each frame boundary, so
+    delayed alike; the pipeline never stalls. At N clocks per pixel the raster shows each pixel
+    for N clocks and the output holds its result for as many (``golden.frames``); each unit
+    of the hardware, a :class:`Lane`, serves up to N of the units the register map describes,
+    one a clock, and their answers are gathered for the nearest hit on the pixel's last clock. The register bank swaps at each frame boundary, so
     the timing must leave the pipeline at least ``latency`` cycles of blanking after the last
     active pixel to drain; the host checks it.
 
@@ -104,6 +126,9 @@ class ProcessorConfig:
         (``hdl.tmds.DVIEncoder``, lane 0 blue with the sync pulses at the polarity of the
         ``sync_high`` register): the encoding of the output ``video_latency`` cycles
         earlier; nothing else waits for it (default None).
+    clocks_per_pixel : int
+        N, 1 to ``CLOCKS_PER_PIXEL_LIMIT``: the clocks the processor spends on each pixel
+        (default 1, the paper's form, a unit for every surface and object).
 
     Raises
     ------
@@ -113,7 +138,7 @@ class ProcessorConfig:
 
     def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
                  horizontal=0, spheres=0, objects=0, slabs=3, object_horizontal=False,
-                 texture=None, video=None):
+                 texture=None, video=None, clocks_per_pixel=1):
         formats = Formats() if formats is None else formats
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surface units must be a positive integer, "
@@ -144,11 +169,15 @@ class ProcessorConfig:
             raise ValueError(f"video must be None or 'dvi', not {video!r}")
         if video is not None and texture is None:
             raise ValueError("a DVI output needs the colour stage: give a texture")
+        if not isinstance(clocks_per_pixel, int) or \
+                not 1 <= clocks_per_pixel <= CLOCKS_PER_PIXEL_LIMIT:
+            raise ValueError(f"clocks_per_pixel must be an integer in "
+                             f"[1, {CLOCKS_PER_PIXEL_LIMIT}], not {clocks_per_pixel!r}")
         self._parameters = dict(formats=formats, surfaces=surfaces, counter_bits=counter_bits,
                                 rotation=rotation, horizontal=horizontal, spheres=spheres,
                                 objects=objects, slabs=slabs,
                                 object_horizontal=object_horizontal, texture=texture,
-                                video=video)
+                                video=video, clocks_per_pixel=clocks_per_pixel)
         kinds = ("sphere",) * spheres + ("horizontal",) * horizontal + \
             ("plane",) * (surfaces - spheres - horizontal)
         self._map = RegisterMap(formats, kinds, counter_bits, rotation, slabs,
@@ -197,6 +226,24 @@ class ProcessorConfig:
         return face_bits(self._map.slabs)
 
     @property
+    def clocks_per_pixel(self):
+        return self._parameters["clocks_per_pixel"]
+
+    @property
+    def lanes(self):
+        """The units of the hardware, :class:`Lane` s: each run of units of one kind (and
+        slabs) in the register map's order, cut into groups of ``clocks_per_pixel``."""
+        kinds = [(kind, 0) for kind in self._map.surface_kinds] + \
+            [("object", n) for n in self._map.slabs]
+        lanes, n = [], self.clocks_per_pixel
+        for k, kind in enumerate(kinds):
+            if lanes and (lanes[-1].kind, lanes[-1].slabs) == kind and len(lanes[-1].units) < n:
+                lanes[-1] = Lane(*kind, lanes[-1].units + (k,))
+            else:
+                lanes.append(Lane(*kind, (k,)))
+        return tuple(lanes)
+
+    @property
     def unit_latencies(self):
         """Each surface unit's latency, then each object unit's."""
         fm = self.formats
@@ -225,8 +272,10 @@ class ProcessorConfig:
         raster's counters."""
         colour = self.colour_parameters
         stages, start = [], 0
+        n = self.clocks_per_pixel
         for name, latency in (("view unit", ViewUnit.latency_for(self._map)),
                               ("surface units", max(self.unit_latencies)),
+                              *((("gather", n),) if n > 1 else ()),
                               ("nearest hit", NearestHit.latency_for(**self.nearest_parameters)),
                               ("eq. 20", Intersect.latency_for(self.formats)),
                               *((("colour", ColourStage.latency_for(**colour)),)
@@ -275,7 +324,7 @@ class ProcessorConfig:
 
 def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizontal=None,
                   rotation="canonical", objects=None, slabs=None, colour=True, video=None,
-                  counter_bits=12):
+                  counter_bits=12, clocks_per_pixel=1):
     """The configuration of the smallest processor that draws ``scene`` and the flights
     through it, with any of its choices given explicitly instead.
 
@@ -294,7 +343,7 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
         ``ProcessorConfig``'s, None for the scene's.
     slabs : int or None
         Slabs of every object unit, None for each object's own.
-    rotation, video, counter_bits
+    rotation, video, counter_bits, clocks_per_pixel
         ``ProcessorConfig``'s.
     colour : bool
         With the colour stage, drawing the scene's texture (default True).
@@ -348,7 +397,8 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
     return ProcessorConfig(formats, surfaces=surfaces, counter_bits=counter_bits,
                            rotation=rotation, horizontal=horizontal, spheres=spheres,
                            objects=objects, slabs=per_unit, object_horizontal=flat,
-                           texture=scene.shading.texture if colour else None, video=video)
+                           texture=scene.shading.texture if colour else None, video=video,
+                           clocks_per_pixel=clocks_per_pixel)
 
 
 class Processor(wiring.Component):
@@ -389,7 +439,10 @@ class Processor(wiring.Component):
         m = Module()
         config, regmap = self._config, self._config.register_map
         m.submodules.regs = regs = RegisterFile(regmap)
-        m.submodules.raster = raster = Raster(counter_bits=regmap.counter_bits)
+        n = config.clocks_per_pixel
+        m.submodules.raster = raster = Raster(counter_bits=regmap.counter_bits,
+                                              clocks_per_pixel=n)
+        self._phases = {}
         active = regs.active
         m.d.comb += [
             regs.addr.eq(self.reg_addr),
@@ -403,13 +456,15 @@ class Processor(wiring.Component):
         for name in RegisterMap.TIMING:
             m.d.comb += getattr(raster, name).eq(active[name])
 
-        m.submodules.view = view = ViewUnit(regmap)
+        m.submodules.view = view = ViewUnit(regmap, stepped=n > 1)
+        if n > 1:
+            m.d.comb += view.step.eq(raster.phase == 0)
         m.d.comb += [
             view.first_col.eq(raster.first_col),
             view.first_row.eq(raster.first_row),
             view.regs.eq(active),
         ]
-        nearest = self._units(m, view.vg, active)
+        nearest = self._units(m, view.vg, active, raster.phase)
 
         # V_g waits for its lambda; the pixel's index and hit wait for its point.
         m.submodules.vg_delay = vg_delay = Delay(
@@ -438,63 +493,118 @@ class Processor(wiring.Component):
             m.d.comb += [self.out[name].eq(result_delay.o[name]) for name in _RESULT_PORTS]
             m.d.comb += self.out.p.eq(intersect.p)
         else:
-            self._colour(m, active, result_delay.o, intersect.p, vg_delay.o[1])
+            self._colour(m, active, result_delay.o, intersect.p, vg_delay.o[1], raster.phase)
         return m
 
-    def _units(self, m, vg, active):
-        """The surface and object units, fed V_g and their registers, their answers aligned
-        into the nearest hit; returns the nearest hit."""
-        config, regmap = self._config, self._config.register_map
-        fm = config.formats
+    def _clock_at(self, m, phase, stage):
+        """The clock, 0 to N - 1, of the pixel at ``stage`` of the pipeline, from the raster's
+        ``phase``: (phase - stage) mod N, a small table."""
+        n = self._config.clocks_per_pixel
+        offset = stage % n
+        if offset not in self._phases:
+            self._phases[offset] = clock = Signal(range(n), name=f"clock_at_{offset}")
+            with m.Switch(phase):
+                for v in range(n):
+                    with m.Case(v):
+                        m.d.comb += clock.eq((v - offset) % n)
+        return self._phases[offset]
+
+    def _units(self, m, vg, active, phase):
+        """The lanes, fed V_g and each clock the registers of the unit it serves, their
+        answers aligned and, at N > 1, gathered into the nearest hit; returns the nearest
+        hit."""
+        config = self._config
+        fm, n = config.formats, config.clocks_per_pixel
         m.submodules.nearest = nearest = NearestHit(**config.nearest_parameters)
         m.d.comb += nearest.q_min.eq(active["lam_min"])
         unit_out = data.StructLayout({**{name: member.shape for name, member in
                                          answer_members(fm).items()},
                                       "face": nearest.best_face.shape()})
         aligned = max(config.unit_latencies)
-        surfaces = config.surfaces
-        for k, latency in enumerate(config.unit_latencies):
-            if k < surfaces:
-                unit = self._surface_unit(m, k, active)
-            else:
-                unit = self._object_unit(m, k - surfaces, active)
+        start = config.stage("surface units")
+        for number, lane in enumerate(config.lanes):
+            unit, stages = self._lane_unit(m, lane, number)
             m.d.comb += unit.vg.eq(vg)
-            m.submodules[f"align{k}"] = align = Delay(unit_out, aligned - latency)
-            m.d.comb += [
-                *(align.i[name].eq(getattr(unit, name)) for name in ANSWER),
-                *(getattr(nearest, name)[k].eq(align.o[name]) for name in ANSWER),
-                align.i.face.eq(unit.face if k >= surfaces else 0),
-                nearest.face[k].eq(align.o.face),
-            ]
+            for port, registers in self._lane_registers(lane).items():
+                name, index = port
+                target = getattr(unit, name)
+                for i in index:
+                    target = target[i]
+                values = [active[register] for register in registers]
+                if n == 1:
+                    m.d.comb += target.eq(values[0])
+                else:
+                    m.d.comb += target.eq(
+                        Array(values)[self._clock_at(m, phase, start + stages[name])])
+            m.submodules[f"align{lane.units[0]}"] = align = Delay(unit_out,
+                                                                  aligned - unit.latency)
+            m.d.comb += [*(align.i[name].eq(getattr(unit, name)) for name in ANSWER),
+                         align.i.face.eq(unit.face if lane.kind == "object" else 0)]
+            answers = [align.o] if n == 1 else \
+                self._gather(m, align.o, lane, self._clock_at(m, phase, start + aligned))
+            for k, answer in zip(lane.units, answers):
+                m.d.comb += [*(getattr(nearest, name)[k].eq(answer[name]) for name in ANSWER),
+                             nearest.face[k].eq(answer.face)]
         return nearest
 
-    def _surface_unit(self, m, k, active):
-        regmap, fm = self._config.register_map, self._config.formats
-        kind = regmap.surface_kinds[k]
-        m.submodules[f"surface{k}"] = unit = \
-            SphereUnit(fm) if kind == "sphere" else SurfaceUnit(fm, kind)
-        m.d.comb += unit.f.eq(active[regmap.f(k)])
-        if kind == "plane":
-            m.d.comb += [unit.normal[i].eq(active[regmap.normal(k, i)]) for i in range(3)]
-        elif kind == "sphere":
-            m.d.comb += [unit.w[i].eq(active[regmap.w(k, i)]) for i in range(3)]
-            m.d.comb += [unit.k.eq(active[regmap.k(k)]), unit.d0.eq(active[regmap.d0(k)])]
-        return unit
+    def _gather(self, m, answer, lane, clock):
+        """A lane's answers, one a clock, held together for the pixel's N clocks from the one
+        after its last: a shift register and a bank loaded on that last clock."""
+        n = self._config.clocks_per_pixel
+        shifted = [answer]
+        for i in range(n - 1):
+            stage = Signal.like(answer, name=f"gather{lane.units[0]}_{i}")
+            m.d.sync += stage.eq(shifted[-1])
+            shifted.append(stage)
+        bank = [Signal.like(answer, name=f"answer{k}") for k in lane.units]
+        with m.If(clock == n - 1):
+            m.d.sync += [held.eq(shifted[n - 1 - c]) for c, held in enumerate(bank)]
+        return bank
 
-    def _object_unit(self, m, j, active):
-        regmap, fm = self._config.register_map, self._config.formats
-        m.submodules[f"object{j}"] = unit = ObjectUnit(fm, regmap.slabs[j],
-                                                       regmap.object_horizontal)
-        for s in range(regmap.slabs[j]):
-            if not regmap.slab_horizontal(s):
-                m.d.comb += [unit.normal[s][i].eq(active[regmap.slab_normal(j, s, i)])
-                             for i in range(3)]
-            m.d.comb += [unit.f_hi[s].eq(active[regmap.f_hi(j, s)]),
-                         unit.f_lo[s].eq(active[regmap.f_lo(j, s)])]
-        m.d.comb += unit.closed.eq(active[regmap.closed(j)])
-        return unit
+    def _lane_unit(self, m, lane, number):
+        """The unit of ``lane``, and its ``register_stages``."""
+        fm, regmap = self._config.formats, self._config.register_map
+        first = lane.units[0]
+        if lane.kind == "object":
+            unit = ObjectUnit(fm, lane.slabs, regmap.object_horizontal)
+            stages = ObjectUnit.register_stages(fm)
+            name = f"object{first - self._config.surfaces}"
+        elif lane.kind == "sphere":
+            unit, stages, name = SphereUnit(fm), SphereUnit.register_stages(fm), f"surface{first}"
+        else:
+            unit = SurfaceUnit(fm, lane.kind)
+            stages, name = SurfaceUnit.register_stages(fm, lane.kind), f"surface{first}"
+        m.submodules[name if self._config.clocks_per_pixel == 1 else f"lane{number}"] = unit
+        return unit, stages
 
-    def _colour(self, m, active, result, p, vy):
+    def _lane_registers(self, lane):
+        """{(port, index): the register feeding it for each unit the lane serves}, ``index``
+        the path into the port's array."""
+        regmap = self._config.register_map
+        surfaces = self._config.surfaces
+        ports = {}
+        for k in lane.units:
+            if lane.kind == "object":
+                j = k - surfaces
+                feeds = [(("closed", ()), regmap.closed(j))]
+                for s in range(lane.slabs):
+                    if not regmap.slab_horizontal(s):
+                        feeds += [(("normal", (s, i)), regmap.slab_normal(j, s, i))
+                                  for i in range(3)]
+                    feeds += [(("f_hi", (s,)), regmap.f_hi(j, s)),
+                              (("f_lo", (s,)), regmap.f_lo(j, s))]
+            else:
+                feeds = [(("f", ()), regmap.f(k))]
+                if lane.kind == "plane":
+                    feeds += [(("normal", (i,)), regmap.normal(k, i)) for i in range(3)]
+                elif lane.kind == "sphere":
+                    feeds += [(("w", (i,)), regmap.w(k, i)) for i in range(3)]
+                    feeds += [(("k", ()), regmap.k(k)), (("d0", ()), regmap.d0(k))]
+            for port, register in feeds:
+                ports.setdefault(port, []).append(register)
+        return ports
+
+    def _colour(self, m, active, result, p, vy, phase):
         """The colour stage, fed the answer and V_y beside it, and the answer waiting for its
         colour at the output; with DVI, the encoder after it."""
         config, regmap = self._config, self._config.register_map
@@ -522,7 +632,11 @@ class Processor(wiring.Component):
                      for n, (j, f) in enumerate(faces)]
         if config.video_latency is not None:
             # A pulse is high on the wire where its bit of sync_high is set, else low.
-            m.submodules.dvi = dvi = DVIEncoder()
+            held = config.clocks_per_pixel > 1
+            m.submodules.dvi = dvi = DVIEncoder(held)
+            if held:
+                last = self._clock_at(m, phase, config.latency + TMDSEncoder.COUNT_STAGE)
+                m.d.comb += dvi.last.eq(last == config.clocks_per_pixel - 1)
             m.d.comb += [
                 dvi.rgb.eq(self.out.rgb),
                 dvi.de.eq(self.out.tag.de),

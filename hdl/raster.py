@@ -1,4 +1,4 @@
-from amaranth.hdl import Module, Signal
+from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -20,7 +20,8 @@ class Raster(wiring.Component):
 
     After reset the counters wait at (0, 0) until ``run`` is high; ``golden.frames.START_CYCLES``
     cycles after the first cycle it is, they show the first frame's pixel (0, 0), and from then
-    on they advance one pixel per clock. A frame whose last cycle finds ``run`` low is the last:
+    on they advance one pixel every ``clocks_per_pixel`` clocks, ``phase`` counting the clocks
+    of each pixel from 0. A frame whose last cycle finds ``run`` low is the last:
     the counters wait at (0, 0) again until ``run`` is high (``golden.frames``). ``frame_end``
     is high on the last cycle before each frame, and on the last of a frame that stops the
     raster, so the register bank swapped then is in force from the next frame's first pixel. It
@@ -36,6 +37,8 @@ class Raster(wiring.Component):
     Parameters
     ----------
     counter_bits : int
+    clocks_per_pixel : int
+        N, the clocks each position is shown for (default 1).
 
     Members
     -------
@@ -46,10 +49,13 @@ class Raster(wiring.Component):
     first_col, first_row : Out(1)
     tag : Out(RasterTag)
     frame_end : Out(1)
+    phase : Out(range(clocks_per_pixel))
+        The clock of the pixel at the counters, 0 to N - 1; 0 while the raster waits.
     """
 
-    def __init__(self, *, counter_bits):
+    def __init__(self, *, counter_bits, clocks_per_pixel=1):
         self._bits = counter_bits
+        self._n = clocks_per_pixel
         timing = {name: In(counter_bits) for name in TIMING_REGISTERS}
         super().__init__({
             "run": In(1),
@@ -60,6 +66,7 @@ class Raster(wiring.Component):
             "first_row": Out(1),
             "tag": Out(RasterTag),
             "frame_end": Out(1),
+            "phase": Out(range(clocks_per_pixel)),
         })
 
     def elaborate(self, platform):
@@ -74,10 +81,16 @@ class Raster(wiring.Component):
         # leaves too little blanking to drain the pipeline.
         h_last, h_ahead, v_last = (Signal(self._bits, name=name)
                                    for name in ("h_last", "h_ahead", "v_last"))
-        m.d.sync += [h_last.eq(self.h_total - 1), h_ahead.eq(self.h_total - 3),
-                     v_last.eq(self.v_total - 1)]
-        # High on the cycle before frame_end.
+        m.d.sync += [h_last.eq(self.h_total - 1), v_last.eq(self.v_total - 1)]
+        # High on the cycle before frame_end: decided at the frame's third cycle from last, the
+        # position h_total - 3 at N = 1, the last clock of h_total - 2 at N = 2, and the clock
+        # N - 3 of the last position at N >= 3.
+        n = self._n
         ahead = Signal()
+        m.d.sync += h_ahead.eq(self.h_total - {1: 3, 2: 2}.get(n, 1))
+        at_ahead = self.col == h_ahead
+        if n > 1:
+            at_ahead &= self.phase == (-3) % n
         m.d.comb += [
             last_col.eq(self.col == h_last),
             last_row.eq(self.row == v_last),
@@ -91,10 +104,10 @@ class Raster(wiring.Component):
             self.tag.frame_start.eq(running & self.first_col & self.first_row),
         ]
         # Before the first frame, run starts it: ahead for one cycle, frame_end for the next,
-        # then running. After, ahead is set two cycles before the last position of the raster.
+        # then running. After, ahead is set two cycles before the raster's last cycle.
         m.d.sync += self.frame_end.eq(ahead)
         with m.If(running):
-            m.d.sync += ahead.eq((self.col == h_ahead) & last_row)
+            m.d.sync += ahead.eq(at_ahead & last_row)
             with m.If(self.frame_end):
                 m.d.sync += running.eq(self.run)
         with m.Else():
@@ -102,7 +115,15 @@ class Raster(wiring.Component):
                 ahead.eq(self.run & ~ahead & ~self.frame_end),
                 running.eq(self.frame_end),
             ]
-        with m.If(running):
+        # The counters step on a pixel's last clock.
+        step = Signal()
+        if n == 1:
+            m.d.comb += step.eq(running)
+        else:
+            m.d.comb += step.eq(running & (self.phase == n - 1))
+            with m.If(running):
+                m.d.sync += self.phase.eq(Mux(self.phase == n - 1, 0, self.phase + 1))
+        with m.If(step):
             with m.If(last_col):
                 m.d.sync += self.col.eq(0)
                 with m.If(last_row):

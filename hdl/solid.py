@@ -195,6 +195,14 @@ class ObjectUnit(wiring.Component):
         tournament = Tournament.latency_for(**ObjectUnit._tournament_for(formats, slabs, "max"))
         return slab + tournament + 1 + 1
 
+    @staticmethod
+    def register_stages(formats):
+        """{port: the cycle after ``vg`` at which the unit samples it}, as
+        ``hdl.surface.SurfaceUnit.register_stages``: the normals into the slabs' dot
+        products, the offsets and the closed faces beside their G."""
+        g = NormalDot.latency_for(formats)
+        return {"normal": 0, "f_hi": g, "f_lo": g, "closed": g}
+
     @property
     def latency(self):
         return self._latency

@@ -96,6 +96,16 @@ class SphereUnit(wiring.Component):
             SquareRoot.latency_for(x_bits=SphereUnit._sqrt_bits(formats)) + 1 + \
             Divider.latency_for(**Divider.parameters_for(formats, "sphere"))
 
+    @staticmethod
+    def register_stages(formats):
+        """{port: the cycle after ``vg`` at which the unit samples it}, as
+        ``SurfaceUnit.register_stages``: w into the dot product, k into its product with
+        |V_g|^2, d0 beside disc, F into the divider with G."""
+        paths = SphereUnit._path_latencies(formats)
+        disc = max(paths["s2"], paths["kv2"]) + 1
+        return {"w": 0, "k": paths["norm"], "d0": disc,
+                "f": disc + SquareRoot.latency_for(x_bits=SphereUnit._sqrt_bits(formats)) + 1}
+
     @property
     def latency(self):
         return self._latency

@@ -137,6 +137,13 @@ class SurfaceUnit(wiring.Component):
         return NormalDot.latency_for(formats, kind) + \
             Divider.latency_for(**Divider.parameters_for(formats))
 
+    @staticmethod
+    def register_stages(formats, kind="plane"):
+        """{port: the cycle after ``vg`` at which the unit samples it}, for each of its frame
+        registers' ports: a processor of several clocks per pixel feeds a unit one face a
+        clock, and each port must see the face whose pixel is at its stage."""
+        return {"normal": 0, "f": NormalDot.latency_for(formats, kind)}
+
     @property
     def latency(self):
         return self._latency

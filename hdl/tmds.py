@@ -25,6 +25,13 @@ class TMDSEncoder(wiring.Component):
     Latency ``latency``, one cycle per stage, from the inputs to ``symbol``; throughput one symbol
     per clock.
 
+    Parameters
+    ----------
+    held : bool
+        For a processor of several clocks per pixel, whose inputs hold each pixel for its
+        clocks: the count steps only on a pixel's last clock, where ``last`` is high, so that
+        the symbol is the same on all of them (default False: a pixel a clock).
+
     Members
     -------
     data : In(8)
@@ -32,15 +39,25 @@ class TMDSEncoder(wiring.Component):
     c0, c1 : In(1)
         The control bits, sent where ``de`` is low.
     de : In(1)
+    last : In(1), ``held`` only
+        The pixel at the count's stage, ``COUNT_STAGE`` cycles after the inputs, is on its last
+        clock.
     symbol : Out(10)
         Bit 0 first on the wire.
     """
 
-    data: In(DATA_BITS)
-    c0: In(1)
-    c1: In(1)
-    de: In(1)
-    symbol: Out(SYMBOL_BITS)
+    #: The stage of the count's loop, counted from the inputs.
+    COUNT_STAGE = 2
+
+    def __init__(self, held=False):
+        super().__init__({
+            "data": In(DATA_BITS),
+            "c0": In(1),
+            "c1": In(1),
+            "de": In(1),
+            **({"last": In(1)} if held else {}),
+            "symbol": Out(SYMBOL_BITS),
+        })
 
     @staticmethod
     def latency_for():
@@ -112,10 +129,13 @@ class TMDSEncoder(wiring.Component):
         m.d.comb += invert.eq(Mux((cnt == 0) | s2_zero, ~q8, cnt[-1] == s2_neg))
         control = Array(Const(symbol, SYMBOL_BITS) for symbol in CONTROL_SYMBOLS)[s2_ctl]
         word = Cat(s2_qm[:DATA_BITS] ^ invert.replicate(DATA_BITS), q8, invert)
-        m.d.sync += [
-            cnt.eq(Mux(s2_de, cnt + Mux(invert, s2_flip, s2_keep), 0)),
-            self.symbol.eq(Mux(s2_de, word, control)),
-        ]
+        m.d.sync += self.symbol.eq(Mux(s2_de, word, control))
+        count = cnt.eq(Mux(s2_de, cnt + Mux(invert, s2_flip, s2_keep), 0))
+        if "last" in self.signature.members:
+            with m.If(self.last | ~s2_de):
+                m.d.sync += count
+        else:
+            m.d.sync += count
         return m
 
 
@@ -123,7 +143,13 @@ class DVIEncoder(wiring.Component):
     """The three TMDS lanes of a DVI link, exactly ``golden.tmds.encode``: lane 0 blue with the
     control bits (C0, C1) = (``hsync``, ``vsync``), lane 1 green and lane 2 red with (0, 0).
 
-    Latency ``latency`` cycles, a :class:`TMDSEncoder`'s; one pixel per clock.
+    Latency ``latency`` cycles, a :class:`TMDSEncoder`'s; one pixel per clock, or with ``held``
+    one pixel held for several (:class:`TMDSEncoder`).
+
+    Parameters
+    ----------
+    held : bool
+        :class:`TMDSEncoder`'s (default False).
 
     Members
     -------
@@ -131,15 +157,22 @@ class DVIEncoder(wiring.Component):
         The pixel, R, G, B.
     de, hsync, vsync : In(1)
         Data enable and the sync pins' levels.
+    last : In(1), ``held`` only
+        :class:`TMDSEncoder`'s.
     lanes : Out(ArrayLayout(10, 3))
         The symbols in lane order (``golden.tmds.LANE_CHANNELS``).
     """
 
-    rgb: In(data.ArrayLayout(DATA_BITS, LANES))
-    de: In(1)
-    hsync: In(1)
-    vsync: In(1)
-    lanes: Out(data.ArrayLayout(SYMBOL_BITS, LANES))
+    def __init__(self, held=False):
+        self._held = held
+        super().__init__({
+            "rgb": In(data.ArrayLayout(DATA_BITS, LANES)),
+            "de": In(1),
+            "hsync": In(1),
+            "vsync": In(1),
+            **({"last": In(1)} if held else {}),
+            "lanes": Out(data.ArrayLayout(SYMBOL_BITS, LANES)),
+        })
 
     @staticmethod
     def latency_for():
@@ -154,7 +187,9 @@ class DVIEncoder(wiring.Component):
         m = Module()
         controls = [(self.hsync, self.vsync)] + [(Const(0, 1), Const(0, 1))] * (LANES - 1)
         for lane, (channel, (c0, c1)) in enumerate(zip(LANE_CHANNELS, controls)):
-            m.submodules[f"lane{lane}"] = encoder = TMDSEncoder()
+            m.submodules[f"lane{lane}"] = encoder = TMDSEncoder(self._held)
+            if self._held:
+                m.d.comb += encoder.last.eq(self.last)
             m.d.comb += [
                 encoder.data.eq(self.rgb[channel]),
                 encoder.de.eq(self.de),

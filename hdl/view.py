@@ -1,3 +1,5 @@
+from contextlib import contextmanager
+
 from amaranth.hdl import Module, Mux, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
@@ -20,21 +22,30 @@ class ViewVector(wiring.Component):
     V_0 and W_0 on the first line and column and stepped by the pitch, so they are exact sums.
     Latency 1.
 
+    Parameters
+    ----------
+    formats : golden.formats.Formats
+    stepped : bool
+        For a raster of several clocks per pixel: the accumulators take a pixel only where
+        ``step`` is high, its first clock (default False, every clock).
+
     Members
     -------
     first_col, first_row : In(1)
         From the raster, for the pixel entering.
+    step : In(1), ``stepped`` only
     u3, v0, w0, pitch : In(Formats.view)
         Frame registers.
     vv : Out(ArrayLayout(Formats.view, 3))
     """
 
-    def __init__(self, formats):
+    def __init__(self, formats, stepped=False):
         self._latency = self.latency_for(formats)
         view = shape_of(formats.view)
         super().__init__({
             "first_col": In(1),
             "first_row": In(1),
+            **({"step": In(1)} if stepped else {}),
             "u3": In(view), "v0": In(view), "w0": In(view), "pitch": In(view),
             "vv": Out(data.ArrayLayout(view, 3)),
         })
@@ -52,14 +63,25 @@ class ViewVector(wiring.Component):
         m = Module()
         # vv holds the previous pixel's vector: one column left, or the last column of the
         # previous line, whose V component is still that line's.
-        m.d.sync += [
-            self.vv[0].eq(self.u3),
-            self.vv[1].eq(Mux(self.first_col,
-                              Mux(self.first_row, self.v0, self.vv[1] - self.pitch),
-                              self.vv[1])),
-            self.vv[2].eq(Mux(self.first_col, self.w0, self.vv[2] + self.pitch)),
-        ]
+        with _stepping(m, self):
+            m.d.sync += [
+                self.vv[0].eq(self.u3),
+                self.vv[1].eq(Mux(self.first_col,
+                                  Mux(self.first_row, self.v0, self.vv[1] - self.pitch),
+                                  self.vv[1])),
+                self.vv[2].eq(Mux(self.first_col, self.w0, self.vv[2] + self.pitch)),
+            ]
         return m
+
+
+@contextmanager
+def _stepping(m, unit):
+    """The block of ``unit``'s accumulators: under its ``step``, where it has one."""
+    if "step" in unit.signature.members:
+        with m.If(unit.step):
+            yield
+    else:
+        yield
 
 
 class ViewUnit(wiring.Component):
@@ -79,22 +101,27 @@ class ViewUnit(wiring.Component):
     ----------
     register_map : hdl.regs.RegisterMap
         Gives the formats, the form (``register_map.rotation``) and the registers it reads.
+    stepped : bool
+        ``ViewVector``'s: with a ``step`` port, for a raster of several clocks per pixel.
 
     Members
     -------
     first_col, first_row : In(1)
+    step : In(1), ``stepped`` only
     regs : In(register_map.layout)
         The active frame registers.
     vg : Out(ArrayLayout(Formats.vg, 3))
     """
 
-    def __init__(self, register_map):
+    def __init__(self, register_map, stepped=False):
         self._latency = self.latency_for(register_map)
         self._map = register_map
         self._formats = fm = register_map.formats
+        self._stepped = stepped
         super().__init__({
             "first_col": In(1),
             "first_row": In(1),
+            **({"step": In(1)} if stepped else {}),
             "regs": In(register_map.layout),
             "vg": Out(data.ArrayLayout(shape_of(fm.vg), 3)),
         })
@@ -126,7 +153,9 @@ class ViewUnit(wiring.Component):
         if self._map.rotation == "incremental":
             self._elaborate_incremental(m)
             return m
-        m.submodules.view = view = ViewVector(self._formats)
+        m.submodules.view = view = ViewVector(self._formats, self._stepped)
+        if self._stepped:
+            m.d.comb += view.step.eq(self.step)
         m.d.comb += [
             view.first_col.eq(self.first_col), view.first_row.eq(self.first_row),
             view.v0.eq(regs.v0), view.w0.eq(regs.w0), view.pitch.eq(regs.pitch),
@@ -152,12 +181,13 @@ class ViewUnit(wiring.Component):
             total = Signal(self._map.exact_sum_shape(), name=f"sum{i}")
             # Outside the active area the sums run past the screen and may wrap; both are
             # reloaded at the next line and frame, so active pixels are always exact.
-            with m.If(self.first_col):
-                with m.If(self.first_row):
-                    m.d.sync += [line.eq(regs[rm.base(i)]), total.eq(regs[rm.base(i)])]
+            with _stepping(m, self):
+                with m.If(self.first_col):
+                    with m.If(self.first_row):
+                        m.d.sync += [line.eq(regs[rm.base(i)]), total.eq(regs[rm.base(i)])]
+                    with m.Else():
+                        m.d.sync += [line.eq(line - regs[rm.drow(i)]),
+                                     total.eq(line - regs[rm.drow(i)])]
                 with m.Else():
-                    m.d.sync += [line.eq(line - regs[rm.drow(i)]),
-                                 total.eq(line - regs[rm.drow(i)])]
-            with m.Else():
-                m.d.sync += total.eq(total + regs[rm.dcol(i)])
+                    m.d.sync += total.eq(total + regs[rm.dcol(i)])
             m.d.comb += self.vg[i].eq(total.shift_right(shift))

@@ -122,3 +122,18 @@ def test_register_tables_spell_the_register_map():
     colour = (DOC.parent / "colour.md").read_text()
     for name in (R.face_rgb("{j}", "{f}"), *R.COLOUR):
         assert re.search(rf"^\| [^|]*`{re.escape(name)}`", colour, re.M), name
+
+
+def test_several_clocks_table_matches_processor():
+    processor = ProcessorConfig(clocks_per_pixel=3)
+    text = DOC.read_text().split("## Several clocks per pixel", 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and re.fullmatch(r"\d+ → \d+", cells[0]):
+            first, last = (int(s) for s in cells[0].split(" → "))
+            assert int(cells[3]) == last - first, cells
+            rows.append((cells[1], first, last - first))
+    assert rows == processor.stages()
+    assert f"**total latency** | | **{processor.latency}**" in text
+    assert len(processor.lanes) == 1

@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from golden.fixed import frame_registers
-from golden.frames import COMMIT_LEAD, START_CYCLES, frame_sets, frame_starts
+from golden.frames import COMMIT_LEAD, START_CYCLES, frame_cycles, frame_sets, frame_starts
 from golden.scene import SceneError
 from golden.colour_registers import colour_registers
 from golden.shading import ShadingError
@@ -39,6 +39,8 @@ class Program:
         The register set each commit commits.
     timing : golden.scene.Timing
         The video timing of every set.
+    clocks_per_pixel : int
+        The processor's (default 1).
     """
     writes: tuple
     run: tuple
@@ -46,6 +48,7 @@ class Program:
     commits: tuple
     sets: tuple
     timing: object
+    clocks_per_pixel: int = 1
 
     def __post_init__(self):
         cycles = [t for t, _, _ in self.writes]
@@ -66,7 +69,7 @@ class Program:
 
     def frame_starts(self):
         """The cycles at which the raster shows pixel (0, 0) of each frame."""
-        return frame_starts(self.timing, self.run_levels())
+        return frame_starts(self.timing, self.run_levels(), self.clocks_per_pixel)
 
     def frames(self):
         """The golden registers in force in each frame the raster starts.
@@ -129,15 +132,17 @@ def program_for(processor, scenes):
     commits = [len(first) - 1]
     run_cycle = len(first)
     first_frame = run_cycle + START_CYCLES
+    n_clocks = processor.clocks_per_pixel
+    length = frame_cycles(timing, n_clocks)
     for n in range(1, len(sets)):
-        start = first_frame + (n - 1) * timing.frame_cycles
+        start = first_frame + (n - 1) * length
         batch = register_writes(regmap, values[n], values[n - 1]) + [commit]
-        deadline = start + timing.frame_cycles - COMMIT_LEAD
+        deadline = start + length - COMMIT_LEAD
         if start + len(batch) > deadline + 1:
-            raise SceneError(f"timing: a frame of {timing.frame_cycles} cycles is too short for "
+            raise SceneError(f"timing: a frame of {length} cycles is too short for "
                              f"the host's {len(batch)} register writes")
         writes += [(start + t, addr, data) for t, (addr, data) in enumerate(batch)]
         commits.append(start + len(batch) - 1)
-    last = first_frame + len(scenes) * timing.frame_cycles - 1
+    last = first_frame + len(scenes) * length - 1
     return Program(tuple(writes), ((run_cycle, 1), (last, 0)), last + 1, tuple(commits), sets,
-                   timing)
+                   timing, n_clocks)

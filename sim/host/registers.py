@@ -23,7 +23,8 @@ def check_timing(processor, timing):
     if timing.h_total > limit or timing.v_total > limit:
         raise SceneError(f"timing: h_total = {timing.h_total}, v_total = {timing.v_total}; "
                          f"the raster's {bits}-bit counters hold totals of at most {limit}")
-    drain = (timing.v_total - timing.height) * timing.h_total + (timing.h_total - timing.width)
+    drain = ((timing.v_total - timing.height) * timing.h_total + timing.h_total - timing.width) \
+        * processor.clocks_per_pixel
     if drain < processor.latency:
         raise SceneError(f"timing: {drain} blanking cycles follow the last active pixel, "
                          f"fewer than the pipeline latency of {processor.latency} cycles; the "

@@ -6,7 +6,7 @@ at its end, and a set split over two would be shown half-written in between.
 """
 
 from golden.bridge import packet
-from golden.frames import COMMIT_LEAD, START_CYCLES
+from golden.frames import COMMIT_LEAD, START_CYCLES, frame_cycles
 from golden.scene import SceneError
 
 from .program import Program, frame_registers_for
@@ -93,13 +93,14 @@ def serial_program(core, scenes, corrupt=()):
     changes, port_writes, commits = [], [], []
     regmap = core.processor.register_map
     commit = regmap.commit_address
-    frame_cycles = timing.frame_cycles
+    n_clocks = core.processor.clocks_per_pixel
+    length = frame_cycles(timing, n_clocks)
     t = 0
     first_frame = None
     for n, (writes, data) in enumerate(packets):
         if n > 0:
             # During frame n - 1, from its first cycle.
-            t = max(t, first_frame + (n - 1) * frame_cycles)
+            t = max(t, first_frame + (n - 1) * length)
         bad = bytearray(data)
         bad[-3] ^= 0x01
         tries = [bytes(bad), data] if n in corrupt else [data]
@@ -116,14 +117,16 @@ def serial_program(core, scenes, corrupt=()):
             run_cycle = at + len(writes) + COMMIT_LEAD
             first_frame = run_cycle + START_CYCLES
             t = max(t, run_cycle)
-        elif commits[-1] + COMMIT_LEAD > first_frame + n * frame_cycles:
+        elif commits[-1] + COMMIT_LEAD > first_frame + n * length:
             raise SceneError(f"serial: the packet of frame {n}, {len(data)} bytes at "
                              f"{divisor} cycles a bit, does not arrive within the frame "
-                             f"before it ({frame_cycles} cycles); use a faster line or a "
+                             f"before it ({length} cycles); use a faster line or a "
                              f"longer frame")
-    last = first_frame + len(scenes) * frame_cycles - 1
+    last = first_frame + len(scenes) * length - 1
     run = ((run_cycle, 1), (last, 0))
-    rx = Program(tuple((c, 0, level) for c, level in changes), run, last + 1, (), (), timing)
-    port = Program(tuple(port_writes), run, last + 1, tuple(commits), tuple(sets), timing)
+    rx = Program(tuple((c, 0, level) for c, level in changes), run, last + 1, (), (), timing,
+                 n_clocks)
+    port = Program(tuple(port_writes), run, last + 1, tuple(commits), tuple(sets), timing,
+                   n_clocks)
     return SerialRun(rx, port)
 

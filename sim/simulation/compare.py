@@ -5,7 +5,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from golden.fixed import PIXEL_FIELDS, trace_fixed_raw
-from golden.frames import SYNC_FIELDS, sync_signals
+from golden.frames import SYNC_FIELDS, frame_cycles, pixel_cycles, sync_signals
 from golden.shading import COLOUR_FIELDS
 from golden.tmds import encode
 
@@ -21,23 +21,32 @@ class Expected:
     each pixel field of every frame checked, (frames, height, width); ``cycles``, the output
     cycle of each of those pixels, (frames, height, width); ``starts``, the output cycle of
     pixel (0, 0) of every frame, those the run ends before they are drawn in full included;
-    ``timing``, the video timing; ``lanes``, with a DVI output, each TMDS lane's symbol
-    (``tmds0`` to ``tmds2``) on every cycle from ``lanes_from``, the encoder's latency."""
+    ``timing``, the video timing; ``clocks_per_pixel``, the cycles each pixel is held for
+    from its output cycle; ``lanes``, with a DVI output, each TMDS lane's symbol (``tmds0`` to
+    ``tmds2``) on every cycle from ``lanes_from``, the encoder's latency."""
     sync: dict
     pixels: dict
     cycles: np.ndarray
     starts: np.ndarray
     timing: object
+    clocks_per_pixel: int = 1
     lanes: dict = None
     lanes_from: int = 0
+
+    def held(self):
+        """Every cycle at which the output holds an active pixel, each pixel's
+        ``clocks_per_pixel`` cycles in turn: the cycles to check, flat."""
+        n = self.clocks_per_pixel
+        return (self.cycles[..., None] + np.arange(n)).reshape(-1)
 
     def position(self, cycle):
         """(frame, row, col) of the raster position, blanking included, that the output shows
         at ``cycle``; all -1 between frames."""
         frame = int(np.searchsorted(self.starts, cycle, side="right")) - 1
-        if frame < 0 or cycle >= self.starts[frame] + self.timing.frame_cycles:
+        n = self.clocks_per_pixel
+        if frame < 0 or cycle >= self.starts[frame] + frame_cycles(self.timing, n):
             return -1, -1, -1
-        return (frame, *divmod(int(cycle - self.starts[frame]), self.timing.h_total))
+        return (frame, *divmod(int(cycle - self.starts[frame]) // n, self.timing.h_total))
 
 
 def expected_stream(program, formats, latency, progress=None, texture=None,
@@ -47,24 +56,23 @@ def expected_stream(program, formats, latency, progress=None, texture=None,
     that is: the raster's sync signals on every cycle, the golden model's frames, each drawn
     with the register set in force in it (``golden.frames``), and the TMDS lanes.
     ``progress(done, total)`` is called after each frame."""
-    timing = program.timing
+    timing, n = program.timing, program.clocks_per_pixel
     starts = np.array(program.frame_starts(), dtype=np.int64)
-    sync = sync_signals(timing, starts + latency, program.cycles)
+    sync = sync_signals(timing, starts + latency, program.cycles, n)
     rows, cols = np.arange(timing.height), np.arange(timing.width)
-    cycles = (starts[:, None, None] + latency + rows[None, :, None] * timing.h_total +
-              cols[None, None, :])
+    cycles = starts[:, None, None] + latency + pixel_cycles(timing, rows, cols, n)[None]
     # A frame the run ends before it is drawn in full is not checked.
-    complete = cycles[:, -1, -1] < program.cycles
+    complete = cycles[:, -1, -1] + n <= program.cycles
     shape = (int(complete.sum()), timing.height, timing.width)
     fields = PIXEL_FIELDS + (COLOUR_FIELDS if texture is not None else ())
     pixels = {name: np.empty(shape, dtype=np.int64) for name in fields}
-    for n, regs in enumerate(program.frames()[:shape[0]]):
+    for frame, regs in enumerate(program.frames()[:shape[0]]):
         raw = trace_fixed_raw(regs, formats, rows, cols, texture)
         for name in fields:
-            pixels[name][n] = raw[name]
+            pixels[name][frame] = raw[name]
         if progress is not None:
-            progress(n + 1, shape[0])
-    expected = Expected(sync, pixels, cycles[complete], starts + latency, timing)
+            progress(frame + 1, shape[0])
+    expected = Expected(sync, pixels, cycles[complete], starts + latency, timing, n)
     if video_latency is not None:
         expected.lanes = _expected_lanes(expected, program.cycles, starts, video_latency)
         expected.lanes_from = video_latency
@@ -74,16 +82,24 @@ def expected_stream(program, formats, latency, progress=None, texture=None,
 def _expected_lanes(expected, cycles, raster_starts, video_latency):
     """``golden.tmds.encode`` of the output's colour and sync on every cycle, the sync pulses
     at the timing's polarity from the first frame's registers on (the reset bank's zeros, low
-    pulses, before), ``video_latency`` cycles later."""
+    pulses, before), ``video_latency`` cycles later. An active pixel held for several clocks
+    is encoded once, and its symbols held as long."""
+    n = expected.clocks_per_pixel
     rgb = np.zeros((cycles, 3), dtype=np.int64)
-    active = expected.cycles.reshape(-1)
     for i, name in enumerate(COLOUR_FIELDS):
-        rgb[active, i] = expected.pixels[name].reshape(-1)
+        rgb[expected.held(), i] = np.repeat(expected.pixels[name].reshape(-1), n)
     high = np.zeros((cycles, 2), dtype=bool)
     if len(raster_starts):
         high[raster_starts[0]:] = expected.timing.sync_high
     pins = [~(expected.sync[name] ^ high[:, i]) for i, name in enumerate(("hsync", "vsync"))]
-    lanes = encode(rgb, expected.sync["de"], *pins)
+    de = expected.sync["de"]
+    # The cycles encoded: every one of blanking, the first of each pixel's.
+    encoded = ~de
+    length = frame_cycles(expected.timing, n)
+    for start in expected.starts:
+        encoded[start:start + length:n] = True
+    at = np.flatnonzero(encoded)
+    lanes = encode(rgb[at], de[at], *(pin[at] for pin in pins))[np.cumsum(encoded) - 1]
     shifted = np.zeros_like(lanes)
     shifted[video_latency:] = lanes[:cycles - video_latency]
     return {f"tmds{i}": shifted[:, i] for i in range(lanes.shape[1])}
@@ -116,7 +132,8 @@ def compare(got, program, formats, latency, limit=20, progress=None, expected=No
     if expected is None:
         expected = expected_stream(program, formats, latency, progress, texture, video_latency)
     cycles = program.cycles
-    active = expected.cycles.reshape(-1)
+    n = expected.clocks_per_pixel
+    active = expected.held()
     differs = {}                    # field -> cycles at which it differs
     bad = np.zeros(active.size, dtype=bool)
     for name in SYNC_FIELDS:
@@ -125,7 +142,7 @@ def compare(got, program, formats, latency, limit=20, progress=None, expected=No
         bad |= differ[active]
     at_active = _rows(got, active, expected.pixels)
     for name in expected.pixels:
-        differ = at_active[name] != expected.pixels[name].reshape(-1)
+        differ = at_active[name] != np.repeat(expected.pixels[name].reshape(-1), n)
         differs[name] = active[differ]
         bad |= differ
     for name, want in (expected.lanes or {}).items():
@@ -141,21 +158,23 @@ def compare(got, program, formats, latency, limit=20, progress=None, expected=No
         first.append(dict(cycle=t, frame=int(frame), row=int(row), col=int(col), field=name,
                           got=int(got[name][t]), expected=int(want)))
     mismatches = sum(at.size for at in differs.values())
-    maps = list(bad.reshape(expected.cycles.shape))
+    maps = list(bad.reshape(*expected.cycles.shape, n).any(axis=-1))
     return Comparison(int(expected.cycles.size), mismatches, maps, first)
 
 
-def frames_from_stream(got, timing):
+def frames_from_stream(got, timing, clocks_per_pixel=1):
     """The frames as the hardware drew them, from its own output alone (a :class:`Stream`):
-    after each ``frame_start``, the next height·width active pixels in raster order.
-    Incomplete frames are dropped. Returns a list of dicts of (height, width) integer arrays,
-    one per pixel field."""
+    from the first cycle of each ``frame_start``, the next height·width active pixels in raster
+    order, each the first of its ``clocks_per_pixel`` cycles. Incomplete frames are dropped.
+    Returns a list of dicts of (height, width) integer arrays, one per pixel field."""
+    n = clocks_per_pixel
     de = np.flatnonzero(got["de"])
-    starts = np.flatnonzero(got["frame_start"] & got["de"])
+    first = np.asarray(got["frame_start"] & got["de"], dtype=bool)
+    starts = np.flatnonzero(first & ~np.concatenate(([False], first[:-1])))
     pixels = timing.height * timing.width
     frames = []
     for start in starts:
-        index = de[np.searchsorted(de, start):][:pixels]
+        index = de[np.searchsorted(de, start):][:pixels * n:n]
         if len(index) < pixels:
             break
         rows = got.rows(index)

@@ -76,7 +76,7 @@ def simulate_program(processor, program, backend=DEFAULT_BACKEND, vcd=None, vcd_
     comparison = compare(stream, program, processor.formats, processor.latency,
                          expected=expected)
     compare_seconds = time.perf_counter() - start
-    drawn = frames_from_stream(stream, program.timing)
+    drawn = frames_from_stream(stream, program.timing, program.clocks_per_pixel)
     frames = [decode(raw, processor.formats, len(program.sets[0].kinds)) for raw in drawn]
     images = [np.stack([raw[name] for name in COLOUR_FIELDS], axis=-1).astype(np.uint8)
               for raw in drawn] if processor.texture is not None else []
@@ -89,9 +89,10 @@ def simulate_program(processor, program, backend=DEFAULT_BACKEND, vcd=None, vcd_
         "pixels_checked": comparison.pixels_checked,
         "mismatches": comparison.mismatches,
         "cycles": program.cycles,
+        "clocks_per_pixel": program.clocks_per_pixel,
         "latency_cycles": processor.latency,
-        "latency_ns": processor.latency * timing.period_ns,
-        "clock_period_ns": timing.period_ns,
+        "latency_ns": processor.latency * timing.period_ns / program.clocks_per_pixel,
+        "clock_period_ns": timing.period_ns / program.clocks_per_pixel,
         "budget_ns": BUDGET_NS,
         "sim_seconds": seconds,
         "cycles_per_second": program.cycles / seconds if seconds > 0 else None,
