@@ -391,6 +391,10 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
                          f"the scene's largest object's {max(needed, default=1)} to "
                          f"{SLAB_LIMIT}")
     objects = len(needed) if objects is None else objects
+    if not isinstance(clocks_per_pixel, int) or \
+            not 1 <= clocks_per_pixel <= CLOCKS_PER_PIXEL_LIMIT:
+        raise ValueError(f"clocks_per_pixel = {clocks_per_pixel}: must be a number of clocks "
+                         f"per pixel, 1 to {CLOCKS_PER_PIXEL_LIMIT}")
     per_unit = tuple([slabs] * objects if slabs is not None else
                      needed + [max(needed, default=3)] * (objects - len(needed)))
     flat = bool(scene.objects) and all(obj.slabs[0].horizontal for obj in scene.objects)

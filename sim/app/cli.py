@@ -198,10 +198,13 @@ def hardware_from_arguments(args, scene):
                              horizontal=args.horizontal, rotation=args.rotation,
                              objects=args.objects, slabs=args.slabs,
                              colour=not args.no_colour,
-                             video=None if args.video == "none" else args.video)
+                             video=None if args.video == "none" else args.video,
+                             clocks_per_pixel=args.clocks_per_pixel)
     except ValueError as e:
         # "surfaces = 2: ..." is the option's "--surfaces 2: ...".
-        raise CommandError(re.sub(r"^(\w+) = (\S+):", r"--\1 \2:", str(e))) from None
+        raise CommandError(re.sub(r"^(\w+) = (\S+):",
+                                  lambda m: f"--{m[1].replace('_', '-')} {m[2]}:", str(e))) \
+            from None
 
 
 def add_hardware_arguments(parser):
@@ -228,6 +231,9 @@ def add_hardware_arguments(parser):
                              "alone, and the pictures are drawn by the host")
     parser.add_argument("--video", choices=("none", "dvi"), default="none",
                         help="dvi: a DVI output, TMDS-encoded lanes (default none)")
+    parser.add_argument("--clocks-per-pixel", type=int, default=1, metavar="N",
+                        help="clocks the processor spends on each pixel, each unit serving N "
+                             "of the scene's surfaces or objects (default 1)")
 
 
 def _refuse_undrawable(processor, scene):

@@ -116,7 +116,9 @@ def summary(report):
         f"{r['width']}x{r['height']} checked against the golden model, "
         f"{r['mismatches']} mismatches",
         f"latency {r['latency_cycles']} cycles = {r['latency_ns']:.1f} ns; pixel period "
-        f"{r['clock_period_ns']:.2f} ns of the {r['budget_ns']:g} ns budget",
+        f"{r['pixel_period_ns']:.2f} ns of the {r['budget_ns']:g} ns budget"
+        + (f", {r['clocks_per_pixel']} clocks of {r['clock_period_ns']:.2f} ns"
+           if r["clocks_per_pixel"] > 1 else ""),
         f"{r['cycles']} cycles simulated by {r['backend']} in {r['sim_seconds']:.2f} s "
         f"({r['cycles_per_second']:,.0f} cycles/s); golden model computed beside it in "
         f"{r['golden_seconds']:.2f} s, compared in {r['compare_seconds']:.2f} s",

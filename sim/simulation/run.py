@@ -92,6 +92,7 @@ def simulate_program(processor, program, backend=DEFAULT_BACKEND, vcd=None, vcd_
         "clocks_per_pixel": program.clocks_per_pixel,
         "latency_cycles": processor.latency,
         "latency_ns": processor.latency * timing.period_ns / program.clocks_per_pixel,
+        "pixel_period_ns": timing.period_ns,
         "clock_period_ns": timing.period_ns / program.clocks_per_pixel,
         "budget_ns": BUDGET_NS,
         "sim_seconds": seconds,

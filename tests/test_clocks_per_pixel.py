@@ -1,0 +1,94 @@
+"""Processors of several clocks per pixel: every N the capacity issue names, on the default
+scene, a scene of two spheres and a plane, and the airfield, bit for bit and cycle for cycle
+against the golden model: in Amaranth on small frames, in Verilator at full size. N = 1 is
+every other test's."""
+
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from golden.scene import default_scene, load_scene, parse_scene, resized
+from hdl.processor import ProcessorConfig, processor_for
+from sim.simulation import simulate
+from tests.conftest import small_scene
+
+
+N_VALUES = [2, 3, 4, 6]
+AIRFIELD = Path(__file__).parent.parent / "scenes" / "airfield.toml"
+HILL = dict(kind="sphere", radius_m=1500.0)
+EARTH = dict(kind="sphere", radius_m=6371000.0)
+VALLEY = dict(kind="plane", normal=[0.0, 1.0, 0.02], d_m=-60.0)
+# The hill first: hidden inside the earth, it is unit 0 of the spheres' lane, so that the
+# earth, the unit the lane serves on its second clock, is what the frame shows.
+SPHERES = dict(surfaces=[HILL, EARTH, VALLEY], position_m=[2000.0, 300.0, 0.0],
+               pitch_deg=-5.0, yaw_deg=90.0)
+
+
+def _small(name):
+    if name == "default":
+        return small_scene(16, 8)
+    if name == "spheres":
+        return small_scene(16, 8, **SPHERES)
+    return parse_scene(resized(tomllib.loads(AIRFIELD.read_text()), 16, 8), "airfield")
+
+
+def _check(result, scene):
+    assert result.report["mismatches"] == 0, result.report["first_mismatches"]
+    assert result.report["pixels_checked"] == scene.width_px * scene.height_px
+    assert result.frames[0].hit.any()
+
+
+@pytest.mark.parametrize("n", N_VALUES)
+@pytest.mark.parametrize("name", ["default", "spheres", "airfield"])
+def test_on_amaranth(name, n):
+    scene = _small(name)
+    processor = processor_for(scene, clocks_per_pixel=n, colour=name == "default",
+                              video="dvi" if name == "default" else None)
+    result = simulate(processor, [scene], backend="amaranth")
+    _check(result, scene)
+    assert result.report["clocks_per_pixel"] == n
+
+
+def test_the_lanes_serve_every_unit():
+    airfield = load_scene(AIRFIELD)
+    for n in [1, *N_VALUES]:
+        config = processor_for(airfield, clocks_per_pixel=n)
+        units = [k for lane in config.lanes for k in lane.units]
+        assert units == list(range(config.surfaces + config.objects))
+        assert all(1 <= len(lane.units) <= n for lane in config.lanes)
+    # The ground, then three boxes of 3 slabs and the runway's facet of 1.
+    assert [(lane.kind, lane.units) for lane in processor_for(airfield, clocks_per_pixel=2)
+            .lanes] == [("horizontal", (0,)), ("object", (1, 2)), ("object", (3,)),
+                        ("object", (4,))]
+
+
+def test_the_spheres_scene_shows_the_second_sphere():
+    from golden.fixed import frame_registers, trace_fixed_raw
+    import numpy as np
+    scene = small_scene(16, 8, **SPHERES)
+    config = processor_for(scene, clocks_per_pixel=2)
+    raw = trace_fixed_raw(frame_registers(scene, config.formats), config.formats,
+                          np.arange(8), np.arange(16))
+    shown = set(raw["surface"][raw["hit"] == 1].tolist())
+    assert shown == {1, 2} and config.lanes[0].units == (0, 1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", N_VALUES)
+def test_full_size_on_verilator(n):
+    # The airfield's processor, colour stage and DVI included, draws the default scene too:
+    # the object units it does not use are left empty.
+    airfield = load_scene(AIRFIELD)
+    processor = processor_for(airfield, clocks_per_pixel=n, video="dvi")
+    for scene in (default_scene(), airfield):
+        _check(simulate(processor, [scene], backend="verilator"), scene)
+    spheres = small_scene(640, 480, **SPHERES)
+    _check(simulate(processor_for(spheres, clocks_per_pixel=n, colour=False), [spheres],
+                    backend="verilator"), spheres)
+
+
+def test_config_refuses_a_bad_n():
+    for bad in (0, 9, 2.0, "2"):
+        with pytest.raises(ValueError, match="clocks_per_pixel must be an integer in"):
+            ProcessorConfig(clocks_per_pixel=bad)
