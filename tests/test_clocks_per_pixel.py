@@ -77,10 +77,12 @@ def test_the_spheres_scene_shows_the_second_sphere():
 @pytest.mark.slow
 @pytest.mark.parametrize("n", N_VALUES)
 def test_full_size_on_verilator(n):
-    # The airfield's processor, colour stage and DVI included, draws the default scene too:
-    # the object units it does not use are left empty.
+    # The airfield's processor draws the default scene too: the object units it does not use
+    # are left empty. The colour stage is the same hardware at every N, its inputs held; it
+    # and the DVI output are checked here at N = 2, and on small frames at every N.
     airfield = load_scene(AIRFIELD)
-    processor = processor_for(airfield, clocks_per_pixel=n, video="dvi")
+    processor = processor_for(airfield, clocks_per_pixel=n, colour=n == 2,
+                              video="dvi" if n == 2 else None)
     for scene in (default_scene(), airfield):
         _check(simulate(processor, [scene], backend="verilator"), scene)
     spheres = small_scene(640, 480, **SPHERES)

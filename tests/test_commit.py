@@ -6,7 +6,7 @@ the same frame. Also ``run`` dropping and returning, and unknown writes, at the 
 import numpy as np
 import pytest
 from golden.fixed import frame_registers, trace_fixed_raw
-from golden.frames import COMMIT_LEAD, SYNC_FIELDS, frame_sets
+from golden.frames import COMMIT_LEAD, SYNC_FIELDS, frame_cycles, frame_sets
 from golden.qformat import to_unsigned
 from hdl.processor import ProcessorConfig
 from sim.host import Program, program_for, register_values, register_writes
@@ -72,7 +72,7 @@ def random_program(processor, rng, frames):
     values = [register_values(regmap, regs, timing) for regs in pool]
     commit = regmap.commit_address
     unknown = range(commit + 1, 1 << regmap.addr_bits)
-    frame = timing.frame_cycles
+    frame = frame_cycles(timing, processor.clocks_per_pixel)
     cycles = (frames + 4) * frame
     # The first set in a burst from cycle 0 (every register and the commit), run after it.
     first = len(regmap.fields) + 1
@@ -112,13 +112,14 @@ def random_program(processor, rng, frames):
         t += int(rng.integers(frame // 2 if rng.random() < 0.6 else 2 * frame))
     keep = [n for n, c in enumerate(commits) if c < cycles]
     program = Program(tuple(w for w in writes if w[0] < cycles), tuple(run), cycles,
-                      tuple(commits[n] for n in keep), tuple(sets[n] for n in keep), timing)
+                      tuple(commits[n] for n in keep), tuple(sets[n] for n in keep), timing,
+                      processor.clocks_per_pixel)
     return program, pool, starts, restarts
 
 
-@pytest.mark.parametrize("seed", [1, 2])
-def test_random_host_timing_never_tears_a_frame(seed):
-    processor = ProcessorConfig()
+@pytest.mark.parametrize("seed, n", [(1, 1), (2, 1), (3, 4)])
+def test_random_host_timing_never_tears_a_frame(seed, n):
+    processor = ProcessorConfig(clocks_per_pixel=n)
     rng = np.random.default_rng(seed)
     program, pool, starts, restarts = random_program(processor, rng, frames=120)
     assert program.frame_starts() == starts
@@ -140,9 +141,10 @@ def test_random_host_timing_never_tears_a_frame(seed):
     # only when a newer one was committed before the same frame.
     rows, cols = np.arange(program.timing.height), np.arange(program.timing.width)
     golden = [trace_fixed_raw(regs, processor.formats, rows, cols) for regs in pool]
-    drawn = frames_from_stream(result.stream, program.timing)
+    drawn = frames_from_stream(result.stream, program.timing, n)
     assert len(drawn) >= 100
-    drawn_starts = np.flatnonzero(result.stream["frame_start"]) - processor.latency
+    first = np.asarray(result.stream["frame_start"], dtype=bool)
+    drawn_starts = np.flatnonzero(first & ~np.roll(first, 1)) - processor.latency
     kinds = [pool.index(regs) for regs in program.sets]
     seen = set()
     for frame, start in zip(drawn, drawn_starts):

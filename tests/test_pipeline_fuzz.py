@@ -1,9 +1,11 @@
 """The whole pipeline on scenes Hypothesis draws: attitudes, eyes, screens and one to four
-surfaces of every kind, on processors of each rotation form, 1 to 4 units and a sphere unit,
-in Verilator on small frames. Every pixel and every cycle must equal the golden model.
+surfaces of every kind, on processors of each rotation form, 1 to 4 units and sphere units,
+at one clock per pixel and at several, in Verilator on small frames. Every pixel and every
+cycle must equal the golden model. A scene may fill every unit: at N clocks per pixel, every
+clock of every lane.
 
-The processors are the configurations that tests/test_processor.py builds, so the fuzzing
-reuses their Verilator builds."""
+The processors are the configurations that tests/test_processor.py and
+tests/test_clocks_per_pixel.py build, so the fuzzing reuses their Verilator builds."""
 
 import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
@@ -24,6 +26,11 @@ CONFIGURATIONS = [
     (dict(rotation="first_column"), ("any", "any")),
     (dict(rotation="incremental", horizontal=1), ("horizontal", "any")),
     (dict(spheres=1), ("sphere", "any")),
+    *((dict(surfaces=3, spheres=2, clocks_per_pixel=n), ("sphere", "sphere", "any"))
+      for n in (2, 3, 4, 6)),
+    (dict(surfaces=4, clocks_per_pixel=2), ("any",) * 4),
+    (dict(surfaces=4, rotation="incremental", horizontal=2, clocks_per_pixel=3),
+     ("horizontal", "horizontal", "any", "any")),
 ]
 PROCESSORS = {}
 
