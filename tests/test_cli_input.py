@@ -230,6 +230,14 @@ OUT_OF_RANGE = [
     (["sim", "--surfaces", "3", "--spheres", "1", "--horizontal", "3"],
      "--horizontal 3: must be a number of units in [0, 2], the 3 surface units less the 1 "
      "sphere units"),
+    (["sim", "--clocks-per-pixel", "0"],
+     "--clocks-per-pixel 0: must be a number of clocks per pixel, 1 to 8"),
+    (["verilog", "--clocks-per-pixel", "9"],
+     "--clocks-per-pixel 9: must be a number of clocks per pixel, 1 to 8"),
+    # 6 x 25.175 MHz: just beyond what the ECP5 closes.
+    (["synth", "--clocks-per-pixel", "6"],
+     "--clocks-per-pixel 6: 6 clocks of the 25.175 MHz pixel clock need 151.05 MHz, beyond the "
+     "150 MHz that the ecp5-25k's processor can close (docs/synthesis.md); give at most 5"),
     (["synth", "--freq", "0"],
      "--freq: the requested frequency must be a positive number of MHz, not '0'"),
     (["synth", "--freq", "-1"],

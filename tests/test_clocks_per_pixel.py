@@ -1,7 +1,13 @@
 """Processors of several clocks per pixel: every N the capacity issue names, on the default
 scene, a scene of two spheres and a plane, and the airfield, bit for bit and cycle for cycle
-against the golden model: in Amaranth on small frames, in Verilator at full size. N = 1 is
-every other test's."""
+against the golden model, in Amaranth on small frames and in Verilator at full size. N = 1 is
+every other test's.
+
+The airfield's processor takes half a minute to elaborate and two to build in Verilator, so
+it runs where its lanes differ: in Amaranth at N = 3 (three boxes in one lane), and in
+Verilator at N = 2, the board's, with its colour stage and DVI output. The other N of the
+airfield's lanes, and of lanes of planes and of spheres, are fuzzed in Verilator
+(tests/test_pipeline_fuzz.py), whose sphere processors draw the spheres' scene here."""
 
 import tomllib
 from pathlib import Path
@@ -39,8 +45,8 @@ def _check(result, scene):
     assert result.frames[0].hit.any()
 
 
-@pytest.mark.parametrize("n", N_VALUES)
-@pytest.mark.parametrize("name", ["default", "spheres", "airfield"])
+@pytest.mark.parametrize("name, n", [(name, n) for name in ("default", "spheres")
+                                     for n in N_VALUES] + [("airfield", 3)])
 def test_on_amaranth(name, n):
     scene = _small(name)
     processor = processor_for(scene, clocks_per_pixel=n, colour=name == "default",
@@ -75,16 +81,17 @@ def test_the_spheres_scene_shows_the_second_sphere():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("n", N_VALUES)
-def test_full_size_on_verilator(n):
+def test_airfield_and_default_full_size_on_verilator():
     # The airfield's processor draws the default scene too: the object units it does not use
-    # are left empty. The colour stage is the same hardware at every N, its inputs held; it
-    # and the DVI output are checked here at N = 2, and on small frames at every N.
+    # are left empty.
     airfield = load_scene(AIRFIELD)
-    processor = processor_for(airfield, clocks_per_pixel=n, colour=n == 2,
-                              video="dvi" if n == 2 else None)
+    processor = processor_for(airfield, clocks_per_pixel=2, video="dvi")
     for scene in (default_scene(), airfield):
         _check(simulate(processor, [scene], backend="verilator"), scene)
+
+
+@pytest.mark.parametrize("n", N_VALUES)
+def test_spheres_full_size_on_verilator(n):
     spheres = small_scene(640, 480, **SPHERES)
     _check(simulate(processor_for(spheres, clocks_per_pixel=n, colour=False), [spheres],
                     backend="verilator"), spheres)

@@ -28,7 +28,6 @@ CONFIGURATIONS = [
     (dict(spheres=1), ("sphere", "any")),
     *((dict(surfaces=3, spheres=2, clocks_per_pixel=n), ("sphere", "sphere", "any"))
       for n in (2, 3, 4, 6)),
-    (dict(surfaces=4, clocks_per_pixel=2), ("any",) * 4),
     (dict(surfaces=4, rotation="incremental", horizontal=2, clocks_per_pixel=3),
      ("horizontal", "horizontal", "any", "any")),
 ]

@@ -20,17 +20,16 @@ from amaranth.back import verilog
 from amaranth.hdl import Value
 from amaranth.lib import wiring
 
-from sim.simulation.verilator_backend import COMPILE, cached_build
+from sim.simulation.verilator_backend import MAKE_VARIABLES, cached_build
 
 
 __all__ = ["BUILD_ROOT", "VerilatedUnit"]
 
 BUILD_ROOT = Path(__file__).resolve().parent.parent / "build" / "tests" / "verilated"
 TOP = "unit"
-#: Compiled as the processor is (``COMPILE``); ``-Wno-fatal`` for Amaranth's WIDTHEXPAND
+#: Compiled as the processor is (``cached_build``); ``-Wno-fatal`` for Amaranth's WIDTHEXPAND
 #: warnings.
-FLAGS = ("--cc", "--exe", "--build", "-O3", "-Wno-fatal", "--top-module", TOP, "--prefix",
-         f"V{TOP}", *COMPILE)
+FLAGS = ("--cc", "--exe", "-O3", "-Wno-fatal", "--top-module", TOP, "--prefix", f"V{TOP}")
 
 HARNESS = """\
 // The harness of one component, written by tests/verilated_unit.py.
@@ -161,7 +160,7 @@ class VerilatedUnit:
         self.inputs, self.outputs = _record(self._in_ports)[0], _record(out_ports)[0]
         text = verilog.convert(component, name=TOP)
         harness = _harness(self._in_ports, out_ports)
-        key = hashlib.sha256("\0".join([text, harness, " ".join(FLAGS),
+        key = hashlib.sha256("\0".join([text, harness, " ".join(FLAGS + MAKE_VARIABLES),
                                         metadata.version("verilator")]).encode()).hexdigest()
         self.executable, self.built = cached_build(
             BUILD_ROOT, key[:20], {f"{TOP}.v": text, "harness.cpp": harness}, FLAGS, f"V{TOP}")

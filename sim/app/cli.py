@@ -404,16 +404,23 @@ def cmd_synth(args):
     scene = _load_scene(args)
     processor = hardware_from_arguments(args, scene)
     _refuse_undrawable(processor, scene)
+    n, pixel_clock = processor.clocks_per_pixel, scene.timing.pixel_clock_mhz
+    if n * pixel_clock > target.default_freq_mhz:
+        raise CommandError(f"--clocks-per-pixel {n}: {n} clocks of the {pixel_clock:g} MHz pixel "
+                           f"clock need {n * pixel_clock:g} MHz, beyond the "
+                           f"{target.default_freq_mhz:g} MHz that the {args.target}'s processor "
+                           f"can close (docs/synthesis.md); give at most "
+                           f"{max(1, int(target.default_freq_mhz // pixel_clock))}")
     try:
         report = synthesize(processor.build(), args.target, freq, out,
-                            pixel_clock_mhz=scene.timing.pixel_clock_mhz)
+                            pixel_clock_mhz=pixel_clock, clocks_per_pixel=n)
     except OSError as e:
         raise CommandError(f"--out {out!r}: {e.strerror}") from None
     except SynthError as e:
         raise CommandError(str(e)) from None
     print(summary(report))
     print(f"\nwrote {out}/report.json, summary.md")
-    fast = report["fmax_mhz"] is not None and report["fmax_mhz"] >= BUDGET_MHZ
+    fast = report["fmax_mhz"] is not None and report["fmax_mhz"] >= BUDGET_MHZ * n
     return 0 if report["fits"] and fast else 1
 
 

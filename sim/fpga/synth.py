@@ -264,7 +264,7 @@ def _margin(fmax_mhz, clock_mhz):
 
 
 def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_clock_mhz=None,
-               progress=None):
+               clocks_per_pixel=1, progress=None):
     """Synthesize, place and route ``processor`` for ``target``; write ``out_dir/report.json``
     and ``out_dir/summary.md`` beside the tools' inputs, outputs and logs.
 
@@ -282,7 +282,10 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
         Time for the whole flow, no limit by default; yosys and nextpnr are stopped when it
         runs out (the Verilog conversion, in this process, is not).
     pixel_clock_mhz : float, optional
-        The scene's pixel clock, for the margin of the Fmax over it.
+        The scene's pixel clock, for the margin of the Fmax over the clock the processor needs.
+    clocks_per_pixel : int
+        The processor's: it needs this many clocks per pixel, the margins are over that many
+        times the pixel clock and the budget's clock (default 1).
     progress : callable, optional
         ``progress(stage, seconds)`` while a tool runs (:class:`sim.fpga.tools.Runner`); the
         stages are ``"yosys"`` and ``"nextpnr"``.
@@ -324,7 +327,8 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
 
     yosys, mapper, cells, cells_by_type = _synthesize_netlist(runner, spec, out_dir)
     nextpnr, code, output = _place_and_route(runner, spec, freq_mhz, out_dir)
-    report = _report(target, freq_mhz, pixel_clock_mhz, out_dir, fits=code == 0,
+    report = _report(target, freq_mhz, pixel_clock_mhz, clocks_per_pixel, out_dir,
+                     fits=code == 0,
                      nextpnr_output=output, cells=cells, cells_by_type=cells_by_type,
                      port_register_bits=harness.register_bits,
                      seconds={"rtlil": rtlil_seconds, **runner.seconds,
@@ -398,8 +402,8 @@ def _placement(out_dir, fits):
     return {}, parse_utilisation_log(log.read_text() if log.exists() else ""), {}
 
 
-def _report(target, freq_mhz, pixel_clock_mhz, out_dir, *, fits, nextpnr_output, cells,
-            cells_by_type, port_register_bits, seconds, mapper, commands):
+def _report(target, freq_mhz, pixel_clock_mhz, clocks_per_pixel, out_dir, *, fits,
+            nextpnr_output, cells, cells_by_type, port_register_bits, seconds, mapper, commands):
     """The flow's report (:func:`synthesize`), from what its tools left in ``out_dir``."""
     spec = TARGETS[target]
     placed, utilisation, clocks = _placement(out_dir, fits)
@@ -407,10 +411,11 @@ def _report(target, freq_mhz, pixel_clock_mhz, out_dir, *, fits, nextpnr_output,
     clock = min(clocks, key=lambda name: clocks[name]["achieved"], default=None)
     fmax = clocks[clock]["achieved"] if clock is not None else None
     margins = {}
+    n = clocks_per_pixel
     if fmax is not None:
-        margins["budget"] = _margin(fmax, BUDGET_MHZ)
+        margins["budget"] = _margin(fmax, BUDGET_MHZ * n)
         if pixel_clock_mhz is not None:
-            margins["pixel_clock"] = _margin(fmax, pixel_clock_mhz)
+            margins["pixel_clock"] = _margin(fmax, pixel_clock_mhz * n)
     return {
         "target": target,
         "device": spec.device,
@@ -427,6 +432,7 @@ def _report(target, freq_mhz, pixel_clock_mhz, out_dir, *, fits, nextpnr_output,
         "clock": clock,
         "fmax_mhz": fmax,
         "pixel_clock_mhz": pixel_clock_mhz,
+        "clocks_per_pixel": n,
         "budget_mhz": BUDGET_MHZ,
         "margins": margins,
         "critical_path": _critical_path(placed, clock) if fmax is not None else None,
@@ -503,10 +509,10 @@ def run_yosys(runner, command, log, *, mapper, classic=None):
     return code, output, command, mapper
 
 
-def _margin_text(margin):
+def _margin_text(margin, per="pixel"):
     if margin["ratio"] >= 1:
-        return f"{margin['ratio']:.2f}x, {margin['slack_ns']:.2f} ns to spare per pixel"
-    return f"{margin['ratio']:.2f}x: too slow by {-margin['slack_ns']:.2f} ns per pixel"
+        return f"{margin['ratio']:.2f}x, {margin['slack_ns']:.2f} ns to spare per {per}"
+    return f"{margin['ratio']:.2f}x: too slow by {-margin['slack_ns']:.2f} ns per {per}"
 
 
 def summary(report):
@@ -519,11 +525,15 @@ def summary(report):
         lines.append(f"Fits. Fmax {r['fmax_mhz']:.2f} MHz of clock `{r['clock']}` "
                      f"(requested {r['requested_mhz']:g} MHz).")
         margins = r["margins"]
+        n = r.get("clocks_per_pixel", 1)
+        times, per = ("", "pixel") if n == 1 else (f"{n} times ", "clock")
         if "pixel_clock" in margins:
-            lines.append(f"- over the scene's pixel clock ({r['pixel_clock_mhz']:g} MHz): "
-                         f"{_margin_text(margins['pixel_clock'])}")
-        lines.append(f"- over the {BUDGET_NS:g} ns budget ({BUDGET_MHZ:g} MHz): "
-                     f"{_margin_text(margins['budget'])}")
+            lines.append(f"- over {times}the scene's pixel clock ({r['pixel_clock_mhz']:g} MHz"
+                         + (f", {n} clocks per pixel" if n > 1 else "") + "): "
+                         f"{_margin_text(margins['pixel_clock'], per)}")
+        lines.append(f"- over {times}the {BUDGET_NS:g} ns budget"
+                     + ("'s clock" if n > 1 else "") + f" ({BUDGET_MHZ:g} MHz): "
+                     f"{_margin_text(margins['budget'], per)}")
     else:
         lines.append(f"**Does not fit** the {r['device']} ({r['package']})." if r["overused"]
                      else f"**Not placed and routed** on the {r['device']} ({r['package']}).")

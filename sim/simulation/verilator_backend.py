@@ -49,25 +49,30 @@ TOP = "cpproc"
 #: The wrapper around ``TOP`` that Verilator compiles (see ``_wrapper``).
 SIM_TOP = "cpproc_sim"
 
-#: How the C++ that Verilator writes is compiled: in files of a few thousand lines, two at a
-#: time, the model's evaluation at -O2 and its one-time initialization at -O0. The wheel's
-#: makefile leaves CFG_CXXFLAGS_PCH_I empty, so it is given here, or a split build would name its
-#: precompiled header as a file to link. On the airfield's processor this builds in 98 s on one
-#: core where one file at -O3 took 230 s, and runs a frame in 3.3 s where that took 4.3 s.
-#: -O1 compiled the airfield's evaluation in 26 s against -O3's 133 s but ran its frame in
-#: 3.9 s; on the valley's processor it saved 2 s of a 33 s build and ran a third slower
-#: (docs/ARCHITECTURE.md, *Simulation speed*).
-COMPILE = ("-j", "2", "-MAKEFLAGS", "OPT_FAST=-O2", "-MAKEFLAGS", "OPT_SLOW=-O0",
-           "-MAKEFLAGS", "OPT_GLOBAL=-O2", "-MAKEFLAGS", "CFG_CXXFLAGS_PCH_I=-include")
+#: How the C++ that Verilator writes is compiled, the variables given to its makefile: in files
+#: of a few thousand lines, two at a time (``JOBS``), the model's evaluation at -O2 and its
+#: one-time initialization at -O0. The wheel's makefile leaves CFG_CXXFLAGS_PCH_I empty, so it
+#: is given here, or a split build would name its precompiled header as a file to link. On the
+#: airfield's processor this builds in 98 s on one core where one file at -O3 took 230 s, and
+#: runs a frame in 3.3 s where that took 4.3 s. -O1 compiled the airfield's evaluation in 26 s
+#: against -O3's 133 s but ran its frame in 3.9 s; on the valley's processor it saved 2 s of a
+#: 33 s build and ran a third slower (docs/ARCHITECTURE.md, *Simulation speed*).
+MAKE_VARIABLES = ("OPT_FAST=-O2", "OPT_SLOW=-O0", "OPT_GLOBAL=-O2", "CFG_CXXFLAGS_PCH_I=-include")
+JOBS = 2
+
+#: Verilator's run-time library, compiled into every build with the same commands: each is
+#: compiled once per command and kept in ``<root>/runtime/`` (:func:`cached_build`), about 9 s
+#: of every build.
+RUNTIME_OBJECTS = ("verilated.o", "verilated_threads.o")
 
 #: Verilator's options for every build. Tying rst low (``_wrapper``) and ``-fno-dfg`` together
 #: made the model 1.3 times faster than with Verilator's defaults (measured once, on the
 #: processor without its colour stage); DFG helps only while the reset multiplexers are there.
 #: ``--x-assign fast`` and ``--x-initial unique`` change nothing (the Verilog assigns no X, and
 #: every register has an initializer) and are given so that no other default can.
-FLAGS = ("--cc", "--exe", "--build", "-O3", "-Wno-fatal", "--x-assign", "fast",
+FLAGS = ("--cc", "--exe", "-O3", "-Wno-fatal", "--x-assign", "fast",
          "--x-initial", "unique", "-fno-dfg", "--timescale", "1ps/1ps",
-         "--top-module", SIM_TOP, "--prefix", f"V{TOP}", *COMPILE)
+         "--top-module", SIM_TOP, "--prefix", f"V{TOP}")
 
 #: Waveform formats by file suffix, and the Verilator option that enables each.
 TRACES = {".vcd": "--trace", ".fst": "--trace-fst"}
@@ -216,9 +221,11 @@ def _check_fst_headers():
 
 
 def cached_build(root, key, files, arguments, executable):
-    """Compile ``files`` ({name: text}) with ``verilator-cli`` and ``arguments`` into
-    ``root/key/executable``, unless it is there already; returns (path, whether this call
-    built it). Files of other suffixes than .v and .cpp are only written beside it.
+    """Compile ``files`` ({name: text}) with ``verilator-cli`` and ``arguments``, then its
+    makefile with ``MAKE_VARIABLES``, into ``root/key/executable``, unless it is there already;
+    returns (path, whether this call built it). Files of other suffixes than .v and .cpp are
+    only written beside it. The ``RUNTIME_OBJECTS`` come from ``root/runtime/`` where a build
+    before compiled them with the same commands.
 
     Concurrent callers (pytest-xdist workers) take a lock per key and build into a private
     directory renamed into place when complete, so none sees a partial build.
@@ -241,22 +248,61 @@ def cached_build(root, key, files, arguments, executable):
         try:
             for name, text in files.items():
                 (work / name).write_text(text)
-            command = [verilator_command(), *arguments, "-Mdir", "obj_dir", "-o",
-                       f"../{executable}", *(name for name in files
-                                             if name.endswith((".v", ".cpp")))]
             with open(work / "build.log", "w") as log:
-                result = subprocess.run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
-            if result.returncode != 0:
-                tail = (work / "build.log").read_text().splitlines()[-30:]
-                raise RuntimeError(f"Verilator build failed (exit status {result.returncode}):"
-                                   "\n" + "\n".join(tail))
+                _build_step(work, log, [verilator_command(), *arguments, "-Mdir", "obj_dir",
+                                        "-o", f"../{executable}",
+                                        *(name for name in files if name.endswith((".v", ".cpp")))])
+                obj_dir = work / "obj_dir"
+                make = ["make", "-C", str(obj_dir), "-f",
+                        next(obj_dir.glob("*_classes.mk")).name.replace("_classes", ""),
+                        *MAKE_VARIABLES]
+                runtime = Path(root) / "runtime" / _runtime_key(make)
+                kept = all((runtime / name).exists() for name in RUNTIME_OBJECTS)
+                for name in RUNTIME_OBJECTS if kept else ():
+                    # Newer than the makefile, which the objects depend on.
+                    shutil.copyfile(runtime / name, obj_dir / name)
+                _build_step(work, log, [*make, "-j", str(JOBS)])
+            if not kept:
+                _keep_runtime(obj_dir, runtime)
             # The objects are only needed to rebuild, which a new key never does.
-            shutil.rmtree(work / "obj_dir")
+            shutil.rmtree(obj_dir)
             shutil.rmtree(final, ignore_errors=True)     # a build whose executable was deleted
             os.rename(work, final)
         finally:
             shutil.rmtree(work, ignore_errors=True)
     return path, True
+
+
+def _build_step(work, log, command):
+    log.flush()
+    result = subprocess.run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
+    if result.returncode != 0:
+        log.flush()
+        tail = (work / "build.log").read_text().splitlines()[-30:]
+        raise RuntimeError(f"Verilator build failed (exit status {result.returncode}):"
+                           "\n" + "\n".join(tail))
+
+
+def _runtime_key(make):
+    """A digest of the commands that compile the ``RUNTIME_OBJECTS`` (make's dry run)."""
+    commands = subprocess.run([*make, "-n", "--no-print-directory", *RUNTIME_OBJECTS],
+                              capture_output=True,
+                              text=True, check=True).stdout
+    return hashlib.sha256(f"{_verilator_version()}\0{commands}".encode()).hexdigest()[:20]
+
+
+def _keep_runtime(obj_dir, runtime):
+    """The run-time objects of ``obj_dir`` into ``runtime``, whole or not at all."""
+    runtime.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f"{runtime.name}.", dir=runtime.parent))
+    try:
+        for name in RUNTIME_OBJECTS:
+            shutil.copyfile(obj_dir / name, staging / name)
+        os.rename(staging, runtime)
+    except OSError:
+        pass        # another build kept them first
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def verilator_build(processor, trace=None, family=None, reset=False):
