@@ -101,3 +101,29 @@ def test_config_refuses_a_bad_n():
     for bad in (0, 9, 2.0, "2"):
         with pytest.raises(ValueError, match="clocks_per_pixel must be an integer in"):
             ProcessorConfig(clocks_per_pixel=bad)
+
+
+@pytest.mark.parametrize("field", ["r", "tmds1"])
+def test_comparison_checks_every_held_clock(field):
+    # A pixel's colour, and a TMDS symbol, wrong on the last of its three clocks only.
+    from sim.host import program_for
+    from sim.simulation import compare, unpack
+    from sim.simulation.amaranth_backend import run_amaranth
+    import numpy as np
+    scene = small_scene(16, 8)
+    processor = processor_for(scene, clocks_per_pixel=3, video="dvi")
+    program = program_for(processor, [scene])
+    words, _ = run_amaranth(processor, program)
+    layout = processor.output_layout
+    args = (program, processor.formats, processor.latency)
+    kwargs = dict(texture=processor.texture, video_latency=processor.video_latency)
+    fields = unpack(words, layout)
+    assert compare(fields, *args, **kwargs).ok
+    cycle = int(np.flatnonzero(fields["de"])[3 * 13]) + 2
+    assert fields["de"][cycle - 2:cycle + 1].tolist() == [1, 1, 1]
+    bit = layout["rgb"].offset if field == "r" else layout["tmds"].offset + 10
+    bad = words.copy()
+    bad[cycle, bit // 64] ^= np.uint64(1 << bit % 64)
+    wrong = compare(unpack(bad, layout), *args, **kwargs)
+    assert wrong.mismatches == 1
+    assert (wrong.first[0]["cycle"], wrong.first[0]["field"]) == (cycle, field)
