@@ -7,7 +7,7 @@ building any hardware; :func:`processor_for` chooses the one for a scene; and
 
 from dataclasses import dataclass
 
-from amaranth.hdl import Array, Module, Signal
+from amaranth.hdl import Array, C, Module, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
@@ -231,16 +231,17 @@ class ProcessorConfig:
 
     @property
     def lanes(self):
-        """The units of the hardware, :class:`Lane` s: each run of units of one kind (and
-        slabs) in the register map's order, cut into groups of ``clocks_per_pixel``."""
+        """The units of the hardware, :class:`Lane` s: each run of units of one kind in the
+        register map's order, cut into groups of ``clocks_per_pixel``. An object lane has the
+        most slabs of the units it serves; a unit of fewer leaves the others open."""
         kinds = [(kind, 0) for kind in self._map.surface_kinds] + \
             [("object", n) for n in self._map.slabs]
         lanes, n = [], self.clocks_per_pixel
-        for k, kind in enumerate(kinds):
-            if lanes and (lanes[-1].kind, lanes[-1].slabs) == kind and len(lanes[-1].units) < n:
-                lanes[-1] = Lane(*kind, lanes[-1].units + (k,))
+        for k, (kind, slabs) in enumerate(kinds):
+            if lanes and lanes[-1].kind == kind and len(lanes[-1].units) < n:
+                lanes[-1] = Lane(kind, max(slabs, lanes[-1].slabs), lanes[-1].units + (k,))
             else:
-                lanes.append(Lane(*kind, (k,)))
+                lanes.append(Lane(kind, slabs, (k,)))
         return tuple(lanes)
 
     @property
@@ -534,7 +535,8 @@ class Processor(wiring.Component):
                 target = getattr(unit, name)
                 for i in index:
                     target = target[i]
-                values = [active[register] for register in registers]
+                values = [C(0) if register is None else active[register]
+                          for register in registers]
                 if n == 1:
                     m.d.comb += target.eq(values[0])
                 else:
@@ -582,8 +584,9 @@ class Processor(wiring.Component):
         return unit, stages
 
     def _lane_registers(self, lane):
-        """{(port, index): the register feeding it for each unit the lane serves}, ``index``
-        the path into the port's array."""
+        """{(port, index): the register feeding it for each unit the lane serves, None for
+        a slab the unit does not have (zero: its faces open)}, ``index`` the path into the
+        port's array."""
         regmap = self._config.register_map
         surfaces = self._config.surfaces
         ports = {}
@@ -592,11 +595,12 @@ class Processor(wiring.Component):
                 j = k - surfaces
                 feeds = [(("closed", ()), regmap.closed(j))]
                 for s in range(lane.slabs):
+                    has = s < regmap.slabs[j]
                     if not regmap.slab_horizontal(s):
-                        feeds += [(("normal", (s, i)), regmap.slab_normal(j, s, i))
-                                  for i in range(3)]
-                    feeds += [(("f_hi", (s,)), regmap.f_hi(j, s)),
-                              (("f_lo", (s,)), regmap.f_lo(j, s))]
+                        feeds += [(("normal", (s, i)), regmap.slab_normal(j, s, i) if has
+                                   else None) for i in range(3)]
+                    feeds += [(("f_hi", (s,)), regmap.f_hi(j, s) if has else None),
+                              (("f_lo", (s,)), regmap.f_lo(j, s) if has else None)]
             else:
                 feeds = [(("f", ()), regmap.f(k))]
                 if lane.kind == "plane":

@@ -4,8 +4,9 @@ against the golden model, in Amaranth on small frames and in Verilator at full s
 every other test's.
 
 The airfield's processor takes half a minute to elaborate and two to build in Verilator, so
-it runs where its lanes differ: in Amaranth at N = 3 (three boxes in one lane), and in
-Verilator at N = 2, the board's, with its colour stage and DVI output. The other N of the
+it runs where its lanes differ: in Amaranth at N = 4 (its four objects in one lane of 5
+slabs), and in Verilator at N = 2, the board's (a lane of two boxes, and one of a box and
+the 5-slab solid), with its colour stage and DVI output. The other N of the
 airfield's lanes, and of lanes of planes and of spheres, are fuzzed in Verilator
 (tests/test_pipeline_fuzz.py), whose sphere processors draw the spheres' scene here."""
 
@@ -46,7 +47,7 @@ def _check(result, scene):
 
 
 @pytest.mark.parametrize("name, n", [(name, n) for name in ("default", "spheres")
-                                     for n in N_VALUES] + [("airfield", 3)])
+                                     for n in N_VALUES] + [("airfield", 4)])
 def test_on_amaranth(name, n):
     scene = _small(name)
     processor = processor_for(scene, clocks_per_pixel=n, colour=name == "default",
@@ -63,10 +64,11 @@ def test_the_lanes_serve_every_unit():
         units = [k for lane in config.lanes for k in lane.units]
         assert units == list(range(config.surfaces + config.objects))
         assert all(1 <= len(lane.units) <= n for lane in config.lanes)
-    # The ground, then three boxes of 3 slabs and the runway's facet of 1.
-    assert [(lane.kind, lane.units) for lane in processor_for(airfield, clocks_per_pixel=2)
-            .lanes] == [("horizontal", (0,)), ("object", (1, 2)), ("object", (3,)),
-                        ("object", (4,))]
+    # The ground, then three objects of 3 slabs and one of 5: a lane has its objects' most.
+    lanes = {n: [(lane.kind, lane.slabs, lane.units) for lane in
+                 processor_for(airfield, clocks_per_pixel=n).lanes] for n in (2, 4)}
+    assert lanes[2] == [("horizontal", 0, (0,)), ("object", 3, (1, 2)), ("object", 5, (3, 4))]
+    assert lanes[4] == [("horizontal", 0, (0,)), ("object", 5, (1, 2, 3, 4))]
 
 
 def test_the_spheres_scene_shows_the_second_sphere():
