@@ -90,6 +90,49 @@ def test_every_pair_is_within_the_pll_ranges(mode):
     assert abs(vco / s.clkos2_div - requested) <= TOLERANCE * requested
 
 
+def test_core_clocks_worked_out_by_hand():
+    # The VGA dividers have CLKOS2_DIV = 20: N = 2 and 4 divide it, CLKOS3_DIV = 10 and 5.
+    vga = pll_settings(25.175)
+    for n, clkos3 in ((2, 10), (4, 5)):
+        s = pll_settings(25.175, clocks_per_pixel=n)
+        assert s == dataclasses.replace(vga, clocks_per_pixel=n)
+        assert s.clkos3_div == clkos3 and s.core_mhz == vga.vco_mhz / clkos3
+    # N = 3 needs 3 | 5 x CLKOS_DIV, so CLKOS_DIV = 6 and a VCO of about 6 x 125.875 = 755.25
+    # MHz: 25 / 4 x 121 = 756.25 (CLKI_DIV 4, the smallest that comes within 0.5 %), the pixel
+    # clock 756.25 / 30 = 25.2083 MHz, +0.13 %.
+    s = pll_settings(25.175, clocks_per_pixel=3)
+    assert (s.clki_div, s.clkfb_div * s.clkop_div, s.clkos_div, s.clkos2_div, s.clkos3_div) == \
+        (4, 121, 6, 30, 10)
+    assert s.pixel_mhz == Fraction(75625, 3000) and s.core_mhz == 3 * s.pixel_mhz
+    # 720p: CLKOS2_DIV = 10, so N = 2 gives 5, 2 x 520/7 = 148.57 MHz; N = 3 would need
+    # CLKOS_DIV = 3, a VCO of 1114 MHz.
+    s = pll_settings(74.25, clocks_per_pixel=2)
+    assert s.clkos3_div == 5 and s.core_mhz == Fraction(1040, 7)
+    with pytest.raises(ValueError, match=r"^no PLL setting gives a pixel clock within 0\.5 % of "
+                                         r"74\.25 MHz and a core clock of 3 times it"):
+        pll_settings(74.25, clocks_per_pixel=3)
+    with pytest.raises(ValueError, match=r"^6 clocks per pixel of 74\.25 MHz need a core clock "
+                                         r"of 445\.5 MHz, beyond the PLL's 400 MHz outputs$"):
+        pll_settings(74.25, clocks_per_pixel=6)
+    for bad in (0, 2.0, True):
+        with pytest.raises(ValueError, match=r"^clocks_per_pixel must be a positive integer"):
+            pll_settings(25.175, clocks_per_pixel=bad)
+
+
+@pytest.mark.parametrize("n", range(1, 9))
+def test_every_core_clock_is_n_pixel_clocks_within_the_ranges(n):
+    if n > 6:
+        # N | CLKOS_DIV, so the VCO would be 7 or 8 x 125.875 MHz, beyond its 800.
+        with pytest.raises(ValueError, match=r"^no PLL setting gives a pixel clock within"):
+            pll_settings(25.175, clocks_per_pixel=n)
+        return
+    s = pll_settings(25.175, clocks_per_pixel=n)
+    assert s.clkos2_div % n == 0 and s.clkos2_div == BIT_RATIO * s.clkos_div
+    assert s.vco_mhz / s.clkos2_div * n == s.core_mhz <= OUTPUT_MHZ[1]
+    assert VCO_MHZ[0] <= s.vco_mhz <= VCO_MHZ[1]
+    assert abs(s.pixel_mhz / Fraction("25.175") - 1) <= TOLERANCE
+
+
 def test_1080p_is_refused():
     with pytest.raises(ValueError, match=r"^a pixel clock of 148\.5 MHz needs a bit clock of "
                                          r"742\.5 MHz, beyond the PLL's 400 MHz outputs: at "
@@ -217,6 +260,20 @@ def test_top_elaborates_for_the_ulx3s(tmp_path):
     assert "uart_tx_enable" not in lpf
 
 
+def test_top_at_two_clocks_a_pixel(tmp_path):
+    config = BoardConfig(default_scene(), "640x480@60", clocks_per_pixel=2)
+    assert config.processor.clocks_per_pixel == 2
+    assert config.clocks == pll_settings(25.175, clocks_per_pixel=2)
+    # The bridge counts the core clock: 2 x 3525/140 MHz over 1 Mbaud, 50.36 cycles a bit.
+    assert config.divisor == 50
+    assert config.baud == pytest.approx(1_007_143, abs=1)
+    plan = ULX3S_85F_Platform().build(config.build(), name="cpproc", do_build=False)
+    plan.extract(tmp_path)
+    rtlil = (tmp_path / "cpproc.il").read_text()
+    assert re.search(r"parameter \\CLKOS3_DIV 10\n", rtlil)
+    assert re.search(r"connect \\CLKOS3 ", rtlil)
+
+
 def test_top_for_720p_and_its_serial_line():
     top = BoardConfig(scene_in("1280x720@60"), "1280x720@60")
     assert top.clocks == pll_settings(74.25)
@@ -302,6 +359,15 @@ def test_clocks_are_read_from_the_log():
                 "met": False},
     }
     assert cross == [{"from": "pixel", "to": "bit", "delay_ns": 1.75}]
+
+
+def test_clocks_are_named_before_their_frequencies():
+    # At five clocks a pixel the core clock is as fast as the bit clock: the nets' names tell.
+    log = NEXTPNR_LOG.format(level="Info", bit="150.00", verdict="PASS").replace(
+        "Info: Device utilisation:", "Info: Max frequency for clock '$glbnet$pll.core': "
+                                     "130.00 MHz (PASS at 125.89 MHz)\nInfo: Device utilisation:")
+    clocks, _ = parse_clocks(log, None, {"pixel": 25.1786, "bit": 125.893, "core": 125.893})
+    assert clocks["bit"]["fmax_mhz"] == 150.0 and clocks["core"]["fmax_mhz"] == 130.0
 
 
 def test_the_placers_estimates_are_not_the_routed_fmax():

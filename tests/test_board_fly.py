@@ -50,14 +50,33 @@ def test_board_fly_along_a_path(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["board", "fly", "--port", "nosuch://x"],
-     "cpproc board: error: --port 'nosuch://x': invalid URL, protocol 'nosuch' not known"),
+     "cpproc board fly: error: --port 'nosuch://x': invalid URL, protocol 'nosuch' not known"),
     (["board", "fly", "--port", "loop://", "--frames", "1"],
-     "cpproc board: error: --frames 1: a flight needs at least 2 frames"),
+     "cpproc board fly: error: --frames 1: a flight needs at least 2 frames"),
     (["board", "fly", "--port", "loop://", "--baud", "3000000"],
-     "cpproc board: error: a serial line of 3000000 baud is 3147321 baud from the 25.1786 MHz "
+     "cpproc board fly: error: a serial line of 3000000 baud is 3147321 baud from the 25.1786 MHz "
      "pixel clock over 8, more than 2% off"),
+    # The serial line's divisor counts the core clock: 2 x 25.1786 MHz over 3 Mbaud is 17
+    # cycles a bit, 2,962,185 baud, 1.3 % slow.
+    (["board", "fly", "--port", "loop://", "--frames", "2", "--baud", "3000000",
+      "--clocks-per-pixel", "2"], None),
+    # 50.3571 MHz over 4 Mbaud is 12.6 cycles a bit, 13 of them 3.2 % slow.
+    (["board", "fly", "--port", "loop://", "--baud", "4000000", "--clocks-per-pixel", "2"],
+     "cpproc board fly: error: a serial line of 4000000 baud is 3873626 baud from the 50.3571 "
+     "MHz core clock over 13, more than 2% off"),
+    # Before any tool runs: a core clock beyond the ECP5's, N beyond the processor's.
+    (["board", "build", "--mode", "1280x720@60", "--clocks-per-pixel", "3"],
+     "cpproc board build: error: --clocks-per-pixel 3: 3 clocks of the 74.25 MHz pixel clock "
+     "need 222.75 MHz, beyond the 150 MHz that the ulx3s-85f's processor can close "
+     "(docs/synthesis.md); give at most 2"),
+    (["board", "build", "--clocks-per-pixel", "0"],
+     "cpproc board build: error: --clocks-per-pixel 0: must be a number of clocks per pixel, "
+     "1 to 8"),
 ])
 def test_board_refusals(argv, message, capsys):
+    if message is None:
+        assert main(argv) == 0
+        return
     assert main(argv) == 2
     assert capsys.readouterr().err.strip() == message
 
@@ -68,5 +87,5 @@ def test_board_build_refuses_a_scene_without_a_mode(tmp_path, capsys):
     scene.write_text(SMALL_SCENE)
     assert main(["board", "build", str(scene), "--out", str(tmp_path / "out")]) == 2
     assert capsys.readouterr().err.strip() == (
-        f"cpproc board: error: {scene}: timing: the scene's is 40x27 at 25 MHz; the board "
+        f"cpproc board build: error: {scene}: timing: the scene's is 40x27 at 25 MHz; the board "
         f"draws 640x480@60 and 1280x720@60: give --mode, or the scene timing.mode")

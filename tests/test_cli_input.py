@@ -345,7 +345,8 @@ UNKNOWN = [
     (["verilog"], "the following arguments are required: --out"),
     (["synth"], "the following arguments are required: --target"),
     (["synth", "--target", "xc7a35t"],
-     "--target: unknown target 'xc7a35t'; choose one of ecp5-25k, ecp5-85k, ice40-up5k"),
+     "--target: unknown target 'xc7a35t'; choose one of ecp5-12k, ecp5-25k, ecp5-45k, "
+     "ecp5-85k, ice40-up5k"),
     ([], "the following arguments are required: COMMAND"),
 ]
 

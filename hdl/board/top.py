@@ -1,5 +1,5 @@
-"""The processor on a ULX3S (LFE5U-85F): a DVI picture on the GPDI connector, frame registers
-from the USB serial port."""
+"""The processor on a ULX3S (LFE5U-12F to -85F): a DVI picture on the GPDI connector, frame
+registers from the USB serial port."""
 
 import math
 
@@ -39,10 +39,10 @@ class BoardConfig:
     """A ULX3S top level's parameters and what follows from them, without building it: the
     PLL's clocks, the serial line's divisor, and the serial core (``hdl.link.SerialConfig``) it
     runs, the processor for a scene (``hdl.processor.processor_for``) with its colour stage
-    and DVI output behind the register bridge.
+    and DVI output behind the register bridge, at ``clocks_per_pixel`` clocks a pixel.
 
     The bridge listens on the USB serial port's line into the FPGA at ``baud``, its divisor
-    the pixel clock over the baud rate rounded; it takes a packet of up to every register of
+    the core clock over the baud rate rounded; it takes a packet of up to every register of
     the processor's map (at most 255), and gaps of up to :data:`BRIDGE_TIMEOUT_S` between a
     packet's bytes.
 
@@ -55,17 +55,20 @@ class BoardConfig:
         1920x1080@60 is refused).
     baud : int
         The serial line's rate (default 1,000,000: an exact rate of the FT231X, 3 MHz / 3).
+    clocks_per_pixel : int
+        N, the processor's (``hdl.processor.ProcessorConfig``); the core clock is N times
+        the pixel clock (default 1: the pixel clock).
 
     Raises
     ------
     ValueError
         If the scene is not a ``Scene``, its timing is not the mode's, the mode is unknown or
-        its pixel clock beyond the PLL, the baud rate is not a positive integer or is more than
-        :data:`BAUD_TOLERANCE` from the nearest the pixel clock divides to, or the processor
-        cannot be built for the scene.
+        its pixel clock (or N times it) beyond the PLL, the baud rate is not a positive
+        integer or is more than :data:`BAUD_TOLERANCE` from the nearest the core clock
+        divides to, or the processor cannot be built for the scene.
     """
 
-    def __init__(self, scene, mode, *, baud=1_000_000):
+    def __init__(self, scene, mode, *, baud=1_000_000, clocks_per_pixel=1):
         if not isinstance(scene, Scene):
             raise ValueError(f"scene must be a golden.scene.Scene, not {scene!r}")
         if mode not in MODES:
@@ -73,20 +76,22 @@ class BoardConfig:
         if scene.timing.mode != mode:
             raise ValueError(f"the scene's timing is {scene.timing.mode or 'not a named mode'}, "
                              f"not the board's {mode}: give the scene timing.mode = {mode!r}")
-        self._clocks = pll_settings(MODES[mode]["pixel_clock_mhz"])
+        processor = processor_for(scene, video="dvi", clocks_per_pixel=clocks_per_pixel)
+        self._clocks = pll_settings(MODES[mode]["pixel_clock_mhz"],
+                                    clocks_per_pixel=clocks_per_pixel)
         if not isinstance(baud, int) or isinstance(baud, bool) or baud <= 0:
             raise ValueError(f"baud must be a positive integer, not {baud!r}")
-        pixel_hz = self._clocks.pixel_mhz * 1_000_000
-        divisor = max(1, round(pixel_hz / baud))
-        if abs(pixel_hz / divisor / baud - 1) > BAUD_TOLERANCE:
-            raise ValueError(f"a serial line of {baud} baud is {float(pixel_hz / divisor):.0f} "
-                             f"baud from the {float(self._clocks.pixel_mhz):.6g} MHz pixel "
+        core_hz = self._clocks.core_mhz * 1_000_000
+        divisor = max(1, round(core_hz / baud))
+        if abs(core_hz / divisor / baud - 1) > BAUD_TOLERANCE:
+            which = "pixel" if clocks_per_pixel == 1 else "core"
+            raise ValueError(f"a serial line of {baud} baud is {float(core_hz / divisor):.0f} "
+                             f"baud from the {float(self._clocks.core_mhz):.6g} MHz {which} "
                              f"clock over {divisor}, more than {BAUD_TOLERANCE:.0%} off")
         self._mode = mode
         self._divisor = divisor
-        processor = processor_for(scene, video="dvi")
         self._serial = SerialConfig(processor, divisor=divisor,
-                                    timeout=math.ceil(pixel_hz * BRIDGE_TIMEOUT_S),
+                                    timeout=math.ceil(core_hz * BRIDGE_TIMEOUT_S),
                                     max_writes=min(processor.register_map.commit_address, 255))
 
     @property
@@ -95,7 +100,7 @@ class BoardConfig:
 
     @property
     def clocks(self):
-        """The PLL's ``hdl.board.pll.PLLSettings``: the pixel and bit clocks achieved."""
+        """The PLL's ``hdl.board.pll.PLLSettings``: the pixel, bit and core clocks achieved."""
         return self._clocks
 
     @property
@@ -110,13 +115,13 @@ class BoardConfig:
 
     @property
     def divisor(self):
-        """Pixel clock cycles per bit of the serial line."""
+        """Core clock cycles per bit of the serial line."""
         return self._divisor
 
     @property
     def baud(self):
-        """The serial line's rate the bridge receives: the pixel clock over :attr:`divisor`."""
-        return float(self._clocks.pixel_mhz * 1_000_000 / self._divisor)
+        """The serial line's rate the bridge receives: the core clock over :attr:`divisor`."""
+        return float(self._clocks.core_mhz * 1_000_000 / self._divisor)
 
     def build(self):
         return ULX3STop(self)
@@ -127,13 +132,20 @@ class ULX3STop(wiring.Component):
     picture, and the pins, clocks and serializers around it.
 
     The board's 25 MHz oscillator drives an EHXPLLL (:class:`PixelPLL`) for the mode's pixel
-    clock, the domain ``sync``, and the bit clock at five times it, the domain ``bit``; the pixel
-    domain is held in reset until the PLL locks. In it runs the serial core
-    (``hdl.link.SerialProcessor``, the very design the simulator backends run), ``run`` high
-    from reset, its rx the USB serial port's line into the FPGA. Four serializers
+    clock, the bit clock at five times it, the domain ``bit``, and the core clock at N times
+    it, the domain ``sync``, which is held in reset until the PLL locks. In it runs the serial
+    core (``hdl.link.SerialProcessor``, the very design the simulator backends run), ``run``
+    high from reset, its rx the USB serial port's line into the FPGA. Four serializers
     (:class:`Serializer`, ODDRX1F) send its three TMDS lanes and the clock lane
     (:data:`CLOCK_SYMBOL`) on the GPDI connector's pairs; the sync pulses' polarity is the
-    processor's ``sync_high`` register's. The line out of the FPGA idles high. The pin
+    processor's ``sync_high`` register's. With one clock per pixel the core clock is the pixel
+    clock. With N, the serializers take the symbols in a domain ``pixel`` of their own: the
+    processor holds each pixel's symbols for its N core clocks, and the core clock's edges
+    fall on the pixel clock's, so the pixel domain registers every pixel's symbols once, from
+    a register that changed one to N core clock periods before, or at the very edge it
+    samples (as a register sees another of its own domain). nextpnr does not time that
+    crossing; its report gives the delay, to hold against a core clock period. The line out
+    of the FPGA idles high. The pin
     amaranth-boards calls ``uart_tx_enable`` (L3) is left alone: the board's own constraint
     file has it an input, the FT231X's TXDEN output.
 
@@ -169,9 +181,15 @@ class ULX3STop(wiring.Component):
         # nextpnr derives the outputs' constraints from the oscillator's and the dividers.
 
         m.domains.sync = ClockDomain("sync")
-        # The serializers find their phase by themselves: the bit domain needs no reset.
+        # The serializers find their phase by themselves: the bit domain needs no reset, nor
+        # the pixel domain, which holds only their symbols.
         m.domains.bit = ClockDomain("bit", reset_less=True)
-        m.d.comb += [ClockSignal("sync").eq(pll.pixel), ClockSignal("bit").eq(pll.bit)]
+        m.d.comb += [ClockSignal("sync").eq(pll.core), ClockSignal("bit").eq(pll.bit)]
+        pixel = "sync"
+        if config.clocks.clocks_per_pixel > 1:
+            pixel = "pixel"
+            m.domains.pixel = ClockDomain("pixel", reset_less=True)
+            m.d.comb += ClockSignal("pixel").eq(pll.pixel)
         m.submodules.reset = ResetSynchronizer(~pll.locked, domain="sync")
 
         m.submodules.core = core = config.serial.build()
@@ -183,13 +201,17 @@ class ULX3STop(wiring.Component):
         hdmi = platform.request("hdmi", 0, dir={name: "-" for name in
                                                 ("clk", "d", "cec", "eth", "scl", "sda")})
         for lane in range(LANES):
-            m.submodules[f"lane{lane}"] = serializer = Serializer(hdmi.d[lane])
+            m.submodules[f"lane{lane}"] = serializer = Serializer(hdmi.d[lane],
+                                                                  pixel_domain=pixel)
             m.d.comb += serializer.symbol.eq(core.out.tmds[lane])
-        m.submodules.clock_lane = clock_lane = Serializer(hdmi.clk)
+        m.submodules.clock_lane = clock_lane = Serializer(hdmi.clk, pixel_domain=pixel)
         m.d.comb += clock_lane.symbol.eq(CLOCK_SYMBOL)
 
+        # frame_start is high for the frame's first pixel, N clocks: its rising edge counts.
         frames = Signal(HEARTBEAT_BIT + 1)
-        with m.If(core.out.tag.frame_start):
+        started = Signal()
+        m.d.sync += started.eq(core.out.tag.frame_start)
+        with m.If(core.out.tag.frame_start & ~started):
             m.d.sync += frames.eq(frames + 1)
         leds = []
         for i in range(8):

@@ -45,12 +45,12 @@ def board_scene(path, mode):
     return parse_scene(resized(document, size["width"], size["height"], mode), source), mode
 
 
-def board_top(scene, mode, baud):
+def board_top(scene, mode, baud, clocks_per_pixel=1):
     """The board's top level's configuration for ``scene`` (``hdl.board.top.BoardConfig``);
     its refusals as SceneError."""
     from hdl.board.top import BoardConfig
     try:
-        return BoardConfig(scene, mode, baud=baud)
+        return BoardConfig(scene, mode, baud=baud, clocks_per_pixel=clocks_per_pixel)
     except ValueError as e:
         raise SceneError(str(e)) from None
 

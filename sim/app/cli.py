@@ -201,10 +201,12 @@ def hardware_from_arguments(args, scene):
                              video=None if args.video == "none" else args.video,
                              clocks_per_pixel=args.clocks_per_pixel)
     except ValueError as e:
-        # "surfaces = 2: ..." is the option's "--surfaces 2: ...".
-        raise CommandError(re.sub(r"^(\w+) = (\S+):",
-                                  lambda m: f"--{m[1].replace('_', '-')} {m[2]}:", str(e))) \
-            from None
+        raise CommandError(_option_named(str(e))) from None
+
+
+def _option_named(message):
+    """A parameter's refusal as its option's: "surfaces = 2: ..." is "--surfaces 2: ..."."""
+    return re.sub(r"^(\w+) = (\S+):", lambda m: f"--{m[1].replace('_', '-')} {m[2]}:", message)
 
 
 def add_hardware_arguments(parser):
@@ -384,6 +386,17 @@ def cmd_fly(args):
     return 0 if result.report["mismatches"] == 0 else 1
 
 
+def _refuse_core_clock(n, pixel_clock, target, name):
+    """Refuse N clocks a pixel whose core clock is beyond what the processor closes on
+    ``target`` (a ``sim.fpga.synth.Target``), named ``name``."""
+    if n * pixel_clock > target.default_freq_mhz:
+        raise CommandError(f"--clocks-per-pixel {n}: {n} clocks of the {pixel_clock:g} MHz pixel "
+                           f"clock need {n * pixel_clock:g} MHz, beyond the "
+                           f"{target.default_freq_mhz:g} MHz that the {name}'s processor "
+                           f"can close (docs/synthesis.md); give at most "
+                           f"{max(1, int(target.default_freq_mhz // pixel_clock))}")
+
+
 def cmd_synth(args):
     from ..fpga.synth import BUDGET_MHZ, SynthError, megahertz, summary, synthesize, target_named
     try:
@@ -405,19 +418,18 @@ def cmd_synth(args):
     processor = hardware_from_arguments(args, scene)
     _refuse_undrawable(processor, scene)
     n, pixel_clock = processor.clocks_per_pixel, scene.timing.pixel_clock_mhz
-    if n * pixel_clock > target.default_freq_mhz:
-        raise CommandError(f"--clocks-per-pixel {n}: {n} clocks of the {pixel_clock:g} MHz pixel "
-                           f"clock need {n * pixel_clock:g} MHz, beyond the "
-                           f"{target.default_freq_mhz:g} MHz that the {args.target}'s processor "
-                           f"can close (docs/synthesis.md); give at most "
-                           f"{max(1, int(target.default_freq_mhz // pixel_clock))}")
+    _refuse_core_clock(n, pixel_clock, target, args.target)
+    from .progress import Stages
+    stages = Stages()
     try:
         report = synthesize(processor.build(), args.target, freq, out,
-                            pixel_clock_mhz=pixel_clock, clocks_per_pixel=n)
+                            pixel_clock_mhz=pixel_clock, clocks_per_pixel=n, progress=stages)
     except OSError as e:
         raise CommandError(f"--out {out!r}: {e.strerror}") from None
     except SynthError as e:
         raise CommandError(str(e)) from None
+    finally:
+        stages.done()
     print(summary(report))
     print(f"\nwrote {out}/report.json, summary.md")
     fast = report["fmax_mhz"] is not None and report["fmax_mhz"] >= BUDGET_MHZ * n
@@ -425,19 +437,28 @@ def cmd_synth(args):
 
 
 def cmd_board_build(args):
-    from ..fpga.board import BoardError, build_board, summary
+    from ..fpga.board import BOARDS, BoardError, build_board, summary
+    from ..fpga.synth import TARGETS
     from .board import board_scene
-    out = args.out if args.out is not None else str(Path("build", "board", "ulx3s-85f"))
+    from .progress import Stages
+    out = args.out if args.out is not None else str(Path("build", "board", args.board))
     if out == "":
         raise CommandError("--out '': must name a directory")
     _refuse_unwritable("--out", out, directory=True)
     scene, mode = board_scene(args.scene, args.mode)
+    _refuse_core_clock(args.clocks_per_pixel, scene.timing.pixel_clock_mhz,
+                       TARGETS[BOARDS[args.board][1]], args.board)
+    stages = Stages()
     try:
-        report = build_board(scene, mode, out, baud=args.baud)
+        report = build_board(scene, mode, out, board=args.board,
+                             clocks_per_pixel=args.clocks_per_pixel, baud=args.baud,
+                             progress=stages)
     except ValueError as e:
-        raise CommandError(str(e)) from None
+        raise CommandError(_option_named(str(e))) from None
     except BoardError as e:
         raise CommandError(str(e)) from None
+    finally:
+        stages.done()
     print(summary(report))
     print(f"\nwrote {out}/cpproc.bit, report.json, summary.md")
     return 0
@@ -454,7 +475,7 @@ def cmd_board_fly(args):
     if args.frames < 2:
         raise CommandError(f"--frames {args.frames}: a flight needs at least 2 frames")
     scene, mode = board_scene(args.scene, args.mode)
-    top = board_top(scene, mode, args.baud)
+    top = board_top(scene, mode, args.baud, args.clocks_per_pixel)
     timing = scene.timing
     fps = timing.pixel_clock_mhz * 1e6 / timing.frame_cycles
     if args.path is not None:
@@ -478,10 +499,11 @@ def cmd_board_fly(args):
 
 
 def _add_board_command(commands):
+    from ..fpga.board import BOARDS
     from .board import BOARD_MODES
     board = commands.add_parser(
         "board", help="the ULX3S bitstream, and flights streamed to it",
-        description="Build the ULX3S (LFE5U-85F) bitstream of the processor for a scene, or "
+        description="Build the ULX3S bitstream of the processor for a scene, or "
                     "stream a flight's frame registers to the board over its serial port.")
     actions = board.add_subparsers(dest="action", required=True, metavar="ACTION")
     build = actions.add_parser(
@@ -503,9 +525,15 @@ def _add_board_command(commands):
                                  "scene on its screen with the same field of view)")
         parser.add_argument("--baud", type=int, default=1_000_000,
                             help="the serial line's rate (default 1000000)")
+        parser.add_argument("--clocks-per-pixel", type=int, default=1, metavar="N",
+                            help="the processor's clocks a pixel, its core clock N times the "
+                                 "pixel clock, each unit serving N of the scene's surfaces or "
+                                 "objects (default 1)")
         parser.set_defaults(command_parser=parser)
+    build.add_argument("--board", choices=BOARDS, default="ulx3s-85f",
+                       help="the ULX3S, by its FPGA (default ulx3s-85f)")
     build.add_argument("--out", default=None, metavar="DIR",
-                       help="output directory (default build/board/ulx3s-85f)")
+                       help="output directory (default build/board/BOARD)")
     build.set_defaults(run=cmd_board_build)
     fly.add_argument("--port", required=True, metavar="PORT",
                      help="the serial port (/dev/ttyUSB0, COM3, or a pyserial URL)")
@@ -673,11 +701,11 @@ def main(argv=None):
     try:
         return args.run(args)
     except (SceneError, CommandError) as e:
-        print(f"cpproc {args.command}: error: {e}", file=sys.stderr)
+        print(f"{args.command_parser.prog}: error: {e}", file=sys.stderr)
         return 2
     except OSError as e:
         where = f"{e.filename}: " if e.filename is not None else ""
-        print(f"cpproc {args.command}: error: {where}{e.strerror or e}", file=sys.stderr)
+        print(f"{args.command_parser.prog}: error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
 
 

@@ -1,10 +1,11 @@
-"""A progress bar on the terminal for long runs; silent when stderr is not a terminal."""
+"""Progress on stderr for long runs: a bar, silent when stderr is not a terminal, and the stages
+of a tool flow with their time so far."""
 
 import sys
 import time
 
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "Stages"]
 
 
 class Progress:
@@ -27,3 +28,32 @@ class Progress:
         if done >= total:
             self._stream.write("\n")
         self._stream.flush()
+
+
+class Stages:
+    """A callback ``progress(stage, seconds)`` (``sim.fpga.tools.Runner``'s) that tells the
+    stage running and its time so far: on a terminal one line, rewritten; otherwise, for a
+    log, a line as each stage starts and one each minute it runs."""
+
+    def __init__(self, stream=None):
+        self._stream = sys.stderr if stream is None else stream
+        self._terminal = self._stream.isatty()
+        self._stage, self._minutes = None, 0
+
+    def __call__(self, stage, seconds):
+        if self._terminal:
+            self._stream.write(f"\r{stage}: {seconds:.0f} s\x1b[K")
+        elif stage != self._stage:
+            self._stream.write(f"{stage}: started\n")
+        elif seconds // 60 > self._minutes:
+            self._stream.write(f"{stage}: {seconds // 60:.0f} min\n")
+        if stage != self._stage:
+            self._stage, self._minutes = stage, 0
+        self._minutes = max(self._minutes, int(seconds // 60))
+        self._stream.flush()
+
+    def done(self):
+        """End the terminal's line."""
+        if self._terminal and self._stage is not None:
+            self._stream.write("\n")
+            self._stream.flush()

@@ -89,10 +89,9 @@ _ICE40_CELLS = {
 }
 
 TARGETS = {
-    "ecp5-85k": Target("ecp5", "LFE5U-85F", "CABGA381", ("--85k", "--package", "CABGA381"),
-                       150.0, _ECP5_CELLS),
-    "ecp5-25k": Target("ecp5", "LFE5U-25F", "CABGA381", ("--25k", "--package", "CABGA381"),
-                       150.0, _ECP5_CELLS),
+    **{f"ecp5-{size}k": Target("ecp5", f"LFE5U-{size}F", "CABGA381",
+                               (f"--{size}k", "--package", "CABGA381"), 150.0, _ECP5_CELLS)
+       for size in (85, 45, 25, 12)},
     "ice40-up5k": Target("ice40", "iCE40UP5K", "SG48", ("--up5k", "--package", "sg48"),
                          50.0, _ICE40_CELLS),
 }
