@@ -10,7 +10,7 @@ its static ``latency_for`` computes from its parameters; a value that skips comp
 in an ``hdl.delay.Delay`` as long as they are.
 """
 
-from amaranth.hdl import Cat, Const, Module, Mux, Shape, Signal, signed, unsigned
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Shape, Signal, signed, unsigned
 from amaranth.lib import data, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
@@ -303,6 +303,8 @@ class TexelIndices(wiring.Component):
     Parameters
     ----------
     texture : golden.shading.Texture
+    pipelined : bool
+        :class:`TextureBanks`'s.
 
     Members
     -------
@@ -316,8 +318,9 @@ class TexelIndices(wiring.Component):
         Their weights of i1 and of j1.
     """
 
-    def __init__(self, texture):
+    def __init__(self, texture, pipelined=False):
         self._texture = texture
+        self._pipelined = pipelined
         span = WEIGHT_BITS + texture.size_bits
         weights = data.ArrayLayout(WEIGHT_BITS, 2)
         super().__init__({"level": In(range(len(texture.levels))), "x": In(span), "z": In(span),
@@ -360,7 +363,8 @@ class TexelIndices(wiring.Component):
 class Sharpen(wiring.Component):
     """A bilinear weight sharpened where the texture is magnified: ``golden.shading.sharpen``.
 
-    One stage. One weight per clock.
+    One stage, the shift and the clamp; ``pipelined``, two, the clamp in the second. One
+    weight per clock.
 
     Members
     -------
@@ -369,23 +373,25 @@ class Sharpen(wiring.Component):
     w : Out(WEIGHT_BITS + 1)
     """
 
-    def __init__(self):
+    def __init__(self, pipelined=False):
+        self._pipelined = pipelined
         super().__init__({"f": In(WEIGHT_BITS), "magnify": In(range(MAGNIFY_LIMIT + 1)),
                           "w": Out(_WEIGHT)})
 
     @staticmethod
-    def latency_for():
-        return 1
+    def latency_for(pipelined=False):
+        return 2 if pipelined else 1
 
     @property
     def latency(self):
-        return self.latency_for()
+        return self.latency_for(self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
         half = 1 << (WEIGHT_BITS - 1)
         sharp = Signal(signed(WEIGHT_BITS + MAGNIFY_LIMIT + 2))
-        m.d.comb += sharp.eq(((self.f - half) << self.magnify) + half)
+        m.d["sync" if self._pipelined else "comb"] += \
+            sharp.eq(((self.f - half) << self.magnify) + half)
         m.d.sync += self.w.eq(Mux(sharp < 0, 0, Mux(sharp > 2 * half, 2 * half, sharp)))
         return m
 
@@ -395,11 +401,15 @@ class TextureBanks(wiring.Component):
     :func:`texture_banks`.
 
     Three stages: the banks' addresses, read; the eight words registered as they leave the
-    banks; the words sorted into place. One sample per clock.
+    banks; the words sorted into place. One sample per clock. ``pipelined`` adds two, for a
+    clock of several pixel clocks: the addresses registered before they fan out to the block
+    RAMs, and each block RAM's word (:data:`CHUNK` of them) registered before the multiplexer
+    that joins a tall bank.
 
     Parameters
     ----------
     texture : golden.shading.Texture
+    pipelined : bool
 
     Members
     -------
@@ -409,18 +419,23 @@ class TextureBanks(wiring.Component):
         Each footprint's texels, packed RGB, texel (i_a, j_b) at a + 2·b.
     """
 
-    def __init__(self, texture):
+    #: Words of one block RAM of a pipelined bank: an ECP5 DP16KD of 2,048 x 9, three of them
+    #: side by side for a 24-bit word.
+    CHUNK = 2048
+
+    def __init__(self, texture, pipelined=False):
         self._texture = texture
+        self._pipelined = pipelined
         super().__init__({"samples": In(data.ArrayLayout(_footprint(texture), 2)),
                           "texels": Out(data.ArrayLayout(data.ArrayLayout(24, 4), 2))})
 
     @staticmethod
-    def latency_for(texture):
-        return 3
+    def latency_for(texture, pipelined=False):
+        return 5 if pipelined else 3
 
     @property
     def latency(self):
-        return self.latency_for(self._texture)
+        return self.latency_for(self._texture, self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
@@ -443,26 +458,45 @@ class TextureBanks(wiring.Component):
         parity = self.samples[0].level[0]
         for p in (0, 1):
             for bank in range(4):
-                init = banks[p, bank]
-                m.submodules[f"tex{p}_{bank}"] = mem = Memory(
-                    shape=unsigned(24), depth=max(1, len(init)), init=init)
-                port = mem.read_port(domain="sync")
                 # Level d's banks are its parity's; the other level's the other's.
-                m.d.comb += port.addr.eq(Mux(parity == p, addrs[0, bank], addrs[1, bank]))
-                # The words registered as they leave the banks: a tall bank is several
-                # block RAMs whose outputs a multiplexer joins, slow from the RAM's clock.
+                addr = Signal.like(addrs[0, bank], name=f"addr_{p}_{bank}")
+                chosen = Mux(parity == p, addrs[0, bank], addrs[1, bank])
+                m.d["sync" if self._pipelined else "comb"] += addr.eq(chosen)
                 words[p, bank] = Signal(24, name=f"word{p}_{bank}")
-                m.d.sync += words[p, bank].eq(port.data)
+                init = banks[p, bank]
+                if not self._pipelined:
+                    m.submodules[f"tex{p}_{bank}"] = mem = Memory(
+                        shape=unsigned(24), depth=max(1, len(init)), init=init)
+                    port = mem.read_port(domain="sync")
+                    # The words registered as they leave the banks: a tall bank is several
+                    # block RAMs whose outputs a multiplexer joins, slow from the RAM's clock.
+                    m.d.comb += port.addr.eq(addr)
+                    m.d.sync += words[p, bank].eq(port.data)
+                    continue
+                chunks = []
+                for c in range(0, max(1, len(init)), self.CHUNK):
+                    part = init[c:c + self.CHUNK]
+                    m.submodules[f"tex{p}_{bank}_{c // self.CHUNK}"] = mem = Memory(
+                        shape=unsigned(24), depth=max(1, len(part)), init=part)
+                    port = mem.read_port(domain="sync")
+                    m.d.comb += port.addr.eq(addr[:len(port.addr)])
+                    chunk = Signal(24, name=f"word{p}_{bank}_{c // self.CHUNK}")
+                    m.d.sync += chunk.eq(port.data)
+                    chunks.append(chunk)
+                high = addr[self.CHUNK.bit_length() - 1:]
+                held = [Signal.like(high, name=f"high{p}_{bank}_{n}") for n in range(2)]
+                m.d.sync += [held[0].eq(high), held[1].eq(held[0])]
+                m.d.sync += words[p, bank].eq(Array(chunks)[held[1]])
         # The parities that sort the words (d's, then each sample's i0's and j0's) wait beside
         # the read and the words' register.
         parities = Cat(parity, *(Cat(s.i0[0], s.j0[0]) for s in self.samples))
-        read, worded = Signal.like(parities, name="parities_read"), Signal.like(parities)
-        m.d.sync += [read.eq(parities), worded.eq(read)]
+        m.submodules.parities = waiting = Delay(len(parities), self.latency - 1)
+        m.d.comb += waiting.i.eq(parities)
         for k in (0, 1):
-            level_parity = worded[0] ^ k
+            level_parity = waiting.o[0] ^ k
             for a in (0, 1):
                 for b in (0, 1):
-                    bank = Cat(worded[1 + 2 * k] ^ a, worded[2 + 2 * k] ^ b)
+                    bank = Cat(waiting.o[1 + 2 * k] ^ a, waiting.o[2 + 2 * k] ^ b)
                     word = Signal(24, name=f"w{k}_{a}{b}")
                     with m.Switch(Cat(bank, level_parity)):
                         for n in range(4):
@@ -482,6 +516,8 @@ class TexelFetch(wiring.Component):
     Parameters
     ----------
     texture : golden.shading.Texture
+    pipelined : bool
+        :class:`TextureBanks`'s.
 
     Members
     -------
@@ -493,32 +529,34 @@ class TexelFetch(wiring.Component):
         Level d's and the other level's texels and sharpened weights.
     """
 
-    def __init__(self, texture):
+    def __init__(self, texture, pipelined=False):
         self._texture = texture
+        self._pipelined = pipelined
         span = WEIGHT_BITS + texture.size_bits
         super().__init__({"level": In(range(len(texture.levels))),
                           "magnify": In(range(MAGNIFY_LIMIT + 1)), "x": In(span), "z": In(span),
                           "samples": Out(data.ArrayLayout(_SAMPLE, 2))})
 
     @staticmethod
-    def latency_for(texture):
-        return TexelIndices.latency_for(texture) + TextureBanks.latency_for(texture)
+    def latency_for(texture, pipelined=False):
+        return (TexelIndices.latency_for(texture) +
+                TextureBanks.latency_for(texture, pipelined))
 
     @property
     def latency(self):
-        return self.latency_for(self._texture)
+        return self.latency_for(self._texture, self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
         m.submodules.indices = indices = TexelIndices(self._texture)
-        m.submodules.banks = banks = TextureBanks(self._texture)
+        m.submodules.banks = banks = TextureBanks(self._texture, self._pipelined)
         m.submodules.magnify_delay = magnify = Delay(self.magnify.shape(), indices.latency)
         m.d.comb += [indices.level.eq(self.level), indices.x.eq(self.x), indices.z.eq(self.z),
                      magnify.i.eq(self.magnify), banks.samples.eq(indices.samples)]
         for k, sample in enumerate(self.samples):
             m.d.comb += sample.texels.eq(banks.texels[k])
             for name in ("fx", "fz"):
-                m.submodules[f"sharpen_{name}{k}"] = sharpen = Sharpen()
+                m.submodules[f"sharpen_{name}{k}"] = sharpen = Sharpen(self._pipelined)
                 m.submodules[f"{name}{k}_delay"] = delay = Delay(
                     _WEIGHT, banks.latency - sharpen.latency)
                 m.d.comb += [sharpen.f.eq(getattr(indices, name)[k]),
@@ -739,6 +777,8 @@ class ColourStage(wiring.Component):
         Per object unit, its faces (twice its slabs).
     object_bits, face_bits : int
         Widths of the answer's object and face.
+    pipelined : bool
+        :class:`TextureBanks`'s, for a clock of several pixel clocks.
 
     Members
     -------
@@ -759,7 +799,9 @@ class ColourStage(wiring.Component):
         Red, green and blue.
     """
 
-    def __init__(self, formats, texture, faces=(), object_bits=1, face_bits=1):
+    def __init__(self, formats, texture, faces=(), object_bits=1, face_bits=1,
+                 pipelined=False):
+        self._pipelined = pipelined
         self._formats = formats
         self._texture = texture
         self._faces = tuple(faces)
@@ -779,17 +821,17 @@ class ColourStage(wiring.Component):
         })
 
     @staticmethod
-    def latency_for(formats, texture, faces=(), object_bits=1, face_bits=1):
+    def latency_for(formats, texture, faces=(), object_bits=1, face_bits=1, pipelined=False):
         """Stages from the inputs to ``rgb`` of the stage these parameters build."""
         return (Log2.latency_for(width=formats.lam.width) +
                 LevelOfDetail.latency_for(formats, len(texture.levels)) +
-                TexelFetch.latency_for(texture) + Trilinear.latency_for() +
+                TexelFetch.latency_for(texture, pipelined) + Trilinear.latency_for() +
                 Shade.latency_for(tuple(faces), object_bits, face_bits))
 
     @property
     def latency(self):
         return self.latency_for(self._formats, self._texture, self._faces, self._object_bits,
-                                self._face_bits)
+                                self._face_bits, self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
@@ -798,7 +840,7 @@ class ColourStage(wiring.Component):
         m.submodules.vy_log = vy_log = Log2(width=fm.vg.width)
         m.submodules.detail = detail = LevelOfDetail(fm, len(tex.levels))
         m.submodules.haze_weight = haze_weight = HazeWeight(fm)
-        m.submodules.fetch = fetch = TexelFetch(tex)
+        m.submodules.fetch = fetch = TexelFetch(tex, self._pipelined)
         m.submodules.filter = filter_ = Trilinear()
         m.submodules.sky = sky = Sky(fm)
         m.submodules.shade = shade = Shade(self._faces, self._object_bits, self._face_bits)

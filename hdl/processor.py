@@ -261,7 +261,8 @@ class ProcessorConfig:
             return None
         return dict(formats=self.formats, texture=self.texture,
                     faces=tuple(2 * n for n in self._map.slabs),
-                    object_bits=NearestHit.object_bits(self.objects), face_bits=self.face_bits)
+                    object_bits=NearestHit.object_bits(self.objects), face_bits=self.face_bits,
+                    pipelined=self.clocks_per_pixel > 1)
 
     @property
     def nearest_parameters(self):

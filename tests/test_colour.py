@@ -46,8 +46,8 @@ def random_registers(rng, faces):
         faces=tuple(tuple(colour() for _ in range(n)) for n in faces))
 
 
-def rtl_shade(texture, faces, raw, colour, vy):
-    dut = ColourStage(F, texture, faces, object_bits=3, face_bits=4)
+def rtl_shade(texture, faces, raw, colour, vy, pipelined=False):
+    dut = ColourStage(F, texture, faces, object_bits=3, face_bits=4, pipelined=pipelined)
     n = len(vy)
     inputs = [[(dut.hit, int(raw["hit"][i])), (dut.oor, int(raw["oor"][i])),
                (dut.object, int(raw["object"][i])), (dut.face, int(raw["face"][i])),
@@ -97,8 +97,9 @@ def test_log2_refuses_a_narrow_input():
         Log2.latency_for(width=LOG_MANTISSA_BITS)
 
 
-def test_sharpen_matches_golden_exhaustively():
-    dut = Sharpen()
+@pytest.mark.parametrize("pipelined", [False, True])
+def test_sharpen_matches_golden_exhaustively(pipelined):
+    dut = Sharpen(pipelined)
     pairs = [(f, k) for k in range(MAGNIFY_LIMIT + 1) for f in range(1 << WEIGHT_BITS)]
     got = run_pipeline(dut, [[(dut.f, f), (dut.magnify, k)] for f, k in pairs], {"w": dut.w},
                        dut.latency)
@@ -133,25 +134,30 @@ def test_banks_hold_every_texel_once():
                 assert word == pack_rgb(level[j, i])
 
 
-@pytest.mark.parametrize("size, texel_exp, seed", [(4, -4, 1), (16, 0, 2), (32, 8, 3)])
-def test_colour_stage_matches_golden(size, texel_exp, seed):
+@pytest.mark.parametrize("size, texel_exp, seed, pipelined",
+                         [(4, -4, 1, False), (16, 0, 2, False), (32, 8, 3, False),
+                          (16, 0, 5, True)])
+def test_colour_stage_matches_golden(size, texel_exp, seed, pipelined):
     rng = np.random.default_rng(seed)
     texture = Texture(rng.integers(0, 256, (size, size, 3), dtype=np.uint8), texel_exp)
     faces = (6, 10)
     raw, vy = random_answers(rng, 300, faces)
     colour = random_registers(rng, faces)
     want = shade(raw, colour, texture, F, vy)
-    got = rtl_shade(texture, faces, raw, colour, vy)
+    got = rtl_shade(texture, faces, raw, colour, vy, pipelined)
     for name in COLOUR_FIELDS:
         np.testing.assert_array_equal(got[name], want[name], err_msg=name)
 
 
-def test_colour_stage_full_size_texture():
+# Pipelined, the full-size texture's even banks are three block RAMs' words apiece, each
+# registered before the multiplexer that joins them.
+@pytest.mark.parametrize("pipelined", [False, True])
+def test_colour_stage_full_size_texture(pipelined):
     rng = np.random.default_rng(4)
     texture = Texture(default_texture_image(), 2)
     raw, vy = random_answers(rng, 200, (6,))
     colour = random_registers(rng, (6,))
     want = shade(raw, colour, texture, F, vy)
-    got = rtl_shade(texture, (6,), raw, colour, vy)
+    got = rtl_shade(texture, (6,), raw, colour, vy, pipelined)
     for name in COLOUR_FIELDS:
         np.testing.assert_array_equal(got[name], want[name], err_msg=name)
