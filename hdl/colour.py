@@ -20,6 +20,7 @@ from golden.shading import (HAZE_ENTRIES, HAZE_TABLE, LOG_FRAC, LOG_MANTISSA_BIT
                             pack_rgb, sky_pre)
 
 from .delay import Delay
+from .rom import DEPTH, ROM
 from .shapes import shape_of
 
 
@@ -73,7 +74,8 @@ class Lerp(wiring.Component):
     words, as ``golden.shading.lerp``.
 
     Two stages: the channels' products (b - a)·w, a registered beside them; then the rounded
-    sums, each kept to 8 bits. One blend per clock.
+    sums, each kept to 8 bits. ``pipelined``, three: the differences b - a registered before
+    the products. One blend per clock.
 
     Parameters
     ----------
@@ -81,6 +83,7 @@ class Lerp(wiring.Component):
         Width of the unsigned weight.
     frac_bits : int
         Its fraction bits.
+    pipelined : bool
 
     Members
     -------
@@ -90,30 +93,40 @@ class Lerp(wiring.Component):
     o : Out(24)
     """
 
-    def __init__(self, *, weight_bits, frac_bits):
+    def __init__(self, *, weight_bits, frac_bits, pipelined=False):
         self._weight_bits = weight_bits
         self._frac_bits = frac_bits
+        self._pipelined = pipelined
         super().__init__({"a": In(24), "b": In(24), "w": In(weight_bits), "o": Out(24)})
 
     @staticmethod
-    def latency_for(*, weight_bits, frac_bits):
-        return 2
+    def latency_for(*, weight_bits, frac_bits, pipelined=False):
+        return 3 if pipelined else 2
 
     @property
     def latency(self):
-        return self.latency_for(weight_bits=self._weight_bits, frac_bits=self._frac_bits)
+        return self.latency_for(weight_bits=self._weight_bits, frac_bits=self._frac_bits,
+                                pipelined=self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
         out = []
+        w = self.w
+        if self._pipelined:
+            w = Signal.like(self.w, name="w_held")
+            m.d.sync += w.eq(self.w)
         for ch in range(3):
             lo = 8 * (2 - ch)
             ac, bc = self.a[lo:lo + 8], self.b[lo:lo + 8]
             # A difference of two channels is 9 bits signed; the product's sign bit is one more.
             diff = Cat(bc, Const(0, 1)).as_signed() - Cat(ac, Const(0, 1)).as_signed()
+            if self._pipelined:
+                held, kept = Signal(signed(10), name=f"d{ch}"), Signal(8, name=f"a{ch}_held")
+                m.d.sync += [held.eq(diff), kept.eq(ac)]
+                diff, ac = held, kept
             product = Signal(signed(10 + self._weight_bits + 1), name=f"p{ch}")
             keep = Signal(8, name=f"a{ch}")
-            m.d.sync += [product.eq(diff * self.w), keep.eq(ac)]
+            m.d.sync += [product.eq(diff * w), keep.eq(ac)]
             total = keep + ((product + (1 << (self._frac_bits - 1))) >> self._frac_bits)
             out.append(total[:8])
         m.d.sync += self.o.eq(Cat(out[2], out[1], out[0]))
@@ -195,13 +208,14 @@ class LevelOfDetail(wiring.Component):
 
     Two stages: lod = L(lambda) - (L(|V_y|) - (L(|V_y|) >> 2)) + ``offset``; then lod clamped
     to [0, (levels - 1)·2**LOG_FRAC], d its integer part and t its fraction, and m beside it.
-    One pixel per clock.
+    ``pipelined``, three: lod and -lod registered before the clamps. One pixel per clock.
 
     Parameters
     ----------
     formats : golden.formats.Formats
     levels : int
         The texture's levels.
+    pipelined : bool
 
     Members
     -------
@@ -212,9 +226,10 @@ class LevelOfDetail(wiring.Component):
     magnify : Out(range(MAGNIFY_LIMIT + 1))
     """
 
-    def __init__(self, formats, levels):
+    def __init__(self, formats, levels, pipelined=False):
         self._formats = formats
         self._levels = levels
+        self._pipelined = pipelined
         super().__init__({
             "lam_log": In(Log2.log_shape(formats.lam.width)),
             "vy_log": In(Log2.log_shape(formats.vg.width)),
@@ -224,20 +239,25 @@ class LevelOfDetail(wiring.Component):
         })
 
     @staticmethod
-    def latency_for(formats, levels):
-        return 2
+    def latency_for(formats, levels, pipelined=False):
+        return 3 if pipelined else 2
 
     @property
     def latency(self):
-        return self.latency_for(self._formats, self._levels)
+        return self.latency_for(self._formats, self._levels, self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
         lod = Signal(signed(OFFSET_BITS + 2))
         m.d.sync += lod.eq(self.lam_log - (self.vy_log - (self.vy_log >> 2)) + self.offset)
+        negated = -lod
+        if self._pipelined:
+            held, negated = Signal.like(lod, name="lod_held"), Signal(signed(OFFSET_BITS + 3))
+            m.d.sync += [held.eq(lod), negated.eq(-lod)]
+            lod = held
         top = (self._levels - 1) << LOG_FRAC
         clamped = Signal(unsigned(top.bit_length()))
-        below = (-lod) >> LOG_FRAC
+        below = negated >> LOG_FRAC
         m.d.sync += [
             clamped.eq(Mux(lod < 0, 0, Mux(lod > top, top, lod))),
             self.magnify.eq(Mux(lod >= 0, 0, Mux(below > MAGNIFY_LIMIT, MAGNIFY_LIMIT, below))),
@@ -401,10 +421,11 @@ class TextureBanks(wiring.Component):
     :func:`texture_banks`.
 
     Three stages: the banks' addresses, read; the eight words registered as they leave the
-    banks; the words sorted into place. One sample per clock. ``pipelined`` adds two, for a
-    clock of several pixel clocks: the addresses registered before they fan out to the block
-    RAMs, and each block RAM's word (:data:`CHUNK` of them) registered before the multiplexer
-    that joins a tall bank.
+    banks; the words sorted into place. One sample per clock. ``pipelined`` adds three, for a
+    clock of several pixel clocks: each bank is cut into :class:`hdl.rom.ROM` s of
+    ``hdl.rom.DEPTH`` words, its address registered and then registered again for each ROM
+    before it fans out to the ROM's block RAMs, and the ROMs' words leave through a register
+    before the multiplexer that joins a tall bank.
 
     Parameters
     ----------
@@ -419,10 +440,6 @@ class TextureBanks(wiring.Component):
         Each footprint's texels, packed RGB, texel (i_a, j_b) at a + 2·b.
     """
 
-    #: Words of one block RAM of a pipelined bank: an ECP5 DP16KD of 2,048 x 9, three of them
-    #: side by side for a 24-bit word.
-    CHUNK = 2048
-
     def __init__(self, texture, pipelined=False):
         self._texture = texture
         self._pipelined = pipelined
@@ -431,7 +448,7 @@ class TextureBanks(wiring.Component):
 
     @staticmethod
     def latency_for(texture, pipelined=False):
-        return 5 if pipelined else 3
+        return 6 if pipelined else 3
 
     @property
     def latency(self):
@@ -473,20 +490,18 @@ class TextureBanks(wiring.Component):
                     m.d.comb += port.addr.eq(addr)
                     m.d.sync += words[p, bank].eq(port.data)
                     continue
+                # Each ROM takes the address from a register of its own, so that no one
+                # register drives the whole bank's block RAMs across the die.
                 chunks = []
-                for c in range(0, max(1, len(init)), self.CHUNK):
-                    part = init[c:c + self.CHUNK]
-                    m.submodules[f"tex{p}_{bank}_{c // self.CHUNK}"] = mem = Memory(
-                        shape=unsigned(24), depth=max(1, len(part)), init=part)
-                    port = mem.read_port(domain="sync")
-                    m.d.comb += port.addr.eq(addr[:len(port.addr)])
-                    chunk = Signal(24, name=f"word{p}_{bank}_{c // self.CHUNK}")
-                    m.d.sync += chunk.eq(port.data)
-                    chunks.append(chunk)
-                high = addr[self.CHUNK.bit_length() - 1:]
-                held = [Signal.like(high, name=f"high{p}_{bank}_{n}") for n in range(2)]
-                m.d.sync += [held[0].eq(high), held[1].eq(held[0])]
-                m.d.sync += words[p, bank].eq(Array(chunks)[held[1]])
+                for c in range(0, max(1, len(init)), DEPTH):
+                    m.submodules[f"tex{p}_{bank}_{c // DEPTH}"] = rom = \
+                        ROM(init[c:c + DEPTH] or [0], 24)
+                    m.d.sync += rom.addr.eq(addr[:len(rom.addr)])
+                    chunks.append(rom.data)
+                high = addr[DEPTH.bit_length() - 1:]
+                held = [Signal.like(high, name=f"high{p}_{bank}_{n}") for n in range(3)]
+                m.d.sync += [held[0].eq(high), held[1].eq(held[0]), held[2].eq(held[1])]
+                m.d.sync += words[p, bank].eq(Array(chunks)[held[2]])
         # The parities that sort the words (d's, then each sample's i0's and j0's) wait beside
         # the read and the words' register.
         parities = Cat(parity, *(Cat(s.i0[0], s.j0[0]) for s in self.samples))
@@ -577,23 +592,25 @@ class Bilinear(wiring.Component):
     o : Out(24)
     """
 
-    def __init__(self):
+    def __init__(self, pipelined=False):
+        self._pipelined = pipelined
         super().__init__({"sample": In(_SAMPLE), "o": Out(24)})
 
     @staticmethod
-    def latency_for():
-        return 2 * Lerp.latency_for(**_BY_WEIGHT)
+    def latency_for(pipelined=False):
+        return 2 * Lerp.latency_for(**_BY_WEIGHT, pipelined=pipelined)
 
     @property
     def latency(self):
-        return self.latency_for()
+        return self.latency_for(self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
         texels = self.sample.texels
-        m.submodules.top = top = Lerp(**_BY_WEIGHT)
-        m.submodules.bottom = bottom = Lerp(**_BY_WEIGHT)
-        m.submodules.vertical = vertical = Lerp(**_BY_WEIGHT)
+        blend = dict(_BY_WEIGHT, pipelined=self._pipelined)
+        m.submodules.top = top = Lerp(**blend)
+        m.submodules.bottom = bottom = Lerp(**blend)
+        m.submodules.vertical = vertical = Lerp(**blend)
         m.submodules.fz_delay = fz = Delay(_WEIGHT, top.latency)
         m.d.comb += [top.a.eq(texels[0]), top.b.eq(texels[1]), top.w.eq(self.sample.fx),
                      bottom.a.eq(texels[2]), bottom.b.eq(texels[3]),
@@ -618,24 +635,26 @@ class Trilinear(wiring.Component):
     o : Out(24)
     """
 
-    def __init__(self):
+    def __init__(self, pipelined=False):
+        self._pipelined = pipelined
         super().__init__({"samples": In(data.ArrayLayout(_SAMPLE, 2)), "t": In(LOG_FRAC),
                           "o": Out(24)})
 
     @staticmethod
-    def latency_for():
-        return Bilinear.latency_for() + Lerp.latency_for(weight_bits=LOG_FRAC,
-                                                         frac_bits=LOG_FRAC)
+    def latency_for(pipelined=False):
+        return Bilinear.latency_for(pipelined) + Lerp.latency_for(
+            weight_bits=LOG_FRAC, frac_bits=LOG_FRAC, pipelined=pipelined)
 
     @property
     def latency(self):
-        return self.latency_for()
+        return self.latency_for(self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
-        m.submodules.trilinear = lerp = Lerp(weight_bits=LOG_FRAC, frac_bits=LOG_FRAC)
+        m.submodules.trilinear = lerp = Lerp(weight_bits=LOG_FRAC, frac_bits=LOG_FRAC,
+                                             pipelined=self._pipelined)
         for k, (sample, end) in enumerate(zip(self.samples, (lerp.a, lerp.b))):
-            m.submodules[f"bilinear{k}"] = bilinear = Bilinear()
+            m.submodules[f"bilinear{k}"] = bilinear = Bilinear(self._pipelined)
             m.d.comb += [bilinear.sample.eq(sample), end.eq(bilinear.o)]
         m.submodules.t_delay = t = Delay(self.t.shape(), bilinear.latency)
         m.d.comb += [t.i.eq(self.t), lerp.w.eq(t.o), self.o.eq(lerp.o)]
@@ -661,18 +680,19 @@ class Sky(wiring.Component):
     o : Out(24)
     """
 
-    def __init__(self, formats):
+    def __init__(self, formats, pipelined=False):
         self._formats = formats
+        self._pipelined = pipelined
         super().__init__({"vy": In(shape_of(formats.vg)), "scale": In(SKY_SCALE_BITS),
                           "horizon": In(24), "zenith": In(24), "o": Out(24)})
 
     @staticmethod
-    def latency_for(formats):
-        return 3 + Lerp.latency_for(**_BY_WEIGHT)
+    def latency_for(formats, pipelined=False):
+        return 3 + Lerp.latency_for(**_BY_WEIGHT, pipelined=pipelined)
 
     @property
     def latency(self):
-        return self.latency_for(self._formats)
+        return self.latency_for(self._formats, self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
@@ -683,7 +703,7 @@ class Sky(wiring.Component):
         full = 1 << WEIGHT_BITS
         m.d.sync += [product.eq((self.vy >> pre) * self.scale), raw.eq(product >> SKY_SHIFT),
                      w.eq(Mux(raw < 0, 0, Mux(raw > full, full, raw)))]
-        m.submodules.blend = blend = Lerp(**_BY_WEIGHT)
+        m.submodules.blend = blend = Lerp(**_BY_WEIGHT, pipelined=self._pipelined)
         m.d.comb += [blend.a.eq(self.horizon), blend.b.eq(self.zenith), blend.w.eq(w),
                      self.o.eq(blend.o)]
         return m
@@ -715,7 +735,8 @@ class Shade(wiring.Component):
         Red, green and blue.
     """
 
-    def __init__(self, faces, object_bits, face_bits):
+    def __init__(self, faces, object_bits, face_bits, pipelined=False):
+        self._pipelined = pipelined
         self._faces = tuple(faces)
         self._object_bits = object_bits
         self._face_bits = face_bits
@@ -728,12 +749,13 @@ class Shade(wiring.Component):
         })
 
     @staticmethod
-    def latency_for(faces, object_bits, face_bits):
-        return 1 + Lerp.latency_for(**_BY_WEIGHT) + 1
+    def latency_for(faces, object_bits, face_bits, pipelined=False):
+        return 1 + Lerp.latency_for(**_BY_WEIGHT, pipelined=pipelined) + 1
 
     @property
     def latency(self):
-        return self.latency_for(self._faces, self._object_bits, self._face_bits)
+        return self.latency_for(self._faces, self._object_bits, self._face_bits,
+                                self._pipelined)
 
     def elaborate(self, platform):
         m = Module()
@@ -749,7 +771,7 @@ class Shade(wiring.Component):
         # choice waits for.
         shaded, h = Signal(24), Signal(_WEIGHT)
         waiting = data.StructLayout({"hit": 1, "oor": 1, "sky": 24})
-        m.submodules.hazed = hazed = Lerp(**_BY_WEIGHT)
+        m.submodules.hazed = hazed = Lerp(**_BY_WEIGHT, pipelined=self._pipelined)
         m.submodules.waiting = wait = Delay(waiting, hazed.latency)
         m.d.sync += [shaded.eq(colour), h.eq(self.h), wait.i.hit.eq(self.hit),
                      wait.i.oor.eq(self.oor), wait.i.sky.eq(self.sky)]
@@ -824,9 +846,9 @@ class ColourStage(wiring.Component):
     def latency_for(formats, texture, faces=(), object_bits=1, face_bits=1, pipelined=False):
         """Stages from the inputs to ``rgb`` of the stage these parameters build."""
         return (Log2.latency_for(width=formats.lam.width) +
-                LevelOfDetail.latency_for(formats, len(texture.levels)) +
-                TexelFetch.latency_for(texture, pipelined) + Trilinear.latency_for() +
-                Shade.latency_for(tuple(faces), object_bits, face_bits))
+                LevelOfDetail.latency_for(formats, len(texture.levels), pipelined) +
+                TexelFetch.latency_for(texture, pipelined) + Trilinear.latency_for(pipelined) +
+                Shade.latency_for(tuple(faces), object_bits, face_bits, pipelined))
 
     @property
     def latency(self):
@@ -838,12 +860,13 @@ class ColourStage(wiring.Component):
         fm, tex = self._formats, self._texture
         m.submodules.lam_log = lam_log = Log2(width=fm.lam.width)
         m.submodules.vy_log = vy_log = Log2(width=fm.vg.width)
-        m.submodules.detail = detail = LevelOfDetail(fm, len(tex.levels))
+        m.submodules.detail = detail = LevelOfDetail(fm, len(tex.levels), self._pipelined)
         m.submodules.haze_weight = haze_weight = HazeWeight(fm)
         m.submodules.fetch = fetch = TexelFetch(tex, self._pipelined)
-        m.submodules.filter = filter_ = Trilinear()
-        m.submodules.sky = sky = Sky(fm)
-        m.submodules.shade = shade = Shade(self._faces, self._object_bits, self._face_bits)
+        m.submodules.filter = filter_ = Trilinear(self._pipelined)
+        m.submodules.sky = sky = Sky(fm, self._pipelined)
+        m.submodules.shade = shade = Shade(self._faces, self._object_bits, self._face_bits,
+                                           self._pipelined)
         m.d.comb += [
             lam_log.x.eq(self.lam), vy_log.x.eq(Mux(self.vy < 0, -self.vy, self.vy)),
             detail.lam_log.eq(lam_log.log), detail.vy_log.eq(vy_log.log),

@@ -106,15 +106,16 @@ def test_sharpen_matches_golden_exhaustively(pipelined):
     assert [g["w"] for g in got] == [int(sharpen(f, k)) for f, k in pairs]
 
 
+@pytest.mark.parametrize("pipelined", [False, True])
 @pytest.mark.parametrize("weight_bits, frac_bits", [(WEIGHT_BITS + 1, WEIGHT_BITS),
                                                     (LOG_FRAC, LOG_FRAC)])
-def test_lerp_matches_golden(weight_bits, frac_bits):
+def test_lerp_matches_golden(weight_bits, frac_bits, pipelined):
     rng = np.random.default_rng(weight_bits)
     n = 400
     a, b = rng.integers(0, 256, (n, 3)), rng.integers(0, 256, (n, 3))
     w = rng.integers(0, min(1 << weight_bits, (1 << frac_bits) + 1), n)
     w[:2] = 0, min((1 << weight_bits) - 1, 1 << frac_bits)
-    dut = Lerp(weight_bits=weight_bits, frac_bits=frac_bits)
+    dut = Lerp(weight_bits=weight_bits, frac_bits=frac_bits, pipelined=pipelined)
     got = run_pipeline(dut, [[(dut.a, pack_rgb(a[i])), (dut.b, pack_rgb(b[i])), (dut.w, int(w[i]))]
                              for i in range(n)], {"o": dut.o}, dut.latency)
     want = lerp(a, b, w[:, None], frac_bits)

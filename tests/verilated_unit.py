@@ -20,7 +20,8 @@ from amaranth.back import verilog
 from amaranth.hdl import Value
 from amaranth.lib import wiring
 
-from sim.simulation.verilator_backend import MAKE_VARIABLES, cached_build
+from hdl.platform import Family
+from sim.simulation.verilator_backend import MAKE_VARIABLES, MODELS, cached_build
 
 
 __all__ = ["BUILD_ROOT", "VerilatedUnit"]
@@ -138,6 +139,9 @@ class VerilatedUnit:
     ----------
     component : wiring.Component
         Every member of its signature a port of 1 to 64 bits.
+    family : str or None
+        Elaborated for this FPGA family (``hdl.platform.Family``), its vendor primitives
+        simulated by ``sim.simulation.verilator_backend.MODELS``; None, portable.
 
     Members
     -------
@@ -155,15 +159,19 @@ class VerilatedUnit:
         If Verilator or the C++ compiler fails: the message holds the end of the build log.
     """
 
-    def __init__(self, component):
+    def __init__(self, component, family=None):
         self._in_ports, out_ports = _ports(component)
         self.inputs, self.outputs = _record(self._in_ports)[0], _record(out_ports)[0]
-        text = verilog.convert(component, name=TOP)
+        text = verilog.convert(component, name=TOP,
+                               platform=None if family is None else Family(family))
         harness = _harness(self._in_ports, out_ports)
-        key = hashlib.sha256("\0".join([text, harness, " ".join(FLAGS + MAKE_VARIABLES),
+        models = {model.name: model.read_text() for model in MODELS.get(family, ())}
+        key = hashlib.sha256("\0".join([text, harness, *models.values(),
+                                        " ".join(FLAGS + MAKE_VARIABLES),
                                         metadata.version("verilator")]).encode()).hexdigest()
         self.executable, self.built = cached_build(
-            BUILD_ROOT, key[:20], {f"{TOP}.v": text, "harness.cpp": harness}, FLAGS, f"V{TOP}")
+            BUILD_ROOT, key[:20], {f"{TOP}.v": text, "harness.cpp": harness, **models}, FLAGS,
+            f"V{TOP}")
 
     def run(self, inputs, latency):
         """The output records of ``inputs`` ({port: integers within int64}, all of one

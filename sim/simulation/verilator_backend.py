@@ -43,7 +43,8 @@ BUILD_ROOT = ROOT / "build" / "verilator"
 HARDWARE_SOURCES = ("hdl", "golden")
 HARNESS = Path(__file__).resolve().parent / "harness" / "harness.cpp"
 #: Behavioural models of the vendor primitives that the hardware instantiates for a family.
-MODELS = {"ecp5": (Path(__file__).resolve().parent / "models" / "MULT18X18D.v",)}
+MODELS = {"ecp5": tuple(Path(__file__).resolve().parent / "models" / name
+                      for name in ("MULT18X18D.v", "DP16KD.v"))}
 
 TOP = "cpproc"
 #: The wrapper around ``TOP`` that Verilator compiles (see ``_wrapper``).
