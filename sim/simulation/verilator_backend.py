@@ -182,9 +182,9 @@ _MEMORY_INIT = re.compile(r"^  initial begin\n((?:    ([A-Za-z_][A-Za-z0-9_]*)\[
 
 def _memories_from_files(text):
     """``text`` with every memory read by ``$readmemh`` from a .hex file of its own, and those
-    files ({name: text}): a 256 x 256 texture's mip levels are 140,000 assignments, minutes of
-    C++ compilation; a file read when the harness starts takes none. The harness runs in its
-    build directory, where the files are."""
+    files ({file name: text}): a 256 x 256 texture's mip levels are 140,000 assignments,
+    minutes of C++ compilation; a file read when the harness starts takes none. The harness
+    runs in its build directory, where the files are."""
     files = {}
 
     def replace(match):
@@ -196,8 +196,10 @@ def _memories_from_files(text):
         values = ["0"] * (max(int(index) for _, index, _ in words) + 1)
         for _, index, value in words:
             values[int(index)] = value
-        files[f"{name}.hex"] = "\n".join(values) + "\n"
-        return f'  initial $readmemh("{name}.hex", {name});\n'
+        # Numbered: each module has its own memories, and two may share a name.
+        file = f"{name}.{len(files)}.hex"
+        files[file] = "\n".join(values) + "\n"
+        return f'  initial $readmemh("{file}", {name});\n'
 
     return _MEMORY_INIT.sub(replace, text), files
 
