@@ -186,8 +186,8 @@ def test_abc9_failure_is_recognized_from_the_log(tmp_path):
 # The counters these flows refuse are never elaborated.
 @pytest.mark.filterwarnings("ignore::amaranth.hdl.UnusedElaboratable")
 def test_unknown_target_and_bad_frequency(tmp_path):
-    with pytest.raises(ValueError, match=r"^unknown target 'xc7a35t'; choose one of ecp5-25k, "
-                                         r"ecp5-85k, ice40-up5k$"):
+    with pytest.raises(ValueError, match=r"^unknown target 'xc7a35t'; choose one of ecp5-12k, "
+                                         r"ecp5-25k, ecp5-45k, ecp5-85k, ice40-up5k$"):
         synthesize(Counter(), "xc7a35t", 100, tmp_path)
     with pytest.raises(ValueError, match=r"^the requested frequency must be a positive number "
                                          r"of MHz, not -5$"):
@@ -206,7 +206,8 @@ def test_timeout_is_an_error_not_a_hang(tmp_path):
 def test_command_refuses_a_bad_target(tmp_path):
     args = synth_args(["--target", "xc7a35t", "--out", str(tmp_path)])
     with pytest.raises(CommandError, match=r"^--target: unknown target 'xc7a35t'; choose one "
-                                           r"of ecp5-25k, ecp5-85k, ice40-up5k$"):
+                                           r"of ecp5-12k, ecp5-25k, ecp5-45k, ecp5-85k, "
+                                           r"ice40-up5k$"):
         args.run(args)
 
 
