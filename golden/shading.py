@@ -148,6 +148,16 @@ class Texture:
     def texel_m(self):
         return 2.0 ** self.texel_exp
 
+    def reduced(self, size):
+        """The texture from its level of ``size`` texels a side: the same mip levels from there
+        on, each texel as wide as there, for a colour stage with fewer block RAMs; None where
+        those texels are wider than a texel may be."""
+        drop = self.size_bits - (size.bit_length() - 1)
+        if size not in TEXTURE_SIZES or not 0 <= drop or \
+                self.texel_exp + drop not in TEXEL_EXPONENTS:
+            return None
+        return Texture(self.levels[drop], self.texel_exp + drop, self.source)
+
     def key(self):
         """Equal for textures the hardware holds alike."""
         return (self.texel_exp, self.levels[0].tobytes())

@@ -84,6 +84,10 @@ class Lerp(wiring.Component):
     frac_bits : int
         Its fraction bits.
     pipelined : bool
+    multipliers : bool
+        The products as ``*``, which yosys gives a hardware multiplier each (default), or else
+        as a sum of the difference shifted by each set bit of w, in the fabric, for an FPGA
+        whose multipliers the geometry needs.
 
     Members
     -------
@@ -93,15 +97,21 @@ class Lerp(wiring.Component):
     o : Out(24)
     """
 
-    def __init__(self, *, weight_bits, frac_bits, pipelined=False):
+    def __init__(self, *, weight_bits, frac_bits, pipelined=False, multipliers=True):
         self._weight_bits = weight_bits
         self._frac_bits = frac_bits
         self._pipelined = pipelined
+        self._multipliers = multipliers
         super().__init__({"a": In(24), "b": In(24), "w": In(weight_bits), "o": Out(24)})
 
     @staticmethod
-    def latency_for(*, weight_bits, frac_bits, pipelined=False):
+    def latency_for(*, weight_bits, frac_bits, pipelined=False, multipliers=True):
         return 3 if pipelined else 2
+
+    @staticmethod
+    def multipliers_for(*, multipliers=True, **_):
+        """The hardware multipliers a ``Lerp`` of these parameters takes: one a channel."""
+        return 3 if multipliers else 0
 
     @property
     def latency(self):
@@ -126,7 +136,11 @@ class Lerp(wiring.Component):
                 diff, ac = held, kept
             product = Signal(signed(10 + self._weight_bits + 1), name=f"p{ch}")
             keep = Signal(8, name=f"a{ch}")
-            m.d.sync += [product.eq(diff * w), keep.eq(ac)]
+            if self._multipliers:
+                m.d.sync += product.eq(diff * w)
+            else:
+                m.d.sync += product.eq(sum(Mux(w[i], diff, 0) << i for i in range(len(w))))
+            m.d.sync += keep.eq(ac)
             total = keep + ((product + (1 << (self._frac_bits - 1))) >> self._frac_bits)
             out.append(total[:8])
         m.d.sync += self.o.eq(Cat(out[2], out[1], out[0]))
@@ -592,8 +606,9 @@ class Bilinear(wiring.Component):
     o : Out(24)
     """
 
-    def __init__(self, pipelined=False):
+    def __init__(self, pipelined=False, multipliers=True):
         self._pipelined = pipelined
+        self._multipliers = multipliers
         super().__init__({"sample": In(_SAMPLE), "o": Out(24)})
 
     @staticmethod
@@ -607,7 +622,7 @@ class Bilinear(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         texels = self.sample.texels
-        blend = dict(_BY_WEIGHT, pipelined=self._pipelined)
+        blend = dict(_BY_WEIGHT, pipelined=self._pipelined, multipliers=self._multipliers)
         m.submodules.top = top = Lerp(**blend)
         m.submodules.bottom = bottom = Lerp(**blend)
         m.submodules.vertical = vertical = Lerp(**blend)
@@ -635,8 +650,9 @@ class Trilinear(wiring.Component):
     o : Out(24)
     """
 
-    def __init__(self, pipelined=False):
+    def __init__(self, pipelined=False, multipliers=True):
         self._pipelined = pipelined
+        self._multipliers = multipliers
         super().__init__({"samples": In(data.ArrayLayout(_SAMPLE, 2)), "t": In(LOG_FRAC),
                           "o": Out(24)})
 
@@ -652,9 +668,11 @@ class Trilinear(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         m.submodules.trilinear = lerp = Lerp(weight_bits=LOG_FRAC, frac_bits=LOG_FRAC,
-                                             pipelined=self._pipelined)
+                                             pipelined=self._pipelined,
+                                             multipliers=self._multipliers)
         for k, (sample, end) in enumerate(zip(self.samples, (lerp.a, lerp.b))):
-            m.submodules[f"bilinear{k}"] = bilinear = Bilinear(self._pipelined)
+            m.submodules[f"bilinear{k}"] = bilinear = Bilinear(self._pipelined,
+                                                               self._multipliers)
             m.d.comb += [bilinear.sample.eq(sample), end.eq(bilinear.o)]
         m.submodules.t_delay = t = Delay(self.t.shape(), bilinear.latency)
         m.d.comb += [t.i.eq(self.t), lerp.w.eq(t.o), self.o.eq(lerp.o)]
@@ -680,9 +698,10 @@ class Sky(wiring.Component):
     o : Out(24)
     """
 
-    def __init__(self, formats, pipelined=False):
+    def __init__(self, formats, pipelined=False, multipliers=True):
         self._formats = formats
         self._pipelined = pipelined
+        self._multipliers = multipliers
         super().__init__({"vy": In(shape_of(formats.vg)), "scale": In(SKY_SCALE_BITS),
                           "horizon": In(24), "zenith": In(24), "o": Out(24)})
 
@@ -703,7 +722,8 @@ class Sky(wiring.Component):
         full = 1 << WEIGHT_BITS
         m.d.sync += [product.eq((self.vy >> pre) * self.scale), raw.eq(product >> SKY_SHIFT),
                      w.eq(Mux(raw < 0, 0, Mux(raw > full, full, raw)))]
-        m.submodules.blend = blend = Lerp(**_BY_WEIGHT, pipelined=self._pipelined)
+        m.submodules.blend = blend = Lerp(**_BY_WEIGHT, pipelined=self._pipelined,
+                                          multipliers=self._multipliers)
         m.d.comb += [blend.a.eq(self.horizon), blend.b.eq(self.zenith), blend.w.eq(w),
                      self.o.eq(blend.o)]
         return m
@@ -735,8 +755,9 @@ class Shade(wiring.Component):
         Red, green and blue.
     """
 
-    def __init__(self, faces, object_bits, face_bits, pipelined=False):
+    def __init__(self, faces, object_bits, face_bits, pipelined=False, multipliers=True):
         self._pipelined = pipelined
+        self._multipliers = multipliers
         self._faces = tuple(faces)
         self._object_bits = object_bits
         self._face_bits = face_bits
@@ -771,7 +792,8 @@ class Shade(wiring.Component):
         # choice waits for.
         shaded, h = Signal(24), Signal(_WEIGHT)
         waiting = data.StructLayout({"hit": 1, "oor": 1, "sky": 24})
-        m.submodules.hazed = hazed = Lerp(**_BY_WEIGHT, pipelined=self._pipelined)
+        m.submodules.hazed = hazed = Lerp(**_BY_WEIGHT, pipelined=self._pipelined,
+                                          multipliers=self._multipliers)
         m.submodules.waiting = wait = Delay(waiting, hazed.latency)
         m.d.sync += [shaded.eq(colour), h.eq(self.h), wait.i.hit.eq(self.hit),
                      wait.i.oor.eq(self.oor), wait.i.sky.eq(self.sky)]
@@ -801,6 +823,8 @@ class ColourStage(wiring.Component):
         Widths of the answer's object and face.
     pipelined : bool
         :class:`TextureBanks`'s, for a clock of several pixel clocks.
+    multipliers : bool
+        :class:`Lerp`'s, for its nine blends.
 
     Members
     -------
@@ -822,8 +846,9 @@ class ColourStage(wiring.Component):
     """
 
     def __init__(self, formats, texture, faces=(), object_bits=1, face_bits=1,
-                 pipelined=False):
+                 pipelined=False, multipliers=True):
         self._pipelined = pipelined
+        self._multipliers = multipliers
         self._formats = formats
         self._texture = texture
         self._faces = tuple(faces)
@@ -843,7 +868,8 @@ class ColourStage(wiring.Component):
         })
 
     @staticmethod
-    def latency_for(formats, texture, faces=(), object_bits=1, face_bits=1, pipelined=False):
+    def latency_for(formats, texture, faces=(), object_bits=1, face_bits=1, pipelined=False,
+                    multipliers=True):
         """Stages from the inputs to ``rgb`` of the stage these parameters build."""
         return (Log2.latency_for(width=formats.lam.width) +
                 LevelOfDetail.latency_for(formats, len(texture.levels), pipelined) +
@@ -863,10 +889,10 @@ class ColourStage(wiring.Component):
         m.submodules.detail = detail = LevelOfDetail(fm, len(tex.levels), self._pipelined)
         m.submodules.haze_weight = haze_weight = HazeWeight(fm)
         m.submodules.fetch = fetch = TexelFetch(tex, self._pipelined)
-        m.submodules.filter = filter_ = Trilinear(self._pipelined)
-        m.submodules.sky = sky = Sky(fm, self._pipelined)
+        m.submodules.filter = filter_ = Trilinear(self._pipelined, self._multipliers)
+        m.submodules.sky = sky = Sky(fm, self._pipelined, self._multipliers)
         m.submodules.shade = shade = Shade(self._faces, self._object_bits, self._face_bits,
-                                           self._pipelined)
+                                           self._pipelined, self._multipliers)
         m.d.comb += [
             lam_log.x.eq(self.lam), vy_log.x.eq(Mux(self.vy < 0, -self.vy, self.vy)),
             detail.lam_log.eq(lam_log.log), detail.vy_log.eq(vy_log.log),

@@ -129,6 +129,9 @@ class ProcessorConfig:
     clocks_per_pixel : int
         N, 1 to ``CLOCKS_PER_PIXEL_LIMIT``: the clocks the processor spends on each pixel
         (default 1, the paper's form, a unit for every surface and object).
+    colour_multipliers : bool
+        The colour stage's blends on the FPGA's multipliers (default True), or else in the
+        fabric, for an FPGA whose multipliers the geometry needs (``hdl.colour.Lerp``).
 
     Raises
     ------
@@ -138,7 +141,7 @@ class ProcessorConfig:
 
     def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
                  horizontal=0, spheres=0, objects=0, slabs=3, object_horizontal=False,
-                 texture=None, video=None, clocks_per_pixel=1):
+                 texture=None, video=None, clocks_per_pixel=1, colour_multipliers=True):
         formats = Formats() if formats is None else formats
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surface units must be a positive integer, "
@@ -173,11 +176,15 @@ class ProcessorConfig:
                 not 1 <= clocks_per_pixel <= CLOCKS_PER_PIXEL_LIMIT:
             raise ValueError(f"clocks_per_pixel must be an integer in "
                              f"[1, {CLOCKS_PER_PIXEL_LIMIT}], not {clocks_per_pixel!r}")
+        if not isinstance(colour_multipliers, bool):
+            raise ValueError(f"colour_multipliers must be True or False, "
+                             f"not {colour_multipliers!r}")
         self._parameters = dict(formats=formats, surfaces=surfaces, counter_bits=counter_bits,
                                 rotation=rotation, horizontal=horizontal, spheres=spheres,
                                 objects=objects, slabs=slabs,
                                 object_horizontal=object_horizontal, texture=texture,
-                                video=video, clocks_per_pixel=clocks_per_pixel)
+                                video=video, clocks_per_pixel=clocks_per_pixel,
+                                colour_multipliers=colour_multipliers)
         kinds = ("sphere",) * spheres + ("horizontal",) * horizontal + \
             ("plane",) * (surfaces - spheres - horizontal)
         self._map = RegisterMap(formats, kinds, counter_bits, rotation, slabs,
@@ -262,7 +269,8 @@ class ProcessorConfig:
         return dict(formats=self.formats, texture=self.texture,
                     faces=tuple(2 * n for n in self._map.slabs),
                     object_bits=NearestHit.object_bits(self.objects), face_bits=self.face_bits,
-                    pipelined=self.clocks_per_pixel > 1)
+                    pipelined=self.clocks_per_pixel > 1,
+                    multipliers=self._parameters["colour_multipliers"])
 
     @property
     def nearest_parameters(self):
@@ -326,7 +334,7 @@ class ProcessorConfig:
 
 def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizontal=None,
                   rotation="canonical", objects=None, slabs=None, colour=True, video=None,
-                  counter_bits=12, clocks_per_pixel=1):
+                  counter_bits=12, clocks_per_pixel=1, colour_multipliers=True):
     """The configuration of the smallest processor that draws ``scene`` and the flights
     through it, with any of its choices given explicitly instead.
 
@@ -345,7 +353,7 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
         ``ProcessorConfig``'s, None for the scene's.
     slabs : int or None
         Slabs of every object unit, None for each object's own.
-    rotation, video, counter_bits, clocks_per_pixel
+    rotation, video, counter_bits, clocks_per_pixel, colour_multipliers
         ``ProcessorConfig``'s.
     colour : bool
         With the colour stage, drawing the scene's texture (default True).
@@ -404,7 +412,8 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
                            rotation=rotation, horizontal=horizontal, spheres=spheres,
                            objects=objects, slabs=per_unit, object_horizontal=flat,
                            texture=scene.shading.texture if colour else None, video=video,
-                           clocks_per_pixel=clocks_per_pixel)
+                           clocks_per_pixel=clocks_per_pixel,
+                           colour_multipliers=colour_multipliers)
 
 
 class Processor(wiring.Component):

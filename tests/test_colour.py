@@ -46,8 +46,9 @@ def random_registers(rng, faces):
         faces=tuple(tuple(colour() for _ in range(n)) for n in faces))
 
 
-def rtl_shade(texture, faces, raw, colour, vy, pipelined=False):
-    dut = ColourStage(F, texture, faces, object_bits=3, face_bits=4, pipelined=pipelined)
+def rtl_shade(texture, faces, raw, colour, vy, pipelined=False, multipliers=True):
+    dut = ColourStage(F, texture, faces, object_bits=3, face_bits=4, pipelined=pipelined,
+                      multipliers=multipliers)
     n = len(vy)
     inputs = [[(dut.hit, int(raw["hit"][i])), (dut.oor, int(raw["oor"][i])),
                (dut.object, int(raw["object"][i])), (dut.face, int(raw["face"][i])),
@@ -106,16 +107,17 @@ def test_sharpen_matches_golden_exhaustively(pipelined):
     assert [g["w"] for g in got] == [int(sharpen(f, k)) for f, k in pairs]
 
 
-@pytest.mark.parametrize("pipelined", [False, True])
+@pytest.mark.parametrize("pipelined, multipliers", [(False, True), (True, True), (False, False)])
 @pytest.mark.parametrize("weight_bits, frac_bits", [(WEIGHT_BITS + 1, WEIGHT_BITS),
                                                     (LOG_FRAC, LOG_FRAC)])
-def test_lerp_matches_golden(weight_bits, frac_bits, pipelined):
+def test_lerp_matches_golden(weight_bits, frac_bits, pipelined, multipliers):
     rng = np.random.default_rng(weight_bits)
     n = 400
     a, b = rng.integers(0, 256, (n, 3)), rng.integers(0, 256, (n, 3))
     w = rng.integers(0, min(1 << weight_bits, (1 << frac_bits) + 1), n)
     w[:2] = 0, min((1 << weight_bits) - 1, 1 << frac_bits)
-    dut = Lerp(weight_bits=weight_bits, frac_bits=frac_bits, pipelined=pipelined)
+    dut = Lerp(weight_bits=weight_bits, frac_bits=frac_bits, pipelined=pipelined,
+               multipliers=multipliers)
     got = run_pipeline(dut, [[(dut.a, pack_rgb(a[i])), (dut.b, pack_rgb(b[i])), (dut.w, int(w[i]))]
                              for i in range(n)], {"o": dut.o}, dut.latency)
     want = lerp(a, b, w[:, None], frac_bits)
@@ -135,17 +137,18 @@ def test_banks_hold_every_texel_once():
                 assert word == pack_rgb(level[j, i])
 
 
-@pytest.mark.parametrize("size, texel_exp, seed, pipelined",
-                         [(4, -4, 1, False), (16, 0, 2, False), (32, 8, 3, False),
-                          (16, 0, 5, True)])
-def test_colour_stage_matches_golden(size, texel_exp, seed, pipelined):
+@pytest.mark.parametrize("size, texel_exp, seed, pipelined, multipliers",
+                         [(4, -4, 1, False, True), (16, 0, 2, False, True),
+                          (32, 8, 3, False, True), (16, 0, 5, True, True),
+                          (16, 0, 6, False, False)])
+def test_colour_stage_matches_golden(size, texel_exp, seed, pipelined, multipliers):
     rng = np.random.default_rng(seed)
     texture = Texture(rng.integers(0, 256, (size, size, 3), dtype=np.uint8), texel_exp)
     faces = (6, 10)
     raw, vy = random_answers(rng, 300, faces)
     colour = random_registers(rng, faces)
     want = shade(raw, colour, texture, F, vy)
-    got = rtl_shade(texture, faces, raw, colour, vy, pipelined)
+    got = rtl_shade(texture, faces, raw, colour, vy, pipelined, multipliers)
     for name in COLOUR_FIELDS:
         np.testing.assert_array_equal(got[name], want[name], err_msg=name)
 

@@ -44,6 +44,21 @@ def test_levels_of_the_default_texture_against_float_means():
         np.testing.assert_array_equal(coarser, np.floor(blocks.mean(axis=(1, 3)) + 0.5))
 
 
+def test_reduced_texture_starts_at_a_coarser_level():
+    image = np.random.default_rng(3).integers(0, 256, (8, 8, 3), dtype=np.uint8)
+    texture = Texture(image, 1)
+    smaller = texture.reduced(4)
+    # Level 0 of the smaller texture is the 2 x 2 blocks' rounded means, twice as wide.
+    means = np.floor(image.astype(np.float64).reshape(4, 2, 4, 2, 3).mean(axis=(1, 3)) + 0.5)
+    np.testing.assert_array_equal(smaller.levels[0], means)
+    assert (smaller.size, smaller.texel_m) == (4, 4.0)
+    assert [level.shape[0] for level in smaller.levels] == [4, 2]
+    assert texture.reduced(8) == texture
+    # Beyond the texture, below the smallest size, or texels wider than 2**8 m.
+    assert texture.reduced(16) is None and texture.reduced(2) is None
+    assert Texture(image, 8).reduced(4) is None
+
+
 @pytest.mark.parametrize("x, log", [(0, 0), (1, 0), (2, 32), (3, 51), (5, 75), (255, 255),
                                     (1 << 36, 36 * 32)])
 def test_log2_hand_worked(x, log):
