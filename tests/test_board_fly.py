@@ -15,7 +15,7 @@ from sim.host import frame_packets
 
 def test_streamed_packets_are_the_bridge_model_accepts():
     scene, mode = board_scene(None, None)
-    top = board_top(scene, mode, 1_000_000)
+    top, _ = board_top(scene, mode, 1_000_000, "ulx3s-85f")
     scenes = flight_path(scene, 4)
     port = serial.serial_for_url("loop://", timeout=0.1)
     slept = []
@@ -78,7 +78,8 @@ def test_board_refusals(argv, message, capsys):
         assert main(argv) == 0
         return
     assert main(argv) == 2
-    assert capsys.readouterr().err.strip() == message
+    # The error is the last line, after the fitting's progress.
+    assert capsys.readouterr().err.strip().splitlines()[-1] == message
 
 
 def test_board_build_refuses_a_scene_without_a_mode(tmp_path, capsys):

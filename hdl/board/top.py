@@ -58,6 +58,9 @@ class BoardConfig:
     clocks_per_pixel : int
         N, the processor's (``hdl.processor.ProcessorConfig``); the core clock is N times
         the pixel clock (default 1: the pixel clock).
+    processor : hdl.processor.ProcessorConfig, optional
+        The processor, with DVI, instead of ``processor_for``'s for the scene at N; its own
+        N then counts.
 
     Raises
     ------
@@ -68,7 +71,7 @@ class BoardConfig:
         divides to, or the processor cannot be built for the scene.
     """
 
-    def __init__(self, scene, mode, *, baud=1_000_000, clocks_per_pixel=1):
+    def __init__(self, scene, mode, *, baud=1_000_000, clocks_per_pixel=1, processor=None):
         if not isinstance(scene, Scene):
             raise ValueError(f"scene must be a golden.scene.Scene, not {scene!r}")
         if mode not in MODES:
@@ -76,7 +79,11 @@ class BoardConfig:
         if scene.timing.mode != mode:
             raise ValueError(f"the scene's timing is {scene.timing.mode or 'not a named mode'}, "
                              f"not the board's {mode}: give the scene timing.mode = {mode!r}")
-        processor = processor_for(scene, video="dvi", clocks_per_pixel=clocks_per_pixel)
+        if processor is None:
+            processor = processor_for(scene, video="dvi", clocks_per_pixel=clocks_per_pixel)
+        elif processor.video_latency is None:
+            raise ValueError(f"the board's processor needs its DVI output, not {processor!r}")
+        clocks_per_pixel = processor.clocks_per_pixel
         self._clocks = pll_settings(MODES[mode]["pixel_clock_mhz"],
                                     clocks_per_pixel=clocks_per_pixel)
         if not isinstance(baud, int) or isinstance(baud, bool) or baud <= 0:

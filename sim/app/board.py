@@ -45,14 +45,32 @@ def board_scene(path, mode):
     return parse_scene(resized(document, size["width"], size["height"], mode), source), mode
 
 
-def board_top(scene, mode, baud, clocks_per_pixel=1):
-    """The board's top level's configuration for ``scene`` (``hdl.board.top.BoardConfig``);
-    its refusals as SceneError."""
+def board_top(scene, mode, baud, board, clocks_per_pixel=None, progress=None):
+    """The board's top level's configuration (``hdl.board.top.BoardConfig``) for ``scene`` on
+    ``board`` (a key of ``sim.fpga.board.BOARDS``), the processor the smallest that fits it
+    (``sim.fpga.fit.fit_board``), at N = ``clocks_per_pixel`` where given; the scene as the
+    board draws it (its texture maybe reduced) and what differs from the scene's own
+    processor.
+
+    Raises
+    ------
+    SceneError
+        If no processor for the scene fits the board.
+    ValueError
+        ``BoardConfig``'s and ``processor_for``'s refusals, a message about N beginning
+        ``clocks_per_pixel = N:``.
+    """
     from hdl.board.top import BoardConfig
+    from ..fpga.board import BOARDS
+    from ..fpga.fit import FitError, fit_board
+    from ..fpga.synth import TARGETS
+    target = BOARDS[board][1]
     try:
-        return BoardConfig(scene, mode, baud=baud, clocks_per_pixel=clocks_per_pixel)
-    except ValueError as e:
-        raise SceneError(str(e)) from None
+        fit = fit_board(scene, target, clocks_per_pixel=clocks_per_pixel,
+                        core_limit_mhz=TARGETS[target].default_freq_mhz, progress=progress)
+    except FitError as e:
+        raise SceneError(f"{scene.source}: {e}") from None
+    return BoardConfig(fit.scene, mode, baud=baud, processor=fit.config), fit
 
 
 def stream_packets(port, packets, times_s, clock=time.monotonic, sleep=time.sleep):

@@ -439,20 +439,22 @@ def cmd_synth(args):
 def cmd_board_build(args):
     from ..fpga.board import BOARDS, BoardError, build_board, summary
     from ..fpga.synth import TARGETS
-    from .board import board_scene
+    from .board import board_scene, board_top
     from .progress import Stages
     out = args.out if args.out is not None else str(Path("build", "board", args.board))
     if out == "":
         raise CommandError("--out '': must name a directory")
     _refuse_unwritable("--out", out, directory=True)
     scene, mode = board_scene(args.scene, args.mode)
-    _refuse_core_clock(args.clocks_per_pixel, scene.timing.pixel_clock_mhz,
-                       TARGETS[BOARDS[args.board][1]], args.board)
+    if args.clocks_per_pixel is not None:
+        _refuse_core_clock(args.clocks_per_pixel, scene.timing.pixel_clock_mhz,
+                           TARGETS[BOARDS[args.board][1]], args.board)
     stages = Stages()
     try:
-        report = build_board(scene, mode, out, board=args.board,
-                             clocks_per_pixel=args.clocks_per_pixel, baud=args.baud,
-                             progress=stages)
+        top, fit = board_top(scene, mode, args.baud, args.board, args.clocks_per_pixel,
+                             progress=lambda stage: stages(stage, 0))
+        report = build_board(fit.scene, mode, out, board=args.board, baud=args.baud,
+                             processor=fit.config, notes=fit.notes, progress=stages)
     except ValueError as e:
         raise CommandError(_option_named(str(e))) from None
     except BoardError as e:
@@ -475,7 +477,16 @@ def cmd_board_fly(args):
     if args.frames < 2:
         raise CommandError(f"--frames {args.frames}: a flight needs at least 2 frames")
     scene, mode = board_scene(args.scene, args.mode)
-    top = board_top(scene, mode, args.baud, args.clocks_per_pixel)
+    from .progress import Stages
+    stages = Stages()
+    try:
+        top, fit = board_top(scene, mode, args.baud, args.board, args.clocks_per_pixel,
+                             progress=lambda stage: stages(stage, 0))
+    except ValueError as e:
+        raise CommandError(_option_named(str(e))) from None
+    finally:
+        stages.done()
+    scene = fit.scene
     timing = scene.timing
     fps = timing.pixel_clock_mhz * 1e6 / timing.frame_cycles
     if args.path is not None:
@@ -525,13 +536,15 @@ def _add_board_command(commands):
                                  "scene on its screen with the same field of view)")
         parser.add_argument("--baud", type=int, default=1_000_000,
                             help="the serial line's rate (default 1000000)")
-        parser.add_argument("--clocks-per-pixel", type=int, default=1, metavar="N",
+        parser.add_argument("--clocks-per-pixel", type=int, default=None, metavar="N",
                             help="the processor's clocks a pixel, its core clock N times the "
                                  "pixel clock, each unit serving N of the scene's surfaces or "
-                                 "objects (default 1)")
+                                 "objects (default: the fewest with which the scene fits the "
+                                 "board)")
+        parser.add_argument("--board", choices=BOARDS, default="ulx3s-85f",
+                            help="the ULX3S, by its FPGA (default ulx3s-85f); the processor "
+                                 "is the smallest that fits it, as the build reports")
         parser.set_defaults(command_parser=parser)
-    build.add_argument("--board", choices=BOARDS, default="ulx3s-85f",
-                       help="the ULX3S, by its FPGA (default ulx3s-85f)")
     build.add_argument("--out", default=None, metavar="DIR",
                        help="output directory (default build/board/BOARD)")
     build.set_defaults(run=cmd_board_build)

@@ -152,7 +152,7 @@ def parse_clocks(log, report, clocks):
 
 
 def build_board(scene, mode, out_dir, *, board="ulx3s-85f", clocks_per_pixel=1,
-                baud=1_000_000, timeout_s=None, progress=None):
+                baud=1_000_000, processor=None, notes=(), timeout_s=None, progress=None):
     """Build the ULX3S bitstream of the processor for ``scene`` in video ``mode``.
 
     Writes, in ``out_dir``: the platform's files (``cpproc.il``, ``cpproc.lpf``, the build
@@ -175,6 +175,10 @@ def build_board(scene, mode, out_dir, *, board="ulx3s-85f", clocks_per_pixel=1,
         N, the core clock's multiple of the pixel clock (``BoardConfig``).
     baud : int
         The serial line's rate (``BoardConfig``).
+    processor : hdl.processor.ProcessorConfig, optional
+        ``BoardConfig``'s: the processor chosen for the board (``sim.fpga.fit``).
+    notes : sequence of str
+        How it differs from the scene's own, for the report.
     timeout_s : float, optional
         Time for the tools, no limit by default.
     progress : callable, optional
@@ -197,7 +201,9 @@ def build_board(scene, mode, out_dir, *, board="ulx3s-85f", clocks_per_pixel=1,
     """
     if board not in BOARDS:
         raise ValueError(f"board must be one of {', '.join(BOARDS)}, not {board!r}")
-    top = BoardConfig(scene, mode, baud=baud, clocks_per_pixel=clocks_per_pixel)
+    top = BoardConfig(scene, mode, baud=baud, clocks_per_pixel=clocks_per_pixel,
+                      processor=processor)
+    clocks_per_pixel = top.processor.clocks_per_pixel
     environ = dict(os.environ)
     tools = {name: _command(name, environ) for name in TOOLS}
     cache = _cache_state(environ)
@@ -222,6 +228,8 @@ def build_board(scene, mode, out_dir, *, board="ulx3s-85f", clocks_per_pixel=1,
         "mode": mode,
         "scene": scene.source,
         "clocks_per_pixel": clocks_per_pixel,
+        "processor": repr(top.processor),
+        "notes": list(notes),
         "timing_met": not failed,
         "clocks": clocks,
         "cross_domain": cross,
@@ -354,7 +362,9 @@ def summary(report):
     n = r["clocks_per_pixel"]
     lines = [f"# cpproc on the {r['board'].upper()} ({r['device']}, {r['package']}): "
              f"{r['mode']}, scene {r['scene']}, {n} clock{'s' if n > 1 else ''} a pixel", ""]
-    lines.append("Timing met." if r["timing_met"] else "**Timing failed.**")
+    lines.append(f"Processor: {r['processor']}.")
+    lines += [f"- {note}" for note in r["notes"]]
+    lines += ["", "Timing met." if r["timing_met"] else "**Timing failed.**"]
     lines += ["", "| clock | constraint (MHz) | Fmax (MHz) | |", "|---|---|---|---|"]
     for name in (name for name in CLOCKS if name in r["clocks"]):
         c = r["clocks"][name]

@@ -34,7 +34,7 @@ from hdl.platform import Family
 from .stream import words_per_cycle
 
 
-__all__ = ["BUILD_ROOT", "HARNESS", "VerilatorBuild", "verilator_command", "build_key",
+__all__ = ["BUILD_ROOT", "HARNESS", "VerilatorBuild", "verilator_command", "design_key", "build_key",
            "cached_build", "verilator_build", "run_verilator"]
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -123,15 +123,22 @@ def _sources_digest():
     return digest.hexdigest()
 
 
-def build_key(processor, trace=None, family=None, reset=False):
-    """The cache key of ``processor``'s build (with the waveform option ``trace``, if any),
-    elaborated for ``family`` (None: portable), with rst an input if ``reset``."""
+def design_key(processor):
+    """A digest of the hardware ``processor`` (a configuration with ``parameters``) describes:
+    its parameters and the sources that build it."""
     parameters = processor.parameters
     parameters["formats"] = asdict(parameters["formats"])
     texture = parameters["texture"]
     parameters["texture"] = None if texture is None else hashlib.sha256(
         repr(texture.key()).encode()).hexdigest()
-    sources = [json.dumps(parameters, sort_keys=True), str(family), _sources_digest(),
+    return hashlib.sha256((json.dumps(parameters, sort_keys=True) + "\0" +
+                           _sources_digest()).encode()).hexdigest()
+
+
+def build_key(processor, trace=None, family=None, reset=False):
+    """The cache key of ``processor``'s build (with the waveform option ``trace``, if any),
+    elaborated for ``family`` (None: portable), with rst an input if ``reset``."""
+    sources = [design_key(processor), str(family),
                HARNESS.read_text(), Path(__file__).read_text(), *(m.read_text() for m in MODELS.get(family, ())),
                _verilator_version(), " ".join(_flags(trace, _serial(processor), reset))]
     return hashlib.sha256("\0".join(sources).encode()).hexdigest()[:20]

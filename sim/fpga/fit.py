@@ -1,0 +1,228 @@
+"""The processor a board can hold for a scene: what a configuration needs, counted in its
+RTLIL, against what the board's FPGA has, and the first configuration of a fixed order of
+preference that fits.
+
+The counts are those of the design before yosys optimizes it, so they are upper bounds:
+- multipliers: the MULT18X18D instances (``hdl.multiply``) and one for each ``$mul`` cell
+  (each of the colour stage's products is at most 18 x 18, which yosys maps to one block);
+- block RAMs: the DP16KD instances (``hdl.rom``), and for each inferred memory the fewest
+  blocks of one of the DP16KD's and PDPW16KD's shapes that hold it (yosys finds at most as
+  many: 121 for the default texture where this counts 145);
+- flip-flops: the widths of the ``$dff`` cells. yosys removes the constant and duplicate ones:
+  of the counted, it kept 87 % on the default scene at N = 4 (20,409 of 23,398), 73 % on the
+  airfield at N = 4 (56,311 of 77,158) and 70 % at N = 2 (71,598 of 102,563).
+
+A design is held where its multipliers and block RAMs are within the FPGA's and its counted
+flip-flops within :data:`FLIP_FLOP_SHARE` of the FPGA's: the airfield at N = 2, which did not
+place (86 % of the flip-flops after yosys, 146 multipliers of 156), is refused, and at N = 4,
+which did (67 %), is held.
+"""
+
+import json
+import math
+import re
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+from amaranth.back import rtlil
+
+from golden.shading import TEXTURE_SIZES
+from hdl.colour import ColourStage
+from hdl.platform import Family
+from hdl.processor import CLOCKS_PER_PIXEL_LIMIT, processor_for
+from hdl.view import ROTATIONS
+
+from ..simulation.verilator_backend import design_key
+
+
+__all__ = ["Resources", "CAPACITY", "FLIP_FLOP_SHARE", "Fit", "FitError", "needs", "processor_needs",
+           "fit_board"]
+
+
+@dataclass(frozen=True)
+class Resources:
+    multipliers: int
+    block_rams: int
+    flip_flops: int
+
+    def __str__(self):
+        return (f"{self.multipliers} multipliers, {self.block_rams} block RAMs, "
+                f"{self.flip_flops:,} flip-flops")
+
+
+#: What each ECP5 target has, as nextpnr counts it (MULT18X18D, DP16KD, TRELLIS_FF). nextpnr
+#: places the 12F on the 25F's die, and so does this table.
+CAPACITY = {
+    "ecp5-12k": Resources(28, 56, 24_288),
+    "ecp5-25k": Resources(28, 56, 24_288),
+    "ecp5-45k": Resources(72, 108, 43_848),
+    "ecp5-85k": Resources(156, 208, 83_640),
+}
+
+#: Where :func:`processor_needs` keeps its counts, by :func:`design_key`.
+CACHE = Path(__file__).resolve().parents[2] / "build" / "fit"
+
+#: The share of the FPGA's flip-flops a design's counted flip-flops may reach.
+FLIP_FLOP_SHARE = 1.0
+
+#: The shapes (depth, width) of a block RAM for a read-only memory.
+_SHAPES = ((16384, 1), (8192, 2), (4096, 4), (2048, 9), (1024, 18), (512, 36))
+
+_CELL = re.compile(r"^\s*cell (\S+) \S+\n(.*?)^\s*end$", re.M | re.S)
+_WIDTH = re.compile(r"parameter \\WIDTH (\d+)")
+_MEMORY = re.compile(r"^\s*memory width (\d+) size (\d+)", re.M)
+
+
+class FitError(ValueError):
+    """No configuration of the processor for the scene fits the board; the message is one line
+    that names what the smallest one needs, what the board has, and the board."""
+
+
+def needs(design):
+    """The :class:`Resources` that ``design`` (a processor, or one of its components) takes on
+    ECP5, counted in its RTLIL as the module's docstring says."""
+    text = rtlil.convert(design, platform=Family("ecp5"))
+    multipliers = flip_flops = block_rams = 0
+    for kind, body in _CELL.findall(text):
+        if kind == "\\MULT18X18D" or kind == "$mul":
+            multipliers += 1
+        elif kind == "\\DP16KD":
+            block_rams += 1
+        elif kind.startswith("$") and kind.endswith("dff"):
+            flip_flops += int(_WIDTH.search(body).group(1))
+    for width, size in _MEMORY.findall(text):
+        block_rams += min(math.ceil(int(width) / w) * math.ceil(int(size) / d)
+                          for d, w in _SHAPES)
+    return Resources(multipliers, block_rams, flip_flops)
+
+
+def processor_needs(config):
+    """:func:`needs` of the processor of ``config``, kept in :data:`CACHE`."""
+    path = CACHE / f"{design_key(config)[:20]}.json"
+    try:
+        return Resources(**json.loads(path.read_text()))
+    except (OSError, ValueError, TypeError):
+        pass
+    need = needs(config.build())
+    try:
+        CACHE.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(asdict(need)) + "\n")
+    except OSError:
+        pass
+    return need
+
+
+def _within(need, have):
+    return (need.multipliers <= have.multipliers and need.block_rams <= have.block_rams and
+            need.flip_flops <= FLIP_FLOP_SHARE * have.flip_flops)
+
+
+@dataclass(frozen=True)
+class Fit:
+    """The processor chosen for a board.
+
+    Members
+    -------
+    scene : golden.scene.Scene
+        The scene as the board draws it: its texture reduced where the board's block RAMs
+        cannot hold it.
+    config : hdl.processor.ProcessorConfig
+    needs : Resources
+    notes : tuple of str
+        What was changed from the scene's and the paper's forms, and why, for the report.
+    """
+    scene: object
+    config: object
+    needs: Resources
+    notes: tuple
+
+
+def fit_board(scene, target, *, clocks_per_pixel=None, core_limit_mhz, progress=None):
+    """The smallest processor that draws ``scene`` on the ECP5 ``target`` (a key of
+    :data:`CAPACITY`), with DVI.
+
+    The order of preference, the first that fits winning: the fewest clocks a pixel N (only
+    ``clocks_per_pixel`` where given; else 1 up to the most whose core clock, N times the
+    scene's pixel clock, is within ``core_limit_mhz``); the rotations in the order of
+    ``hdl.view.ROTATIONS`` (the paper's canonical form first); the colour stage's blends on
+    multipliers, then in the fabric. The scene's texture is kept where the block RAMs hold it,
+    else reduced to its largest mip level that they hold (``golden.shading.Texture.reduced``).
+
+    ``progress(stage)`` is told each configuration tried.
+
+    Raises
+    ------
+    FitError
+        If none fits.
+    """
+    have = CAPACITY[target]
+    pixel = scene.timing.pixel_clock_mhz
+    if clocks_per_pixel is not None:
+        choices = [clocks_per_pixel]
+    else:
+        choices = [n for n in range(1, CLOCKS_PER_PIXEL_LIMIT + 1) if n * pixel <= core_limit_mhz]
+    if not choices:
+        raise FitError(f"the scene's {pixel:g} MHz pixel clock is beyond the {core_limit_mhz:g} "
+                       f"MHz the processor closes on the {target}")
+    forms = [(rotation, multipliers) for rotation in ROTATIONS for multipliers in (True, False)]
+    tried = None
+    for n in choices:
+        scene_n, texture_note = _texture_for(scene, n, have)
+        measured = {}
+
+        def measure(form):
+            if form not in measured:
+                rotation, multipliers = form
+                if progress is not None:
+                    progress(f"fitting N = {n}, {rotation} rotation, blends "
+                             f"{'on multipliers' if multipliers else 'in the fabric'}")
+                config = processor_for(scene_n, video="dvi", clocks_per_pixel=n,
+                                       rotation=rotation, colour_multipliers=multipliers)
+                measured[form] = config, processor_needs(config)
+            return measured[form]
+
+        # The last form is the smallest: where it does not fit, no form at this N does.
+        _, need = measure(forms[-1])
+        if tried is None or need.flip_flops < tried[1].flip_flops:
+            tried = (n, need)
+        if not _within(need, have):
+            continue
+        for rotation, multipliers in forms:
+            config, need = measure((rotation, multipliers))
+            if _within(need, have):
+                break
+        notes = [texture_note] if texture_note else []
+        if rotation != ROTATIONS[0]:
+            notes.append(f"the {rotation} rotation, bit for bit the canonical one: the "
+                         f"canonical form needs more than the {have.multipliers} multipliers")
+        if not multipliers:
+            notes.append("the colour stage's blends in the fabric, bit for bit the same: the "
+                         "multipliers go to the geometry")
+        return Fit(scene_n, config, need, tuple(notes))
+    n, need = tried
+    raise FitError(f"the scene needs {need} at best (N = {n}); the board's {target} has "
+                   f"{have.multipliers} multipliers, {have.block_rams} block RAMs and "
+                   f"{have.flip_flops:,} flip-flops")
+
+
+def _texture_for(scene, n, have):
+    """``scene`` with the largest of its texture's levels whose colour stage at N = ``n``
+    fits ``have``'s block RAMs, and a note where that is not the texture itself."""
+    texture = scene.shading.texture if scene.shading is not None else None
+    if texture is None:
+        return scene, None
+    for size in sorted((s for s in TEXTURE_SIZES if s <= texture.size), reverse=True):
+        smaller = texture.reduced(size)
+        if smaller is None:
+            break
+        candidate = replace(scene, shading=replace(scene.shading, texture=smaller))
+        colour = processor_for(candidate, clocks_per_pixel=n).colour_parameters
+        rams = needs(ColourStage(**colour)).block_rams
+        if rams <= have.block_rams:
+            if size == texture.size:
+                return scene, None
+            return candidate, (f"the texture reduced from {texture.size}x{texture.size} to "
+                               f"{size}x{size} texels of {smaller.texel_m:g} m, its level "
+                               f"{texture.size_bits - smaller.size_bits}: the full one needs "
+                               f"more than the {have.block_rams} block RAMs")
+    return scene, None
