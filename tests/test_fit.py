@@ -75,3 +75,14 @@ def test_a_pixel_clock_beyond_the_core_clock_is_refused():
     with pytest.raises(FitError, match=r"^the scene's 25\.175 MHz pixel clock is beyond the 20 "
                                        r"MHz the processor closes on the ecp5-85k$"):
         fit_board(default_scene(), "ecp5-85k", core_limit_mhz=20)
+
+
+def test_board_build_refuses_before_any_tool(tmp_path, capsys):
+    from sim.app.cli import main
+    assert main(["board", "build", "scenes/airfield.toml", "--board", "ulx3s-25f",
+                 "--clocks-per-pixel", "1", "--out", str(tmp_path / "out")]) == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("cpproc board build: error: scenes/airfield.toml: the scene needs ")
+    assert last.endswith("the board's ecp5-25k has 28 multipliers, 56 block RAMs and 24,288 "
+                         "flip-flops")
+    assert not (tmp_path / "out" / "cpproc.il").exists()
