@@ -2,6 +2,8 @@
 # make test   the whole test suite
 # make bench  speed, results in docs/benchmarks.md
 # make synth  synthesis for every target, form and formats point; results in docs/
+# make capacity  the faces each ULX3S holds in each mode, as the board build chooses and counts
+#                its processor: docs/capacity.md
 # make board  the ULX3S bitstream of the default scene, build/board/ulx3s-85f/; its report in docs/board.md
 # make pictures  the README's frames drawn by the hardware (Verilator) and the colour stage's PSNR
 #                on every example scene: docs/colour.png, docs/airfield.png, docs/colour.md
@@ -12,7 +14,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: sim test bench synth clean fuzz pictures board
+.PHONY: sim test bench synth clean fuzz pictures board capacity
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -39,6 +41,9 @@ synth: $(STAMP)
 board: $(STAMP)
 	$(BIN)/cpproc board build --out build/board/ulx3s-85f
 	cp build/board/ulx3s-85f/summary.md docs/board.md
+
+capacity: $(STAMP)
+	$(BIN)/python -m sim.reports.capacity --out docs/capacity.md
 
 pictures: $(STAMP)
 	$(BIN)/python -m sim.reports.pictures --docs docs

@@ -86,3 +86,11 @@ def test_board_build_refuses_before_any_tool(tmp_path, capsys):
     assert last.endswith("the board's ecp5-25k has 28 multipliers, 56 block RAMs and 24,288 "
                          "flip-flops")
     assert not (tmp_path / "out" / "cpproc.il").exists()
+
+
+def test_the_processor_chosen_for_the_25f_draws_the_golden_frame():
+    from sim.simulation import simulate
+    fit = fit_board(default_scene(), "ecp5-25k", core_limit_mhz=150)
+    result = simulate(fit.config, [fit.scene], backend="verilator")
+    assert result.report["mismatches"] == 0
+    assert result.report["pixels_checked"] == 640 * 480
