@@ -108,11 +108,6 @@ class Lerp(wiring.Component):
     def latency_for(*, weight_bits, frac_bits, pipelined=False, multipliers=True):
         return 3 if pipelined else 2
 
-    @staticmethod
-    def multipliers_for(*, multipliers=True, **_):
-        """The hardware multipliers a ``Lerp`` of these parameters takes: one a channel."""
-        return 3 if multipliers else 0
-
     @property
     def latency(self):
         return self.latency_for(weight_bits=self._weight_bits, frac_bits=self._frac_bits,
