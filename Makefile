@@ -5,6 +5,7 @@
 # make capacity  the faces each ULX3S holds in each mode, as the board build chooses and counts
 #                its processor: docs/capacity.md
 # make board  the ULX3S bitstream of the default scene, build/board/ulx3s-85f/; its report in docs/board.md
+# make board-25f  the same for the ULX3S-25F, build/board/ulx3s-25f/, docs/board-25f.md
 # make pictures  the README's frames drawn by the hardware (Verilator) and the colour stage's PSNR
 #                on every example scene: docs/colour.png, docs/airfield.png, docs/colour.md
 # Each target creates .venv and installs the project into it when missing or stale.
@@ -14,7 +15,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: sim test bench synth clean fuzz pictures board capacity
+.PHONY: sim test bench synth clean fuzz pictures board board-25f capacity
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -41,6 +42,10 @@ synth: $(STAMP)
 board: $(STAMP)
 	$(BIN)/cpproc board build --out build/board/ulx3s-85f
 	cp build/board/ulx3s-85f/summary.md docs/board.md
+
+board-25f: $(STAMP)
+	$(BIN)/cpproc board build --board ulx3s-25f --out build/board/ulx3s-25f
+	cp build/board/ulx3s-25f/summary.md docs/board-25f.md
 
 capacity: $(STAMP)
 	$(BIN)/python -m sim.reports.capacity --out docs/capacity.md
