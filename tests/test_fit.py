@@ -9,12 +9,14 @@ import pytest
 from amaranth.back import rtlil
 
 from golden.formats import Formats
-from golden.scene import default_scene, load_scene
+from golden.scene import default_scene
 from golden.shading import Texture
 from hdl.colour import ColourStage
 from hdl.platform import Family
 from sim.fpga.fit import CAPACITY, FitError, fit_board, needs
+from sim.app.cli import main
 from sim.fpga.tools import installed
+from sim.simulation import simulate
 
 
 def yosys_cells(design, tmp_path):
@@ -51,6 +53,10 @@ def test_the_default_scene_on_the_25f():
     assert config.texture == fit.scene.shading.texture
     assert len(fit.notes) == 3 and fit.notes[0].startswith("the texture reduced from 256x256 "
                                                           "to 128x128 texels of 8 m")
+    # The board's processor draws the golden frame of the scene it draws.
+    result = simulate(config, [fit.scene], backend="verilator")
+    assert result.report["mismatches"] == 0
+    assert result.report["pixels_checked"] == 640 * 480
 
 
 def test_the_default_scene_on_the_85f_is_the_papers():
@@ -60,17 +66,6 @@ def test_the_default_scene_on_the_85f_is_the_papers():
     assert fit.scene == default_scene()
 
 
-def test_too_much_for_the_board_is_refused_in_one_line():
-    with pytest.raises(FitError) as error:
-        fit_board(load_scene("scenes/airfield.toml"), "ecp5-25k", clocks_per_pixel=1,
-                  core_limit_mhz=150)
-    message = str(error.value)
-    assert "\n" not in message
-    assert message.startswith("the scene needs ") and message.endswith(
-        "at best (N = 1); the board's ecp5-25k has 28 multipliers, 56 block RAMs and 24,288 "
-        "flip-flops")
-
-
 def test_a_pixel_clock_beyond_the_core_clock_is_refused():
     with pytest.raises(FitError, match=r"^the scene's 25\.175 MHz pixel clock is beyond the 20 "
                                        r"MHz the processor closes on the ecp5-85k$"):
@@ -78,19 +73,11 @@ def test_a_pixel_clock_beyond_the_core_clock_is_refused():
 
 
 def test_board_build_refuses_before_any_tool(tmp_path, capsys):
-    from sim.app.cli import main
     assert main(["board", "build", "scenes/airfield.toml", "--board", "ulx3s-25f",
                  "--clocks-per-pixel", "1", "--out", str(tmp_path / "out")]) == 2
     last = capsys.readouterr().err.strip().splitlines()[-1]
+    # One line: what the scene needs at best, and what the board has.
     assert last.startswith("cpproc board build: error: scenes/airfield.toml: the scene needs ")
-    assert last.endswith("the board's ecp5-25k has 28 multipliers, 56 block RAMs and 24,288 "
-                         "flip-flops")
+    assert last.endswith("at best (N = 1); the board's ecp5-25k has 28 multipliers, 56 block "
+                         "RAMs and 24,288 flip-flops")
     assert not (tmp_path / "out" / "cpproc.il").exists()
-
-
-def test_the_processor_chosen_for_the_25f_draws_the_golden_frame():
-    from sim.simulation import simulate
-    fit = fit_board(default_scene(), "ecp5-25k", core_limit_mhz=150)
-    result = simulate(fit.config, [fit.scene], backend="verilator")
-    assert result.report["mismatches"] == 0
-    assert result.report["pixels_checked"] == 640 * 480
