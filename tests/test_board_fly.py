@@ -64,11 +64,15 @@ def test_board_fly_along_a_path(tmp_path, capsys):
     (["board", "fly", "--port", "loop://", "--baud", "4000000", "--clocks-per-pixel", "2"],
      "cpproc board fly: error: a serial line of 4000000 baud is 3873626 baud from the 50.3571 "
      "MHz core clock over 13, more than 2% off"),
-    # Before any tool runs: a core clock beyond the ECP5's, N beyond the processor's.
-    (["board", "build", "--mode", "1280x720@60", "--clocks-per-pixel", "3"],
-     "cpproc board build: error: --clocks-per-pixel 3: 3 clocks of the 74.25 MHz pixel clock "
-     "need 222.75 MHz, beyond the 150 MHz that the ulx3s-85f's processor can close "
-     "(docs/synthesis.md); give at most 2"),
+    # Before any tool runs: a core clock beyond the colour stage's, N beyond the processor's.
+    (["board", "build", "--mode", "1280x720@60", "--clocks-per-pixel", "2"],
+     "cpproc board build: error: --clocks-per-pixel 2: 2 clocks of the 74.25 MHz pixel clock "
+     "need 148.5 MHz, beyond the 102 MHz that a processor with its colour stage closes "
+     "(docs/ARCHITECTURE.md); give at most 1"),
+    (["board", "fly", "--port", "loop://", "--clocks-per-pixel", "5"],
+     "cpproc board fly: error: --clocks-per-pixel 5: 5 clocks of the 25.175 MHz pixel clock "
+     "need 125.875 MHz, beyond the 102 MHz that a processor with its colour stage closes "
+     "(docs/ARCHITECTURE.md); give at most 4"),
     (["board", "build", "--clocks-per-pixel", "0"],
      "cpproc board build: error: --clocks-per-pixel 0: must be a number of clocks per pixel, "
      "1 to 8"),

@@ -63,11 +63,9 @@ def board_top(scene, mode, baud, board, clocks_per_pixel=None, progress=None):
     from hdl.board.top import BoardConfig
     from ..fpga.board import BOARDS
     from ..fpga.fit import FitError, fit_board
-    from ..fpga.synth import TARGETS
-    target = BOARDS[board][1]
     try:
-        fit = fit_board(scene, target, clocks_per_pixel=clocks_per_pixel,
-                        core_limit_mhz=TARGETS[target].default_freq_mhz, progress=progress)
+        fit = fit_board(scene, BOARDS[board][1], clocks_per_pixel=clocks_per_pixel,
+                        progress=progress)
     except FitError as e:
         raise SceneError(f"{scene.source}: {e}") from None
     return BoardConfig(fit.scene, mode, baud=baud, processor=fit.config), fit

@@ -437,8 +437,7 @@ def cmd_synth(args):
 
 
 def cmd_board_build(args):
-    from ..fpga.board import BOARDS, BoardError, build_board, summary
-    from ..fpga.synth import TARGETS
+    from ..fpga.board import BoardError, build_board, summary
     from .board import board_scene, board_top
     from .progress import Stages
     out = args.out if args.out is not None else str(Path("build", "board", args.board))
@@ -446,9 +445,6 @@ def cmd_board_build(args):
         raise CommandError("--out '': must name a directory")
     _refuse_unwritable("--out", out, directory=True)
     scene, mode = board_scene(args.scene, args.mode)
-    if args.clocks_per_pixel is not None:
-        _refuse_core_clock(args.clocks_per_pixel, scene.timing.pixel_clock_mhz,
-                           TARGETS[BOARDS[args.board][1]], args.board)
     stages = Stages()
     try:
         top, fit = board_top(scene, mode, args.baud, args.board, args.clocks_per_pixel,

@@ -35,7 +35,7 @@ from hdl.view import ROTATIONS
 from ..simulation.verilator_backend import design_key
 
 
-__all__ = ["Resources", "CAPACITY", "FLIP_FLOP_SHARE", "Fit", "FitError", "needs", "processor_needs",
+__all__ = ["Resources", "CAPACITY", "CORE_LIMIT_MHZ", "FLIP_FLOP_SHARE", "Fit", "FitError", "needs", "processor_needs",
            "fit_board"]
 
 
@@ -61,6 +61,12 @@ CAPACITY = {
 
 #: Where :func:`processor_needs` keeps its counts, by :func:`design_key`.
 CACHE = Path(__file__).resolve().parents[2] / "build" / "fit"
+
+#: The fastest core clock a processor with its colour stage may have: the pipelined colour
+#: stage's Fmax alone on the ECP5-85k (docs/ARCHITECTURE.md, § The colour stage). The whole
+#: processor has not closed it yet: the airfield at N = 4, 100.7 MHz, reached 50.3 MHz after
+#: placement.
+CORE_LIMIT_MHZ = 102.0
 
 #: The share of the FPGA's flip-flops a design's counted flip-flops may reach.
 FLIP_FLOP_SHARE = 1.0
@@ -137,7 +143,8 @@ class Fit:
     notes: tuple
 
 
-def fit_board(scene, target, *, clocks_per_pixel=None, core_limit_mhz, progress=None):
+def fit_board(scene, target, *, clocks_per_pixel=None, core_limit_mhz=CORE_LIMIT_MHZ,
+              progress=None):
     """The smallest processor that draws ``scene`` on the ECP5 ``target`` (a key of
     :data:`CAPACITY`), with DVI.
 
@@ -154,11 +161,21 @@ def fit_board(scene, target, *, clocks_per_pixel=None, core_limit_mhz, progress=
     ------
     FitError
         If none fits.
+    ValueError
+        If ``clocks_per_pixel`` is given and its core clock is beyond ``core_limit_mhz``, or
+        ``processor_for`` refuses it; the message begins ``clocks_per_pixel = N:``.
     """
     have = CAPACITY[target]
     pixel = scene.timing.pixel_clock_mhz
     if clocks_per_pixel is not None:
-        choices = [clocks_per_pixel]
+        n = clocks_per_pixel
+        if isinstance(n, int) and n >= 1 and n * pixel > core_limit_mhz:
+            raise ValueError(f"clocks_per_pixel = {n}: {n} clocks of the {pixel:g} MHz pixel "
+                             f"clock need {n * pixel:g} MHz, beyond the {core_limit_mhz:g} MHz "
+                             f"that a processor with its colour stage closes "
+                             f"(docs/ARCHITECTURE.md); give at most "
+                             f"{max(1, int(core_limit_mhz // pixel))}")
+        choices = [n]
     else:
         choices = [n for n in range(1, CLOCKS_PER_PIXEL_LIMIT + 1) if n * pixel <= core_limit_mhz]
     if not choices:

@@ -19,8 +19,7 @@ from golden.objects import OBJECT_LIMIT
 from golden.scene import DEFAULT_SCENE_TOML, MODES, parse_scene, resized
 
 from ..fpga.board import BOARDS
-from ..fpga.fit import CAPACITY, FLIP_FLOP_SHARE, FitError, fit_board
-from ..fpga.synth import TARGETS
+from ..fpga.fit import CAPACITY, CORE_LIMIT_MHZ, FLIP_FLOP_SHARE, FitError, fit_board
 from ..machine import machine
 
 
@@ -47,12 +46,11 @@ def most_boxes(board, mode, progress):
     ``sim.fpga.fit.Fit`` (None if not even the ground fits) and the refusal of one more
     (None at the scene file's limit)."""
     target = BOARDS[board][1]
-    limit = TARGETS[target].default_freq_mhz
 
     def fit(boxes):
         progress(f"{board}, {mode}: {boxes} boxes")
         try:
-            return fit_board(scene_with_boxes(mode, boxes), target, core_limit_mhz=limit), None
+            return fit_board(scene_with_boxes(mode, boxes), target), None
         except FitError as e:
             return None, str(e)
 
@@ -99,8 +97,9 @@ def report(progress=print):
         "For each ULX3S and video mode, the most boxes (six faces each) that fit beside the "
         "default scene's ground and its colour stage, with the processor that "
         "`cpproc board build` chooses for them (`sim/fpga/fit.py`, docs/ARCHITECTURE.md "
-        "§ Fitting a board): the fewest clocks a pixel N, the rotation and the blends' form, "
-        "and the texture. The needs are counted in the design's RTLIL, before yosys, as "
+        "§ Fitting a board): the fewest clocks a pixel N whose core clock is within the "
+        f"{CORE_LIMIT_MHZ:g} MHz that the pipelined colour stage closes alone, the rotation and "
+        "the blends' form, and the texture. The needs are counted in the design's RTLIL, before yosys, as "
         "upper bounds; a design fits where its multipliers and block RAMs are within the "
         f"FPGA's and its counted flip-flops within {FLIP_FLOP_SHARE:.0%} of the FPGA's. The "
         "counts are not placed and routed here: Fmax and LUTs come only from a board build "
