@@ -107,7 +107,8 @@ def test_sharpen_matches_golden_exhaustively(pipelined):
     assert [g["w"] for g in got] == [int(sharpen(f, k)) for f, k in pairs]
 
 
-@pytest.mark.parametrize("pipelined, multipliers", [(False, True), (True, True), (False, False)])
+@pytest.mark.parametrize("pipelined, multipliers", [(False, True), (True, True), (False, False),
+                                                    (True, False)])
 @pytest.mark.parametrize("weight_bits, frac_bits", [(WEIGHT_BITS + 1, WEIGHT_BITS),
                                                     (LOG_FRAC, LOG_FRAC)])
 def test_lerp_matches_golden(weight_bits, frac_bits, pipelined, multipliers):
