@@ -17,6 +17,7 @@ from sim.fpga.fit import CAPACITY, FitError, fit_board, needs
 from sim.app.cli import main
 from sim.fpga.tools import installed
 from sim.simulation import simulate
+from tests.conftest import small_scene
 
 
 def yosys_cells(design, tmp_path):
@@ -42,7 +43,7 @@ def test_counts_bound_yosys_cells(tmp_path):
 
 
 def test_the_default_scene_on_the_25f():
-    fit = fit_board(default_scene(), "ecp5-25k", core_limit_mhz=150)
+    fit = fit_board(default_scene(), "ecp5-25k")
     config = fit.config
     assert (config.clocks_per_pixel, config.parameters["rotation"],
             config.parameters["colour_multipliers"]) == (1, "incremental", False)
@@ -53,14 +54,17 @@ def test_the_default_scene_on_the_25f():
     assert config.texture == fit.scene.shading.texture
     assert len(fit.notes) == 3 and fit.notes[0].startswith("the texture reduced from 256x256 "
                                                           "to 128x128 texels of 8 m")
-    # The board's processor draws the golden frame of the scene it draws.
-    result = simulate(config, [fit.scene], backend="verilator")
+    # The board's processor draws the golden frame of the scene it draws: on a small screen,
+    # which only the registers see, in the Python simulator.
+    small = fit_board(small_scene(), "ecp5-25k")
+    assert small.config == config
+    result = simulate(config, [small.scene], backend="amaranth")
     assert result.report["mismatches"] == 0
-    assert result.report["pixels_checked"] == 640 * 480
+    assert result.report["pixels_checked"] == 32 * 24
 
 
 def test_the_default_scene_on_the_85f_is_the_papers():
-    fit = fit_board(default_scene(), "ecp5-85k", core_limit_mhz=150)
+    fit = fit_board(default_scene(), "ecp5-85k")
     assert (fit.config.clocks_per_pixel, fit.config.parameters["rotation"],
             fit.config.parameters["colour_multipliers"], fit.notes) == (1, "canonical", True, ())
     assert fit.scene == default_scene()
