@@ -729,7 +729,8 @@ class Shade(wiring.Component):
     the haze colour out of range; else the sky.
 
     Stages: the surface's colour, the face's or ``ground``; its blend towards ``haze`` by h
-    (:class:`Lerp`); the choice. Latency ``latency``; one pixel per clock.
+    (:class:`Lerp`); the choice. ``pipelined``, one more first: the object's faces, then
+    the face's colour. Latency ``latency``; one pixel per clock.
 
     Parameters
     ----------
@@ -766,7 +767,7 @@ class Shade(wiring.Component):
 
     @staticmethod
     def latency_for(faces, object_bits, face_bits, pipelined=False):
-        return 1 + Lerp.latency_for(**_BY_WEIGHT, pipelined=pipelined) + 1
+        return int(pipelined) + 1 + Lerp.latency_for(**_BY_WEIGHT, pipelined=pipelined) + 1
 
     @property
     def latency(self):
@@ -775,14 +776,46 @@ class Shade(wiring.Component):
 
     def elaborate(self, platform):
         m = Module()
+        inputs = {name: getattr(self, name) for name in ("ground", "hit", "oor", "h", "sky")}
         colour = Signal(24, name="surface_colour")
-        m.d.comb += colour.eq(self.ground)
-        first = 0
-        for j, count in enumerate(self._faces):
-            for f in range(count):
-                with m.If((self.object == j + 1) & (self.face == f)):
-                    m.d.comb += colour.eq(self.face_rgb[first + f])
-            first += count
+        if not self._pipelined:
+            m.d.comb += colour.eq(self.ground)
+            first = 0
+            for j, count in enumerate(self._faces):
+                for f in range(count):
+                    with m.If((self.object == j + 1) & (self.face == f)):
+                        m.d.comb += colour.eq(self.face_rgb[first + f])
+                first += count
+        else:
+            # One stage more: the object's faces registered, then its face, each through a
+            # balanced multiplexer, where the chain of comparisons above crosses the die.
+            held = {name: Signal.like(value, name=f"{name}_held")
+                    for name, value in inputs.items()}
+            m.d.sync += [held[name].eq(value) for name, value in inputs.items()]
+            inputs = held
+            m.d.comb += colour.eq(held["ground"])
+            widest = max(self._faces, default=0)
+            if widest:
+                entries = 2 ** self._object_bits
+                rows, counts, first = [Const(0, 24 * widest)], [0], 0
+                for count in self._faces:
+                    rows.append(Cat(*(self.face_rgb[first + f] for f in range(count)),
+                                    Const(0, 24 * (widest - count))))
+                    counts.append(count)
+                    first += count
+                rows += [rows[0]] * (entries - len(rows))
+                counts += [0] * (entries - len(counts))
+                row = Signal(data.ArrayLayout(24, widest), name="object_faces")
+                face = Signal.like(self.face, name="face_held")
+                on = Signal(name="on_a_face")
+                m.d.sync += [
+                    row.eq(Array(rows)[self.object]),
+                    face.eq(self.face),
+                    on.eq(self.face < Array(Const(c, self._face_bits + 1)
+                                            for c in counts)[self.object]),
+                ]
+                with m.If(on):
+                    m.d.comb += colour.eq(Array(row[f] for f in range(widest))[face])
         # The surface's colour registered, and beside it the haze's weight and what the
         # choice waits for.
         shaded, h = Signal(24), Signal(_WEIGHT)
@@ -790,8 +823,8 @@ class Shade(wiring.Component):
         m.submodules.hazed = hazed = Lerp(**_BY_WEIGHT, pipelined=self._pipelined,
                                           multipliers=self._multipliers)
         m.submodules.waiting = wait = Delay(waiting, hazed.latency)
-        m.d.sync += [shaded.eq(colour), h.eq(self.h), wait.i.hit.eq(self.hit),
-                     wait.i.oor.eq(self.oor), wait.i.sky.eq(self.sky)]
+        m.d.sync += [shaded.eq(colour), h.eq(inputs["h"]), wait.i.hit.eq(inputs["hit"]),
+                     wait.i.oor.eq(inputs["oor"]), wait.i.sky.eq(inputs["sky"])]
         m.d.comb += [hazed.a.eq(shaded), hazed.b.eq(self.haze), hazed.w.eq(h)]
         final = Mux(wait.o.hit, hazed.o, Mux(wait.o.oor, self.haze, wait.o.sky))
         m.d.sync += self.rgb.eq(Cat(final[16:24], final[8:16], final[0:8]))
