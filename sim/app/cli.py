@@ -447,8 +447,9 @@ def cmd_board_build(args):
     scene, mode = board_scene(args.scene, args.mode)
     stages = Stages()
     try:
-        top, fit = board_top(scene, mode, args.baud, args.board, args.clocks_per_pixel,
-                             progress=lambda stage: stages(stage, 0))
+        # Its top level refuses a serial rate the core clock cannot divide to, before any tool.
+        _, fit = board_top(scene, mode, args.baud, args.board, args.clocks_per_pixel,
+                           progress=lambda stage: stages(stage, 0))
         report = build_board(fit.scene, mode, out, board=args.board, baud=args.baud,
                              processor=fit.config, notes=fit.notes, progress=stages)
     except ValueError as e:
