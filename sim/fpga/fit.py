@@ -183,8 +183,12 @@ def fit_board(scene, target, *, clocks_per_pixel=None, core_limit_mhz=CORE_LIMIT
                        f"MHz the processor closes on the {target}")
     forms = [(rotation, multipliers) for rotation in ROTATIONS for multipliers in (True, False)]
     tried = None
+    textures = {}
     for n in choices:
-        scene_n, texture_note = _texture_for(scene, n, have)
+        # The colour stage's block RAMs differ only between one clock a pixel and several.
+        if (n > 1) not in textures:
+            textures[n > 1] = _texture_for(scene, n, have)
+        scene_n, texture_note = textures[n > 1]
         measured = {}
 
         def measure(form):
