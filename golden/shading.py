@@ -259,11 +259,14 @@ def shade(raw, colour, texture, formats, vy):
     magnify = np.clip(-lod >> LOG_FRAC, 0, MAGNIFY_LIMIT)
     lod = np.clip(lod, 0, (levels - 1) << LOG_FRAC)
     d, t = lod >> LOG_FRAC, (lod & ((1 << LOG_FRAC) - 1)).astype(np.int32)[..., None]
-    near = _bilinear(texture, formats, raw["x"], raw["z"], d, magnify)
-    far = _bilinear(texture, formats, raw["x"], raw["z"], np.minimum(d + 1, levels - 1),
-                    magnify)
-    ground = lerp(near, far, t, LOG_FRAC)
     obj = np.asarray(raw["object"])
+    # The texture is fetched only where the ground is hit; elsewhere its colour is not shown.
+    on = hit & (obj == 0)
+    x, z = (np.asarray(raw[name])[on] for name in ("x", "z"))
+    near = _bilinear(texture, formats, x, z, d[on], magnify[on])
+    far = _bilinear(texture, formats, x, z, np.minimum(d[on] + 1, levels - 1), magnify[on])
+    ground = np.zeros(lam.shape + (3,), dtype=np.int32)
+    ground[on] = lerp(near, far, t[on], LOG_FRAC)
     if colour.faces:
         # Row 0 of the table stands for the ground; an object's row j + 1 holds its faces.
         width = max(len(faces) for faces in colour.faces)
