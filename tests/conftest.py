@@ -8,6 +8,12 @@ from hypothesis import settings
 from golden.scene import DEFAULT_SCENE_TOML, parse_scene, resized
 
 
+# The suite's Verilator builds at -O1: its runs are short, and -O1 builds a processor about a
+# third faster than -O2 and runs it a quarter slower (sim.simulation.verilator_backend). Set
+# before any test imports sim, and inherited by the cpproc commands the tests run.
+os.environ.setdefault("CPPROC_VERILATOR_OPT", "-O1")
+
+
 # Hypothesis: CI (the CI variable set, as .ci/run's machines do) draws the same examples on
 # every run, so that a run fails only for a change; local runs draw new ones and keep the
 # failures they find in .hypothesis/; `make fuzz` draws ten times as many.

@@ -132,6 +132,20 @@ def test_build_key_names_the_configuration():
     assert build_key(ProcessorConfig(), "--trace") not in keys
 
 
+def test_optimization_level_has_a_key_of_its_own_and_is_checked(monkeypatch, tmp_path):
+    from sim.simulation import verilator_backend
+    assert verilator_backend.OPT_LEVEL == "-O1"         # tests/conftest.py's
+    key = build_key(ProcessorConfig())
+    monkeypatch.setattr(verilator_backend, "MAKE_VARIABLES",
+                        tuple(v.replace("-O1", "-O2") for v in verilator_backend.MAKE_VARIABLES))
+    assert build_key(ProcessorConfig()) != key
+    monkeypatch.setattr(verilator_backend, "OPT_LEVEL", "-O7")
+    with pytest.raises(RuntimeError, match=r"^CPPROC_VERILATOR_OPT='-O7': the C\+\+ "
+                                           r"optimization level of Verilator builds must be "
+                                           r"one of -O0, -O1, -O2, -O3, -Os$"):
+        verilator_backend.cached_build(tmp_path, "k", {}, [], "V")
+
+
 def _flip(words, cycle, bit):
     bad = words.copy()
     bad[cycle, bit // 64] ^= np.uint64(1 << bit % 64)

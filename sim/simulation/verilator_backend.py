@@ -58,7 +58,13 @@ SIM_TOP = "cpproc_sim"
 #: runs a frame in 3.3 s where that took 4.3 s. -O1 compiled the airfield's evaluation in 26 s
 #: against -O3's 133 s but ran its frame in 3.9 s; on the valley's processor it saved 2 s of a
 #: 33 s build and ran a third slower (docs/ARCHITECTURE.md, *Simulation speed*).
-MAKE_VARIABLES = ("OPT_FAST=-O2", "OPT_SLOW=-O0", "OPT_GLOBAL=-O2", "CFG_CXXFLAGS_PCH_I=-include")
+#: The environment variable ``CPPROC_VERILATOR_OPT`` sets another level for the evaluation, one
+#: of :data:`OPT_LEVELS`; the test suite, whose runs are mostly a few thousand cycles, takes
+#: ``-O1`` (``tests/conftest.py``).
+OPT_LEVELS = ("-O0", "-O1", "-O2", "-O3", "-Os")
+OPT_LEVEL = os.environ.get("CPPROC_VERILATOR_OPT", "-O2")
+MAKE_VARIABLES = (f"OPT_FAST={OPT_LEVEL}", "OPT_SLOW=-O0", f"OPT_GLOBAL={OPT_LEVEL}",
+                  "CFG_CXXFLAGS_PCH_I=-include")
 JOBS = 2
 
 #: Verilator's run-time library, compiled into every build with the same commands: each is
@@ -140,7 +146,8 @@ def build_key(processor, trace=None, family=None, reset=False):
     elaborated for ``family`` (None: portable), with rst an input if ``reset``."""
     sources = [design_key(processor), str(family),
                HARNESS.read_text(), Path(__file__).read_text(), *(m.read_text() for m in MODELS.get(family, ())),
-               _verilator_version(), " ".join(_flags(trace, _serial(processor), reset))]
+               _verilator_version(), " ".join(_flags(trace, _serial(processor), reset)),
+               " ".join(MAKE_VARIABLES)]
     return hashlib.sha256("\0".join(sources).encode()).hexdigest()[:20]
 
 
@@ -231,10 +238,10 @@ def _check_fst_headers():
 
 
 def cached_build(root, key, files, arguments, executable):
-    """Compile ``files`` ({name: text}) with ``verilator-cli`` and ``arguments``, then its
-    makefile with ``MAKE_VARIABLES``, into ``root/key/executable``, unless it is there already;
-    returns (path, whether this call built it). Files of other suffixes than .v and .cpp are
-    only written beside it. The ``RUNTIME_OBJECTS`` come from ``root/runtime/`` where a build
+    """Compile ``files`` ({name: text}, or a function returning them, called only for a build)
+    with ``verilator-cli`` and ``arguments``, then its makefile with ``MAKE_VARIABLES``, into
+    ``root/key/executable``, unless it is there already; returns (path, whether this call built
+    it). Files of other suffixes than .v and .cpp are only written beside it. The ``RUNTIME_OBJECTS`` come from ``root/runtime/`` where a build
     before compiled them with the same commands.
 
     Concurrent callers (pytest-xdist workers) take a lock per key and build into a private
@@ -245,6 +252,9 @@ def cached_build(root, key, files, arguments, executable):
     RuntimeError
         If Verilator or the C++ compiler fails; the message holds the end of the build log.
     """
+    if OPT_LEVEL not in OPT_LEVELS:
+        raise RuntimeError(f"CPPROC_VERILATOR_OPT={OPT_LEVEL!r}: the C++ optimization level of "
+                           f"Verilator builds must be one of {', '.join(OPT_LEVELS)}")
     final = Path(root) / key
     path = final / executable
     if path.exists():
@@ -254,6 +264,8 @@ def cached_build(root, key, files, arguments, executable):
         fcntl.flock(lock, fcntl.LOCK_EX)
         if path.exists():
             return path, False
+        if callable(files):
+            files = files()
         work = Path(tempfile.mkdtemp(prefix=f"{key}.", dir=final.parent))
         try:
             for name, text in files.items():
@@ -334,13 +346,19 @@ def verilator_build(processor, trace=None, family=None, reset=False):
         return VerilatorBuild(executable, built=False)
     if trace == TRACES[".fst"]:
         _check_fst_headers()
-    from amaranth.back import verilog
-    text = verilog.convert(processor.build(), name=TOP,
-                           platform=None if family is None else Family(family))
-    text, memories = _memories_from_files(text)
-    files = {f"{SIM_TOP}.v": _wrapper(text, reset), f"{TOP}.v": text, **memories}
-    files.update({model.name: model.read_text() for model in MODELS.get(family, ())})
-    files[HARNESS.name] = HARNESS.read_text()
+
+    def files():
+        # Elaborated under the build's lock: a worker that waits for another's build of the
+        # same key does not elaborate it too.
+        from amaranth.back import verilog
+        text = verilog.convert(processor.build(), name=TOP,
+                               platform=None if family is None else Family(family))
+        text, memories = _memories_from_files(text)
+        files = {f"{SIM_TOP}.v": _wrapper(text, reset), f"{TOP}.v": text, **memories}
+        files.update({model.name: model.read_text() for model in MODELS.get(family, ())})
+        files[HARNESS.name] = HARNESS.read_text()
+        return files
+
     path, built = cached_build(BUILD_ROOT, key, files,
                                _flags(trace, _serial(processor), reset), f"V{TOP}")
     return VerilatorBuild(path, built=built)
