@@ -52,7 +52,9 @@ SIM_TOP = "cpproc_sim"
 
 #: How the C++ that Verilator writes is compiled, the variables given to its makefile: in files
 #: of a few thousand lines, two at a time (``JOBS``), the model's evaluation at -O2 and its
-#: one-time initialization at -O0. The wheel's makefile leaves CFG_CXXFLAGS_PCH_I empty, so it
+#: one-time initialization at -O0, in files of their own even where Verilator writes too little
+#: to split it (``VM_PARALLEL_BUILDS=1``: the processor without its colour stage, whose C++
+#: then took 4.4 s instead of 5.9 at -O2, and 2.7 instead of 3.7 at -O1). The wheel's makefile leaves CFG_CXXFLAGS_PCH_I empty, so it
 #: is given here, or a split build would name its precompiled header as a file to link. On the
 #: airfield's processor this builds in 98 s on one core where one file at -O3 took 230 s, and
 #: runs a frame in 3.3 s where that took 4.3 s. -O1 compiled the airfield's evaluation in 26 s
@@ -64,7 +66,7 @@ SIM_TOP = "cpproc_sim"
 OPT_LEVELS = ("-O0", "-O1", "-O2", "-O3", "-Os")
 OPT_LEVEL = os.environ.get("CPPROC_VERILATOR_OPT", "-O2")
 MAKE_VARIABLES = (f"OPT_FAST={OPT_LEVEL}", "OPT_SLOW=-O0", f"OPT_GLOBAL={OPT_LEVEL}",
-                  "CFG_CXXFLAGS_PCH_I=-include")
+                  "CFG_CXXFLAGS_PCH_I=-include", "VM_PARALLEL_BUILDS=1")
 JOBS = 2
 
 #: Verilator's run-time library, compiled into every build with the same commands: each is
