@@ -64,6 +64,9 @@ def test_designs_are_the_processors_cpproc_builds():
     assert serial.config.processor == processor_for(default, video="dvi")
     assert not design_named(measured, "airfield").serial
     assert all(design_named(measured, name) for name in FLY_DESIGNS)
+    for name in ("default", "airfield"):
+        assert design_named(measured, f"{name}, N = 4").config == \
+            processor_for(scene_named(name), clocks_per_pixel=4)
 
 
 def test_describe_names_the_configuration_and_latency():

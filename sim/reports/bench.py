@@ -36,6 +36,9 @@ SERIAL = dict(divisor=4, timeout=200, max_writes=64)
 #: Frames of ``cpproc fly``'s runs, and the processors (:func:`designs`) they are run on.
 FLY_FRAMES = 60
 FLY_DESIGNS = ("default", "airfield")
+#: The clocks a pixel of the processors measured beside those of one: the N the ULX3S-85F's
+#: build of the airfield takes (``sim.fpga.fit``).
+CLOCKS_PER_PIXEL = 4
 
 
 def best_time(fn, repeat=5):
@@ -93,17 +96,23 @@ class Design:
 
 def designs():
     """The processors measured: the default scene's, with its colour stage and with DVI too;
-    the airfield's, with its object units; cruise's, with its sphere unit; and the serial
-    core around the default scene's processor with DVI."""
+    the airfield's, with its object units; cruise's, with its sphere unit; the serial core
+    around the default scene's processor with DVI; and the default scene's and the airfield's
+    at :data:`CLOCKS_PER_PIXEL` clocks a pixel."""
     from hdl.link import SerialConfig
     from hdl.processor import processor_for
     default, airfield, cruise = (scene_named(n) for n in ("default", "airfield", "cruise"))
     dvi = processor_for(default, video="dvi")
+    n = CLOCKS_PER_PIXEL
     return [Design("default", "default", default, processor_for(default)),
             Design("default, DVI", "default", default, dvi),
             Design("airfield", "airfield", airfield, processor_for(airfield)),
             Design("cruise", "cruise", cruise, processor_for(cruise)),
-            Design("serial core", "default", default, SerialConfig(dvi, **SERIAL))]
+            Design("serial core", "default", default, SerialConfig(dvi, **SERIAL)),
+            Design(f"default, N = {n}", "default", default,
+                   processor_for(default, clocks_per_pixel=n)),
+            Design(f"airfield, N = {n}", "airfield", airfield,
+                   processor_for(airfield, clocks_per_pixel=n))]
 
 
 def design_named(designs, name):
@@ -194,17 +203,25 @@ def bench_backends(designs):
     yield (f"amaranth backend, default, 2 frames of 64x48 ({small.cycles:,} cycles)",
            f"{amaranth:,.0f} cycles/s", "", "")
     targets = {"default": 2e6, "airfield": 0.5e6}
+    # At N clocks a pixel, the target is the same scene's pixels a second at one.
+    pixel_rates = {}
     for design in designs:
         program = _program(design)
         verilator_build(design.config)
         seconds = min(run_verilator(design.config, program)[1] for _ in range(5))
         rate = program.cycles / seconds
         pixels = program.timing.width * program.timing.height / seconds
+        measure = (f"verilator backend, {design.name}, a {program.timing.width}x"
+                   f"{program.timing.height} frame ({program.cycles:,} cycles)",
+                   f"{rate:,.0f} cycles/s, {pixels:,.0f} pixels/s")
+        if design.config.clocks_per_pixel > 1:
+            at_one = pixel_rates[design.scene_name]
+            yield (*measure, f">= {at_one:,.0f} pixels/s (N = 1)",
+                   verdict(pixels, at_one, lower_is_better=False))
+            continue
+        pixel_rates.setdefault(design.scene_name, pixels)
         target = targets.get(design.name)
-        yield (f"verilator backend, {design.name}, a {program.timing.width}x"
-               f"{program.timing.height} frame ({program.cycles:,} cycles)",
-               f"{rate:,.0f} cycles/s, {pixels:,.0f} pixels/s",
-               "" if target is None else f">= {target:,.0f} cycles/s",
+        yield (*measure, "" if target is None else f">= {target:,.0f} cycles/s",
                "" if target is None else verdict(rate, target, lower_is_better=False))
         if design.name == "default":
             yield ("ratio verilator / amaranth, default", f"{rate / amaranth:,.0f}x", "", "")
