@@ -49,8 +49,6 @@ def test_board_fly_along_a_path(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["board", "fly", "--port", "nosuch://x"],
-     "cpproc board fly: error: --port 'nosuch://x': invalid URL, protocol 'nosuch' not known"),
     (["board", "fly", "--port", "loop://", "--frames", "1"],
      "cpproc board fly: error: --frames 1: a flight needs at least 2 frames"),
     (["board", "fly", "--port", "loop://", "--baud", "3000000"],
@@ -84,6 +82,17 @@ def test_board_refusals(argv, message, capsys):
     assert main(argv) == 2
     # The error is the last line, after the fitting's progress.
     assert capsys.readouterr().err.strip().splitlines()[-1] == message
+
+
+@pytest.mark.parametrize("port, error", [
+    ("nosuch://x", "invalid URL, protocol 'nosuch' not known"),
+    ("/dev/cpproc-no-such-port", "could not open port /dev/cpproc-no-such-port: "),
+])
+def test_board_fly_refuses_a_port_before_any_work(tmp_path, port, error, capsys):
+    # The path is not read either: the port is refused first.
+    assert main(["board", "fly", "--port", port, "--path", str(tmp_path / "none.csv")]) == 2
+    assert capsys.readouterr().err.startswith(f"cpproc board fly: error: --port {port!r}: "
+                                              f"{error}")
 
 
 def test_board_build_refuses_a_scene_without_a_mode(tmp_path, capsys):

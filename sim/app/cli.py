@@ -464,8 +464,6 @@ def cmd_board_build(args):
 
 
 def cmd_board_fly(args):
-    from .board import board_scene, board_top, flight_packets, stream_packets
-    from .fly import flight_path
     try:
         import serial
     except ImportError:
@@ -473,7 +471,26 @@ def cmd_board_fly(args):
                            "pyserial (make installs it)") from None
     if args.frames < 2:
         raise CommandError(f"--frames {args.frames}: a flight needs at least 2 frames")
+    try:
+        # Opened before any work: a port that cannot be is refused at once.
+        port = serial.serial_for_url(args.port, baudrate=args.baud)
+    except (serial.SerialException, ValueError) as e:
+        # pyserial repeats the OS's error number ahead of its message and of the OS's.
+        reason = re.sub(r"\[Errno \d+\] ", "", str(e))
+        raise CommandError(f"--port {args.port!r}: {reason}") from None
+    with port:
+        return _fly_board(args, port)
+
+
+def _fly_board(args, port):
+    """``board fly``'s flight, streamed to the open ``port``."""
+    from .board import board_scene, board_top, flight_packets, stream_packets
+    from .fly import flight_path
     scene, mode = board_scene(args.scene, args.mode)
+    path = None
+    if args.path is not None:
+        from golden.path import load_path
+        path = load_path(args.path)
     from .progress import Stages
     stages = Stages()
     try:
@@ -486,21 +503,14 @@ def cmd_board_fly(args):
     scene = fit.scene
     timing = scene.timing
     fps = timing.pixel_clock_mhz * 1e6 / timing.frame_cycles
-    if args.path is not None:
-        from golden.path import load_path
-        path = load_path(args.path)
+    if path is not None:
         frames = max(2, int(path.duration_s * fps) + 1)
         scenes = path.scenes(scene, frames)
     else:
         scenes = flight_path(scene, args.frames)
     packets = flight_packets(top, scenes)
-    try:
-        port = serial.serial_for_url(args.port, baudrate=args.baud)
-    except (serial.SerialException, ValueError) as e:
-        raise CommandError(f"--port {args.port!r}: {e}") from None
     start = time.monotonic()
-    with port:
-        written = stream_packets(port, packets, [n / fps for n in range(len(packets))])
+    written = stream_packets(port, packets, [n / fps for n in range(len(packets))])
     print(f"streamed {len(packets)} frames, {written} bytes, to {args.port} at "
           f"{args.baud} baud in {time.monotonic() - start:.1f} s ({fps:.2f} frames/s)")
     return 0
