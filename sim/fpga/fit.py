@@ -64,8 +64,8 @@ CACHE = Path(__file__).resolve().parents[2] / "build" / "fit"
 
 #: The fastest core clock a processor with its colour stage may have: the pipelined colour
 #: stage's Fmax alone on the ECP5-85k (docs/ARCHITECTURE.md, § The colour stage). The whole
-#: processor has not closed it yet: the airfield at N = 4, 100.7 MHz, reached 50.3 MHz after
-#: placement.
+#: processor has not closed it yet: the airfield at N = 4, 100.7 MHz, does not (§ Several
+#: clocks per pixel).
 CORE_LIMIT_MHZ = 102.0
 
 #: The share of the FPGA's flip-flops a design's counted flip-flops may reach.
