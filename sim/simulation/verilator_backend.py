@@ -54,12 +54,13 @@ SIM_TOP = "cpproc_sim"
 #: of a few thousand lines, two at a time (``JOBS``), the model's evaluation at -O2 and its
 #: one-time initialization at -O0, in files of their own even where Verilator writes too little
 #: to split it (``VM_PARALLEL_BUILDS=1``: the processor without its colour stage, whose C++
-#: then took 4.4 s instead of 5.9 at -O2, and 2.7 instead of 3.7 at -O1). The wheel's makefile leaves CFG_CXXFLAGS_PCH_I empty, so it
-#: is given here, or a split build would name its precompiled header as a file to link. On the
-#: airfield's processor this builds in 98 s on one core where one file at -O3 took 230 s, and
-#: runs a frame in 3.3 s where that took 4.3 s. -O1 compiled the airfield's evaluation in 26 s
-#: against -O3's 133 s but ran its frame in 3.9 s; on the valley's processor it saved 2 s of a
-#: 33 s build and ran a third slower (docs/ARCHITECTURE.md, *Simulation speed*).
+#: then took 4.4 s instead of 5.9 at -O2, and 2.7 instead of 3.7 at -O1). The wheel's makefile
+#: leaves CFG_CXXFLAGS_PCH_I empty, so it is given here, or a split build would name its
+#: precompiled header as a file to link. On the airfield's processor this builds in 98 s on one
+#: core where one file at -O3 took 230 s, and runs a frame in 3.3 s where that took 4.3 s. -O1
+#: compiled the airfield's evaluation in 26 s against -O3's 133 s but ran its frame in 3.9 s;
+#: on the valley's processor it saved 2 s of a 33 s build and ran a third slower
+#: (docs/ARCHITECTURE.md, *Simulation speed*).
 #: The environment variable ``CPPROC_VERILATOR_OPT`` sets another level for the evaluation, one
 #: of :data:`OPT_LEVELS`; the test suite, whose runs are mostly a few thousand cycles, takes
 #: ``-O1`` (``tests/conftest.py``).
@@ -243,8 +244,9 @@ def cached_build(root, key, files, arguments, executable):
     """Compile ``files`` ({name: text}, or a function returning them, called only for a build)
     with ``verilator-cli`` and ``arguments``, then its makefile with ``MAKE_VARIABLES``, into
     ``root/key/executable``, unless it is there already; returns (path, whether this call built
-    it). Files of other suffixes than .v and .cpp are only written beside it. The ``RUNTIME_OBJECTS`` come from ``root/runtime/`` where a build
-    before compiled them with the same commands.
+    it). Files of other suffixes than .v and .cpp are only written beside it. The
+    ``RUNTIME_OBJECTS`` come from ``root/runtime/`` where a build before compiled them with the
+    same commands.
 
     Concurrent callers (pytest-xdist workers) take a lock per key and build into a private
     directory renamed into place when complete, so none sees a partial build.
