@@ -31,7 +31,8 @@ from .synth import (TARGETS, classic_lut_mapping, parse_utilisation_log, parse_y
 from .tools import Runner, ToolError, installed
 
 
-__all__ = ["BoardError", "BOARDS", "platform_of", "TOOLS", "NAME", "build_board", "parse_clocks", "summary"]
+__all__ = ["BoardError", "BOARDS", "platform_of", "TOOLS", "NAME", "build_board", "parse_clocks",
+           "summary"]
 
 
 #: The build's name: the files are ``cpproc.il``, ``cpproc.bit``, ...
