@@ -60,6 +60,15 @@ def test_unknown_option_exits_2(capsys):
     assert "unrecognized arguments: --frobnicate" in capsys.readouterr().err
 
 
+def test_a_verilator_failure_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    from sim.simulation import verilator_backend
+    monkeypatch.setattr(verilator_backend, "OPT_LEVEL", "-O9")
+    assert main(["sim", "--no-psnr", "--out", str(tmp_path)]) == 2
+    assert capsys.readouterr().err == (
+        "cpproc sim: error: CPPROC_VERILATOR_OPT='-O9': the C++ optimization level of Verilator "
+        "builds must be one of -O0, -O1, -O2, -O3, -Os\n")
+
+
 def test_out_must_be_npz(tmp_path, capsys):
     assert main(["golden", "--out", str(tmp_path / "f.txt")]) == 2
     assert re.search(r"--out '.*f\.txt': must name a \.npz file", capsys.readouterr().err)

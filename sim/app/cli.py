@@ -727,6 +727,13 @@ def main(argv=None):
         where = f"{e.filename}: " if e.filename is not None else ""
         print(f"{args.command_parser.prog}: error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:
+        # Imported here: the backend imports the hardware, which most commands never need.
+        from ..simulation.verilator_backend import VerilatorError
+        if not isinstance(e, VerilatorError):
+            raise
+        print(f"{args.command_parser.prog}: error: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":
