@@ -50,25 +50,27 @@ TOP = "cpproc"
 #: The wrapper around ``TOP`` that Verilator compiles (see ``_wrapper``).
 SIM_TOP = "cpproc_sim"
 
-#: How the C++ that Verilator writes is compiled, the variables given to its makefile: in files
-#: of a few thousand lines, two at a time (``JOBS``), the model's evaluation at -O2 and its
-#: one-time initialization at -O0, in files of their own even where Verilator writes too little
-#: to split it (``VM_PARALLEL_BUILDS=1``: the processor without its colour stage, whose C++
-#: then took 4.4 s instead of 5.9 at -O2, and 2.7 instead of 3.7 at -O1). The wheel's makefile
-#: leaves CFG_CXXFLAGS_PCH_I empty, so it is given here, or a split build would name its
-#: precompiled header as a file to link. On the airfield's processor this builds in 98 s on one
-#: core where one file at -O3 took 230 s, and runs a frame in 3.3 s where that took 4.3 s. -O1
-#: compiled the airfield's evaluation in 26 s against -O3's 133 s but ran its frame in 3.9 s;
-#: on the valley's processor it saved 2 s of a 33 s build and ran a third slower
-#: (docs/ARCHITECTURE.md, *Simulation speed*).
+#: How the C++ that Verilator writes is compiled, the variables given to its makefile: the
+#: model's evaluation at -O2 and its one-time initialization at -O0, in objects of their own even
+#: where Verilator writes too little to split it (``VM_PARALLEL_BUILDS=1``). On the airfield's
+#: processor this builds in 98 s on one core where one file at -O3 took 230 s, and runs a frame
+#: in 3.3 s where that took 4.3 s. -O1 compiled the airfield's evaluation in 26 s against -O3's
+#: 133 s but ran its frame in 3.9 s; on the valley's processor it saved 2 s of a 33 s build and
+#: ran a third slower (docs/ARCHITECTURE.md, *Simulation speed*).
 #: The environment variable ``CPPROC_VERILATOR_OPT`` sets another level for the evaluation, one
 #: of :data:`OPT_LEVELS`; the test suite, whose runs are mostly a few thousand cycles, takes
 #: ``-O1`` (``tests/conftest.py``).
 OPT_LEVELS = ("-O0", "-O1", "-O2", "-O3", "-Os")
 OPT_LEVEL = os.environ.get("CPPROC_VERILATOR_OPT", "-O2")
 MAKE_VARIABLES = (f"OPT_FAST={OPT_LEVEL}", "OPT_SLOW=-O0", f"OPT_GLOBAL={OPT_LEVEL}",
-                  "CFG_CXXFLAGS_PCH_I=-include", "VM_PARALLEL_BUILDS=1")
+                  "VM_PARALLEL_BUILDS=1")
+#: Compilers run at once.
 JOBS = 2
+#: Every file Verilator writes includes verilated.h, about 0.9 s of parsing whatever the level,
+#: and a precompiled header of it took 2.2 s to write for each of the two levels. So the files
+#: of each level are compiled together, by a file that includes them (:func:`_unity_files`),
+#: and without the precompiled header: in one per ``UNITY_BYTES`` of their C++, up to ``JOBS``.
+UNITY_BYTES = 1 << 20
 
 #: Verilator's run-time library, compiled into every build with the same commands: each is
 #: compiled once per command and kept in ``<root>/runtime/`` (:func:`cached_build`), about 9 s
@@ -284,15 +286,16 @@ def cached_build(root, key, files, arguments, executable):
                                         "-o", f"../{executable}",
                                         *(name for name in files if name.endswith((".v", ".cpp")))])
                 obj_dir = work / "obj_dir"
-                make = ["make", "-C", str(obj_dir), "-f",
-                        next(obj_dir.glob("*_classes.mk")).name.replace("_classes", ""),
-                        *MAKE_VARIABLES]
+                classes = next(obj_dir.glob("*_classes.mk"))
+                prefix = classes.name.removesuffix("_classes.mk")
+                make = ["make", "-C", str(obj_dir), "-f", f"{prefix}.mk", *MAKE_VARIABLES]
                 runtime = Path(root) / "runtime" / _runtime_key(make)
                 kept = all((runtime / name).exists() for name in RUNTIME_OBJECTS)
                 for name in RUNTIME_OBJECTS if kept else ():
                     # Newer than the makefile, which the objects depend on.
                     shutil.copyfile(runtime / name, obj_dir / name)
-                _build_step(work, log, [*make, "-j", str(JOBS)])
+                _build_step(work, log, [*make, *_unity_files(obj_dir, classes, prefix),
+                                        "-j", str(JOBS)])
             if not kept:
                 _keep_runtime(obj_dir, runtime)
             # The objects are only needed to rebuild, which a new key never does.
@@ -312,6 +315,33 @@ def _build_step(work, log, command):
         tail = (work / "build.log").read_text().splitlines()[-30:]
         raise VerilatorError(f"Verilator build failed (exit status {result.returncode}):"
                              "\n" + "\n".join(tail))
+
+
+def _unity_files(obj_dir, classes, prefix):
+    """Writes the files that include the C++ of each optimization level in ``obj_dir``
+    (:data:`UNITY_BYTES`); returns the make arguments that compile them instead of the files
+    they include, with no precompiled header."""
+    listed = subprocess.run(
+        ["make", "-s", "-C", str(obj_dir), "-f", classes.name, "--eval",
+         "lists: ; @echo $(VM_CLASSES_FAST) $(VM_SUPPORT_FAST); echo $(VM_CLASSES_SLOW) "
+         "$(VM_SUPPORT_SLOW)", "lists"], capture_output=True, text=True, check=True).stdout
+    arguments = ["VM_SUPPORT_FAST=", "VM_SUPPORT_SLOW=", "VK_PCH_I_FAST=", "VK_PCH_I_SLOW="]
+    for level, names in zip(("FAST", "SLOW"), listed.splitlines()):
+        sizes = {name: (obj_dir / f"{name}.cpp").stat().st_size for name in names.split()}
+        groups = [[] for _ in range(max(1, min(JOBS, sum(sizes.values()) // UNITY_BYTES)))]
+        weights = [0] * len(groups)
+        for name in sorted(sizes, key=sizes.get, reverse=True):
+            lightest = weights.index(min(weights))
+            groups[lightest].append(name)
+            weights[lightest] += sizes[name]
+        units = [f"{prefix}__unity_{level.lower()}{i}" for i in range(len(groups))]
+        for unit, group in zip(units, groups):
+            (obj_dir / f"{unit}.cpp").write_text(
+                "".join(f'#include "{name}.cpp"\n' for name in sorted(group)))
+        # The precompiled header is still a prerequisite: -o tells make not to write it.
+        arguments += [f"VM_CLASSES_{level}={' '.join(units)}",
+                      "-o", f"{prefix}__pch.h.{level.lower()}.gch"]
+    return arguments
 
 
 def _runtime_key(make):
