@@ -9,10 +9,11 @@ import pytest
 from amaranth.back import rtlil
 
 from golden.formats import Formats
-from golden.scene import default_scene
+from golden.scene import DEFAULT_SCENE_TOML, default_scene
 from golden.shading import Texture
 from hdl.colour import ColourStage
 from hdl.platform import Family
+from sim.fpga import fit
 from sim.fpga.fit import CAPACITY, FitError, fit_board, needs
 from sim.app.cli import main
 from sim.fpga.tools import installed
@@ -70,6 +71,14 @@ def test_the_default_scene_on_the_85f_is_the_papers():
     assert fit.scene == default_scene()
 
 
+def test_a_fit_done_before_converts_nothing(monkeypatch):
+    fit_board(default_scene(), "ecp5-85k")
+    converted = []
+    monkeypatch.setattr(fit, "needs", lambda design: converted.append(design))
+    again = fit_board(default_scene(), "ecp5-85k")
+    assert converted == [] and again.config.clocks_per_pixel == 1
+
+
 def test_a_pixel_clock_beyond_the_core_clock_is_refused():
     with pytest.raises(FitError, match=r"^the scene's 25\.175 MHz pixel clock is beyond the 20 "
                                        r"MHz the processor closes on the ecp5-85k$"):
@@ -77,11 +86,15 @@ def test_a_pixel_clock_beyond_the_core_clock_is_refused():
 
 
 def test_board_build_refuses_before_any_tool(tmp_path, capsys):
-    assert main(["board", "build", "scenes/airfield.toml", "--board", "ulx3s-25f",
+    # The default scene and a box: at one clock a pixel, more multipliers than the 25F has.
+    scene = tmp_path / "tower.toml"
+    scene.write_text(DEFAULT_SCENE_TOML + '\n[[object]]\nkind = "box"\n'
+                     'center_m = [600.0, 20.0, -150.0]\nsize_m = [10.0, 40.0, 10.0]\n')
+    assert main(["board", "build", str(scene), "--board", "ulx3s-25f",
                  "--clocks-per-pixel", "1", "--out", str(tmp_path / "out")]) == 2
     last = capsys.readouterr().err.strip().splitlines()[-1]
     # One line: what the scene needs at best, and what the board has.
-    assert last.startswith("cpproc board build: error: scenes/airfield.toml: the scene needs ")
+    assert last.startswith(f"cpproc board build: error: {scene}: the scene needs ")
     assert last.endswith("at best (N = 1); the board's ecp5-25k has 28 multipliers, 56 block "
                          "RAMs and 24,288 flip-flops")
     assert not (tmp_path / "out" / "cpproc.il").exists()

@@ -23,6 +23,7 @@ import math
 import re
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from types import SimpleNamespace
 
 from amaranth.back import rtlil
 
@@ -35,8 +36,8 @@ from hdl.view import ROTATIONS
 from ..simulation.verilator_backend import design_key
 
 
-__all__ = ["Resources", "CAPACITY", "CORE_LIMIT_MHZ", "FLIP_FLOP_SHARE", "Fit", "FitError", "needs", "processor_needs",
-           "fit_board"]
+__all__ = ["Resources", "CAPACITY", "CORE_LIMIT_MHZ", "FLIP_FLOP_SHARE", "Fit", "FitError", "needs",
+           "processor_needs", "colour_needs", "fit_board"]
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,8 @@ CAPACITY = {
     "ecp5-85k": Resources(156, 208, 83_640),
 }
 
-#: Where :func:`processor_needs` keeps its counts, by :func:`design_key`.
+#: Where :func:`processor_needs` and :func:`colour_needs` keep their counts, by
+#: :func:`design_key`.
 CACHE = Path(__file__).resolve().parents[2] / "build" / "fit"
 
 #: The fastest core clock a processor with its colour stage may have: the pipelined colour
@@ -104,12 +106,23 @@ def needs(design):
 
 def processor_needs(config):
     """:func:`needs` of the processor of ``config``, kept in :data:`CACHE`."""
-    path = CACHE / f"{design_key(config)[:20]}.json"
+    return _kept(design_key(config), config.build)
+
+
+def colour_needs(parameters):
+    """:func:`needs` of the colour stage of ``parameters``
+    (``ProcessorConfig.colour_parameters``), kept in :data:`CACHE`."""
+    described = SimpleNamespace(parameters={**parameters, "unit": "colour stage"})
+    return _kept(design_key(described), lambda: ColourStage(**parameters))
+
+
+def _kept(key, build):
+    path = CACHE / f"{key[:20]}.json"
     try:
         return Resources(**json.loads(path.read_text()))
     except (OSError, ValueError, TypeError):
         pass
-    need = needs(config.build())
+    need = needs(build())
     try:
         CACHE.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(asdict(need)) + "\n")
@@ -238,7 +251,7 @@ def _texture_for(scene, n, have):
             break
         candidate = replace(scene, shading=replace(scene.shading, texture=smaller))
         colour = processor_for(candidate, clocks_per_pixel=n).colour_parameters
-        rams = needs(ColourStage(**colour)).block_rams
+        rams = colour_needs(colour).block_rams
         if rams <= have.block_rams:
             if size == texture.size:
                 return scene, None
