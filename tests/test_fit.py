@@ -13,7 +13,7 @@ from golden.scene import DEFAULT_SCENE_TOML, default_scene
 from golden.shading import Texture
 from hdl.colour import ColourStage
 from hdl.platform import Family
-from sim.fpga import fit
+from sim.fpga import fit as fit_module
 from sim.fpga.fit import CAPACITY, FitError, fit_board, needs
 from sim.app.cli import main
 from sim.fpga.tools import installed
@@ -74,7 +74,7 @@ def test_the_default_scene_on_the_85f_is_the_papers():
 def test_a_fit_done_before_converts_nothing(monkeypatch):
     fit_board(default_scene(), "ecp5-85k")
     converted = []
-    monkeypatch.setattr(fit, "needs", lambda design: converted.append(design))
+    monkeypatch.setattr(fit_module, "needs", lambda design: converted.append(design))
     again = fit_board(default_scene(), "ecp5-85k")
     assert converted == [] and again.config.clocks_per_pixel == 1
 
