@@ -286,15 +286,14 @@ def cached_build(root, key, files, arguments, executable):
                                         "-o", f"../{executable}",
                                         *(name for name in files if name.endswith((".v", ".cpp")))])
                 obj_dir = work / "obj_dir"
-                classes = next(obj_dir.glob("*_classes.mk"))
-                prefix = classes.name.removesuffix("_classes.mk")
+                prefix = next(obj_dir.glob("*_classes.mk")).name.removesuffix("_classes.mk")
                 make = ["make", "-C", str(obj_dir), "-f", f"{prefix}.mk", *MAKE_VARIABLES]
                 runtime = Path(root) / "runtime" / _runtime_key(make)
                 kept = all((runtime / name).exists() for name in RUNTIME_OBJECTS)
                 for name in RUNTIME_OBJECTS if kept else ():
                     # Newer than the makefile, which the objects depend on.
                     shutil.copyfile(runtime / name, obj_dir / name)
-                _build_step(work, log, [*make, *_unity_files(obj_dir, classes, prefix),
+                _build_step(work, log, [*make, *_unity_files(obj_dir, prefix),
                                         "-j", str(JOBS)])
             if not kept:
                 _keep_runtime(obj_dir, runtime)
@@ -317,27 +316,33 @@ def _build_step(work, log, command):
                              "\n" + "\n".join(tail))
 
 
-def _unity_files(obj_dir, classes, prefix):
+def _unity_files(obj_dir, prefix):
     """Writes the files that include the C++ of each optimization level in ``obj_dir``
-    (:data:`UNITY_BYTES`); returns the make arguments that compile them instead of the files
-    they include, with no precompiled header."""
+    (:data:`UNITY_BYTES`), the harness with the evaluation; returns the make arguments that
+    compile them instead of the files they include, with no precompiled header."""
     listed = subprocess.run(
-        ["make", "-s", "-C", str(obj_dir), "-f", classes.name, "--eval",
+        ["make", "-s", "-C", str(obj_dir), "-f", f"{prefix}.mk", "--eval",
          "lists: ; @echo $(VM_CLASSES_FAST) $(VM_SUPPORT_FAST); echo $(VM_CLASSES_SLOW) "
-         "$(VM_SUPPORT_SLOW)", "lists"], capture_output=True, text=True, check=True).stdout
-    arguments = ["VM_SUPPORT_FAST=", "VM_SUPPORT_SLOW=", "VK_PCH_I_FAST=", "VK_PCH_I_SLOW="]
-    for level, names in zip(("FAST", "SLOW"), listed.splitlines()):
-        sizes = {name: (obj_dir / f"{name}.cpp").stat().st_size for name in names.split()}
+         "$(VM_SUPPORT_SLOW); echo $(VM_USER_CLASSES); echo $(VM_USER_DIR)", "lists"],
+        capture_output=True, text=True, check=True).stdout.splitlines()
+    # The harness: a file named on Verilator's command line, in one of the user's directories.
+    user = [next(obj_dir / d / f"{name}.cpp" for d in listed[3].split()
+                 if (obj_dir / d / f"{name}.cpp").exists()) for name in listed[2].split()]
+    arguments = ["VM_SUPPORT_FAST=", "VM_SUPPORT_SLOW=", "VM_USER_CLASSES=", "VK_PCH_I_FAST=",
+                 "VK_PCH_I_SLOW="]
+    for level, names, extra in (("FAST", listed[0], user), ("SLOW", listed[1], [])):
+        paths = [obj_dir / f"{name}.cpp" for name in names.split()] + extra
+        sizes = {path: path.stat().st_size for path in paths}
         groups = [[] for _ in range(max(1, min(JOBS, sum(sizes.values()) // UNITY_BYTES)))]
         weights = [0] * len(groups)
-        for name in sorted(sizes, key=sizes.get, reverse=True):
+        for path in sorted(sizes, key=sizes.get, reverse=True):
             lightest = weights.index(min(weights))
-            groups[lightest].append(name)
-            weights[lightest] += sizes[name]
+            groups[lightest].append(path)
+            weights[lightest] += sizes[path]
         units = [f"{prefix}__unity_{level.lower()}{i}" for i in range(len(groups))]
         for unit, group in zip(units, groups):
-            (obj_dir / f"{unit}.cpp").write_text(
-                "".join(f'#include "{name}.cpp"\n' for name in sorted(group)))
+            (obj_dir / f"{unit}.cpp").write_text("".join(
+                f'#include "{os.path.relpath(path, obj_dir)}"\n' for path in sorted(group)))
         # The precompiled header is still a prerequisite: -o tells make not to write it.
         arguments += [f"VM_CLASSES_{level}={' '.join(units)}",
                       "-o", f"{prefix}__pch.h.{level.lower()}.gch"]
