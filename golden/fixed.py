@@ -208,7 +208,7 @@ def divide_int(f, g, q_bits, shift):
     f = np.asarray(f, dtype=np.int64)
     g = np.asarray(g, dtype=np.int64)
     meets = ((f > 0) & (g > 0)) | ((f < 0) & (g < 0))
-    q = (np.abs(f) << shift) // np.where(g == 0, 1, np.abs(g))
+    q = (np.abs(f) << shift) // np.maximum(np.abs(g), 1)
     overflow = meets & (q >= (1 << q_bits))
     return np.where(meets & ~overflow, q, 0), meets, overflow
 
