@@ -1,9 +1,8 @@
 """The whole pipeline on objects Hypothesis draws, bit for bit and cycle for cycle against the
 golden model: random boxes, facets and convex solids from random half-spaces, placed in
-front of random eyes. On the processor `cpproc sim` builds for the airfield (slab 0 of every
-object unit horizontal) in Verilator on small frames, sharing tests/test_scenes.py's build; on
-one whose object units draw any slab (random tetrahedra, tilted facets) in Amaranth's simulator
-on tiny ones."""
+front of random eyes, in Verilator on small frames. On the processor `cpproc sim` builds for
+the airfield (slab 0 of every object unit horizontal), sharing tests/test_scenes.py's build,
+and on one whose object units draw any slab (random tetrahedra, tilted facets)."""
 
 import math
 import tomllib
@@ -162,8 +161,9 @@ def test_objects_on_verilator_match_golden(case):
     _run(case, "verilator")
 
 
-@settings(max_examples=examples(6), deadline=None,
+@pytest.mark.slow
+@settings(max_examples=examples(80), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(cases(airfield=False).map(lambda c: (*c[:4], (8, 6))))
-def test_objects_on_amaranth_match_golden(case):
-    _run(case, "amaranth")
+@given(cases(airfield=False))
+def test_any_slab_objects_on_verilator_match_golden(case):
+    _run(case, "verilator")
