@@ -124,14 +124,6 @@ def test_sim_exits_1_on_mismatch(tmp_path, monkeypatch):
     assert report["mismatches"] > 0 and report["first_mismatches"]
 
 
-def test_verilog_writes_top_module(tmp_path):
-    out = tmp_path / "cpproc.v"
-    assert main(["verilog", "--out", str(out)]) == 0
-    text = out.read_text()
-    assert re.search(r"^module cpproc\(", text, re.M)
-    assert "reg_we" in text and "run" in text
-
-
 def test_fly_refuses_a_single_frame(capsys):
     assert main(["fly", "--frames", "1", "--out", "x.gif"]) == 2
     assert "--frames 1: a fly-through needs at least 2 frames" in capsys.readouterr().err

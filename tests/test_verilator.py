@@ -216,10 +216,13 @@ def test_waveform_errors(processor):
         run_verilator(processor, program, vcd="w.vcd", vcd_window=(20, 10))
 
 
-def test_verilog_lints_without_errors(tmp_path, capsys):
+def test_cpproc_verilog_writes_a_top_module_that_lints_without_errors(tmp_path, capsys):
     verilog = tmp_path / "x.v"
     assert main(["verilog", "--out", str(verilog)]) == 0
     capsys.readouterr()
+    text = verilog.read_text()
+    assert re.search(r"^module cpproc\(", text, re.M)
+    assert "reg_we" in text and "run" in text
     result = subprocess.run([verilator_command(), "--lint-only", "-Wall", "-Wno-WIDTHEXPAND",
                              "-Wno-fatal", "--top-module", "cpproc", str(verilog)],
                             capture_output=True, text=True)
