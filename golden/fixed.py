@@ -207,7 +207,7 @@ def divide_int(f, g, q_bits, shift):
     it meets and the quotient is 2**q_bits or more; q is 0 unless it meets without overflow."""
     f = np.asarray(f, dtype=np.int64)
     g = np.asarray(g, dtype=np.int64)
-    meets = ((f > 0) & (g > 0)) | ((f < 0) & (g < 0))
+    meets = np.sign(f) * g > 0
     q = (np.abs(f) << shift) // np.maximum(np.abs(g), 1)
     overflow = meets & (q >= (1 << q_bits))
     return np.where(meets & ~overflow, q, 0), meets, overflow
@@ -254,12 +254,13 @@ def object_unit(formats, slabs, vg):
     blocked = np.zeros(shape, dtype=bool)
     for j, slab in enumerate(slabs):
         g = dot_normal(formats, slab.normal, vg)
+        falls, rises = g < 0, g > 0
         for side, f, closed in ((0, slab.f_hi, slab.hi), (1, slab.f_lo, slab.lo)):
             if not closed:
                 continue
             q, meets, overflow = divide(formats, f, g)
             key = np.where(overflow, top, q)
-            enters, leaves = (g < 0, g > 0) if side == 0 else (g > 0, g < 0)
+            enters, leaves = (falls, rises) if side == 0 else (rises, falls)
             take = enters & meets & (key > entry)
             np.copyto(entry, key, where=take)
             np.copyto(entry_q, q, where=take)
