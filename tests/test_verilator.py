@@ -132,6 +132,34 @@ def test_build_key_names_the_configuration():
     assert build_key(ProcessorConfig(), "--trace") not in keys
 
 
+def test_unity_files_include_every_file_once_however_many(tmp_path):
+    # Thousands of files, as Verilator writes for the airfield with -fno-inline: their names
+    # are longer than one command line of a shell may be.
+    from sim.simulation.verilator_backend import JOBS, UNITY_BYTES, _unity_files
+    obj_dir = tmp_path / "obj_dir"
+    obj_dir.mkdir()
+    fast = [f"Vx_with_a_name_as_long_as_verilator_writes__{k}" for k in range(5000)]
+    slow = ["Vx__Slow", "Vx__Syms__Slow"]
+    for name in fast + slow:
+        (obj_dir / f"{name}.cpp").write_text(f"// {name}\n" + " " * (UNITY_BYTES // 1000))
+    (tmp_path / "harness.cpp").write_text("int main() {}\n")
+    (obj_dir / "Vx.mk").write_text(
+        f"VM_CLASSES_FAST += {' '.join(fast[:-1])}\nVM_SUPPORT_FAST += {fast[-1]}\n"
+        f"VM_CLASSES_SLOW += {slow[0]}\nVM_SUPPORT_SLOW += {slow[1]}\n"
+        "VM_USER_CLASSES = harness\nVM_USER_DIR = ..\n")
+    arguments = _unity_files(obj_dir, "Vx")
+    units = {level: dict(a.split("=", 1) for a in arguments if "=" in a)[f"VM_CLASSES_{level}"]
+             .split() for level in ("FAST", "SLOW")}
+    # About 5 MB of fast C++: JOBS files; the slow files' few bytes, one.
+    assert (len(units["FAST"]), len(units["SLOW"])) == (JOBS, 1)
+    included = {level: [line for unit in names
+                        for line in (obj_dir / f"{unit}.cpp").read_text().splitlines()]
+                for level, names in units.items()}
+    assert sorted(included["FAST"]) == sorted([f'#include "{n}.cpp"' for n in fast] +
+                                              ['#include "../harness.cpp"'])
+    assert sorted(included["SLOW"]) == sorted(f'#include "{n}.cpp"' for n in slow)
+
+
 def test_optimization_level_has_a_key_of_its_own_and_is_checked(monkeypatch, tmp_path):
     from sim.simulation import verilator_backend
     assert verilator_backend.OPT_LEVEL == "-O1"         # tests/conftest.py's

@@ -320,10 +320,12 @@ def _unity_files(obj_dir, prefix):
     """Writes the files that include the C++ of each optimization level in ``obj_dir``
     (:data:`UNITY_BYTES`), the harness with the evaluation; returns the make arguments that
     compile them instead of the files they include, with no precompiled header."""
+    # Printed by make itself: thousands of names are too long for a shell's command line.
+    lists = ("$(VM_CLASSES_FAST) $(VM_SUPPORT_FAST)", "$(VM_CLASSES_SLOW) $(VM_SUPPORT_SLOW)",
+             "$(VM_USER_CLASSES)", "$(VM_USER_DIR)")
     listed = subprocess.run(
         ["make", "-s", "-C", str(obj_dir), "-f", f"{prefix}.mk", "--eval",
-         "lists: ; @echo $(VM_CLASSES_FAST) $(VM_SUPPORT_FAST); echo $(VM_CLASSES_SLOW) "
-         "$(VM_SUPPORT_SLOW); echo $(VM_USER_CLASSES); echo $(VM_USER_DIR)", "lists"],
+         "lists: ;" + "".join(f"$(info {names})" for names in lists), "lists"],
         capture_output=True, text=True, check=True).stdout.splitlines()
     # The harness: a file named on Verilator's command line, in one of the user's directories.
     user = [next(obj_dir / d / f"{name}.cpp" for d in listed[3].split()
