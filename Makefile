@@ -17,10 +17,12 @@ STAMP  := $(VENV)/.installed-stamp
 
 .PHONY: sim test bench synth clean fuzz pictures board board-25f capacity
 
+# --no-compile: Python compiles a module when it is first imported, so the packages' many that
+# are never imported are not compiled on every clean install (10-15 s of one).
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,synth,board]'
+	$(BIN)/python -m pip install --quiet --no-compile -e '.[test,synth,board]'
 	touch $@
 
 sim: $(STAMP)
