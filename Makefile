@@ -17,8 +17,8 @@ STAMP  := $(VENV)/.installed-stamp
 
 .PHONY: sim test bench synth clean fuzz pictures board board-25f capacity
 
-# --no-compile: Python compiles a module when it is first imported, so the packages' many that
-# are never imported are not compiled on every clean install (10-15 s of one).
+# --no-compile: Python compiles each module when it is first imported; compiling every module
+# of every package took 10-15 s of a clean install.
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
