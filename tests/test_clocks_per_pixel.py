@@ -1,7 +1,8 @@
 """Processors of several clocks per pixel: every N the capacity issue names, on the default
 scene, a scene of two spheres and a plane, and the airfield, bit for bit and cycle for cycle
 against the golden model, in Amaranth on small frames and in Verilator at full size. N = 1 is
-every other test's.
+every other test's. The spheres' processors run in Amaranth at N = 3 only: at every N they
+are the pipeline fuzzing's in Verilator, the same hardware.
 
 The airfield's processor takes half a minute to elaborate and two to build in Verilator, so
 it runs where its lanes differ: in Amaranth at N = 4 (its four objects in one lane of 5
@@ -46,8 +47,8 @@ def _check(result, scene):
     assert result.frames[0].hit.any()
 
 
-@pytest.mark.parametrize("name, n", [(name, n) for name in ("default", "spheres")
-                                     for n in N_VALUES] + [("airfield", 4)])
+@pytest.mark.parametrize("name, n", [("default", n) for n in N_VALUES] +
+                         [("spheres", 3), ("airfield", 4)])
 def test_on_amaranth(name, n):
     scene = _small(name)
     processor = processor_for(scene, clocks_per_pixel=n, colour=name == "default",
