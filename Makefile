@@ -17,8 +17,13 @@ STAMP  := $(VENV)/.installed-stamp
 
 .PHONY: sim test bench synth clean fuzz pictures board board-25f capacity
 
-# --no-compile: Python compiles each module when it is first imported; compiling every module
-# of every package took 10-15 s of a clean install.
+# --no-compile: Python compiles each module when it is first imported and keeps its bytecode;
+# compiling every module of every package took 10-15 s of a clean install. It keeps it even
+# where the environment says not to (PYTHONDONTWRITEBYTECODE, set in many container images):
+# there every process would compile every module it imports again, 0.85 s of imports in each
+# `cpproc sim` where the bytecode takes 0.38 s.
+unexport PYTHONDONTWRITEBYTECODE
+
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip

@@ -11,7 +11,7 @@ from amaranth.back import verilog
 
 from golden.formats import Formats
 from golden.scene import default_scene, load_scene, parse_scene
-from hdl.processor import ProcessorConfig
+from hdl.processor import ProcessorConfig, processor_for
 from sim.simulation.amaranth_backend import run_amaranth
 from sim.app.cli import main
 from sim.simulation.compare import compare
@@ -200,6 +200,26 @@ def test_comparison_catches_one_corrupted_word(processor, field):
                     processor.latency)
     assert wrong.mismatches == 1
     assert (wrong.first[0]["cycle"], wrong.first[0]["field"]) == (cycle, field)
+
+
+def test_every_field_unpacks_as_python_slices_it():
+    # Random words, each field cut from the whole row as one Python integer. The layout of a
+    # processor with colour and DVI has signed and unsigned fields across two words.
+    layout = processor_for(default_scene(), video="dvi").output_layout
+    n = words_per_cycle(layout)
+    rng = np.random.default_rng(7)
+    words = rng.integers(0, 1 << 63, size=(200, n), dtype=np.int64).view(np.uint64) * \
+        np.uint64(2) + rng.integers(0, 2, size=(200, n)).astype(np.uint64)
+    stream = unpack(words, layout)
+    assert {"x", "r", "tmds0"} <= set(stream) and any(
+        offset // 64 != (offset + width - 1) // 64 for offset, width, _ in
+        stream._fields.values())
+    for name, (offset, width, signed) in stream._fields.items():
+        for row, got in zip(words, stream[name]):
+            value = (sum(int(w) << (64 * k) for k, w in enumerate(row)) >> offset) % (1 << width)
+            if signed and value >> (width - 1):
+                value -= 1 << width
+            assert got == value, name
 
 
 def test_vcd_window(processor, tmp_path):

@@ -7,7 +7,6 @@ from amaranth.hdl import Shape
 
 from golden.fixed import PIXEL_FIELDS
 from golden.frames import SYNC_FIELDS
-from golden.qformat import from_unsigned
 from golden.shading import COLOUR_FIELDS
 
 
@@ -26,17 +25,21 @@ def pack_ints(values, layout):
                     dtype=np.uint64).reshape(-1, words)
 
 
-def _bits(words, offset, width):
-    """Bits [offset, offset + width) of each row of ``words``, width <= 63, as int64."""
-    out = np.zeros(len(words), dtype=np.uint64)
-    got = 0
-    while got < width:
-        k, shift = divmod(offset + got, 64)
-        take = min(64 - shift, width - got)
-        chunk = (words[:, k] >> np.uint64(shift)) & np.uint64((1 << take) - 1)
-        out |= chunk << np.uint64(got)
-        got += take
-    return out.astype(np.int64)
+def _field(words, offset, width, signed):
+    """Bits [offset, offset + width) of ``words``, an (N, words) uint64 array, as int64,
+    sign-extended if ``signed``; ``width`` <= 63. The field is moved to the top of a 64-bit
+    word and shifted down again: arithmetically where it is signed, logically where not."""
+    k, shift = divmod(offset, 64)
+    down = np.uint64(64 - width)
+    if shift + width <= 64:
+        top = words[:, k] << np.uint64(64 - shift - width)
+    else:
+        top = (words[:, k] >> np.uint64(shift)) << down
+        top |= words[:, k + 1] << np.uint64(128 - shift - width)
+    if signed:
+        return top.view(np.int64) >> np.int64(64 - width)
+    top >>= down
+    return top.view(np.int64)
 
 
 class Stream(Mapping):
@@ -66,6 +69,7 @@ class Stream(Mapping):
             for i in range(tmds.shape.length):
                 self._fields[f"tmds{i}"] = (tmds.offset + width * i, width, False)
         self._cache = {}
+        self._rows = None
 
     @property
     def pixel_fields(self):
@@ -73,17 +77,18 @@ class Stream(Mapping):
         stage."""
         return pixel_fields(self._layout)
 
-    def _unpack(self, name, words):
-        offset, width, signed = self._fields[name]
-        return from_unsigned(_bits(words, offset, width), width, signed)
-
     def __getitem__(self, name):
         if name not in self._cache:
-            self._cache[name] = self._unpack(name, self._words)
+            self._cache[name] = _field(self._words, *self._fields[name])
         return self._cache[name]
 
     def rows(self, cycles):
-        return Stream(self._words[cycles], self._layout)
+        # At one clock a pixel the comparison and the frames ask for the same cycles, the
+        # active pixels': the second is given the first's stream, and what it unpacked.
+        cycles = np.asarray(cycles)
+        if self._rows is None or not np.array_equal(self._rows[0], cycles):
+            self._rows = cycles, Stream(self._words[cycles], self._layout)
+        return self._rows[1]
 
     def __iter__(self):
         return iter(self._fields)
