@@ -216,17 +216,44 @@ def lerp(a, b, w, bits=WEIGHT_BITS):
     and w all are (colours and weights of at most 16 bits, whose products fit), else int64."""
     a, b, w = (np.asarray(x) for x in (a, b, w))
     kind = np.int32 if all(x.dtype == np.int32 for x in (a, b, w)) else np.int64
-    a = a.astype(kind, copy=False)
-    return a + (((b.astype(kind, copy=False) - a) * w.astype(kind, copy=False) +
-                 kind(1 << (bits - 1))) >> bits)
+    return _weighted(*(x.astype(kind, copy=False) for x in (a, b, w)), bits,
+                     kind(1 << (bits - 1)))
+
+
+def _weighted(a, b, w, bits, half):
+    """(a·(2**bits - w) + b·w + half) >> bits: :func:`lerp` when ``half`` is 2**(bits - 1), the
+    same integer, a·2**bits being a multiple of 2**bits. For 0 <= w <= 2**bits and channels of
+    8 bits every term is non-negative and their sum below 2**16, so that words of
+    :func:`_lanes` blend lane by lane (:func:`_blend`), ``half`` in each lane: no lane borrows
+    from or carries into the next, and only the next lane's low bits stand above each lane's 8."""
+    return (a * ((1 << bits) - w) + b * w + half) >> bits
+
+
+#: The channels of a colour in one int64, in lanes of ``_LANE_BITS``, red lowest
+#: (:func:`_lanes`), so that a blend (:func:`_blend`) is one multiply-add for the three.
+_LANE_BITS = 16
+_ONES = sum(1 << (_LANE_BITS * i) for i in range(3))
+
+
+def _lanes(rgb):
+    """Colours, (..., 3) channels, as int64 words of lanes."""
+    rgb = np.asarray(rgb, dtype=np.int64)
+    return rgb[..., 0] | (rgb[..., 1] << _LANE_BITS) | (rgb[..., 2] << 2 * _LANE_BITS)
+
+
+def _blend(a, b, w, bits=WEIGHT_BITS):
+    """:func:`lerp` of words of lanes, lane by lane: int64 words of lanes."""
+    return _weighted(np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64),
+                     np.asarray(w, dtype=np.int64), bits, (1 << (bits - 1)) * _ONES) & \
+        (0xFF * _ONES)
 
 
 def _bilinear(texture, formats, x, z, d, magnify):
-    """Step 3 at level ``d`` (per pixel), the weights sharpened by ``magnify``: (..., 3)
-    int32."""
+    """Step 3 at level ``d`` (per pixel), the weights sharpened by ``magnify``: words of
+    lanes."""
     shift = formats.pos.frac_bits + texture.texel_exp - WEIGHT_BITS + d
     n = np.int64(texture.size) >> d
-    flat = np.concatenate([level.reshape(-1, 3) for level in texture.levels]).astype(np.int32)
+    flat = np.concatenate([_lanes(level.reshape(-1, 3)) for level in texture.levels])
     starts = np.cumsum([0] + [level.shape[0] ** 2 for level in texture.levels])[:-1]
     base = starts[d]
     half = 1 << (WEIGHT_BITS - 1)
@@ -235,13 +262,11 @@ def _bilinear(texture, formats, x, z, d, magnify):
     mask = (1 << WEIGHT_BITS) - 1
     i0, j0 = (sx >> WEIGHT_BITS) & (n - 1), (sz >> WEIGHT_BITS) & (n - 1)
     i1, j1 = (i0 + 1) & (n - 1), (j0 + 1) & (n - 1)
-    fx, fz = (sharpen(f & mask, magnify).astype(np.int32)[..., None] for f in (sx, sz))
-
-    def texel(i, j):
-        return flat[base + j * n + i]
-    top = lerp(texel(i0, j0), texel(i1, j0), fx)
-    bottom = lerp(texel(i0, j1), texel(i1, j1), fx)
-    return lerp(top, bottom, fz)
+    fx, fz = (sharpen(f & mask, magnify) for f in (sx, sz))
+    row0, row1 = base + j0 * n, base + j1 * n
+    top = _blend(flat[row0 + i0], flat[row0 + i1], fx)
+    bottom = _blend(flat[row1 + i0], flat[row1 + i1], fx)
+    return _blend(top, bottom, fz)
 
 
 def shade(raw, colour, texture, formats, vy):
@@ -258,32 +283,32 @@ def shade(raw, colour, texture, formats, vy):
     lod = log_lam - (log_vy - (log_vy >> 2)) + colour.lod_offset
     magnify = np.clip(-lod >> LOG_FRAC, 0, MAGNIFY_LIMIT)
     lod = np.clip(lod, 0, (levels - 1) << LOG_FRAC)
-    d, t = lod >> LOG_FRAC, (lod & ((1 << LOG_FRAC) - 1)).astype(np.int32)[..., None]
+    d, t = lod >> LOG_FRAC, lod & ((1 << LOG_FRAC) - 1)
     obj = np.asarray(raw["object"])
     # The texture is fetched only where the ground is hit; elsewhere its colour is not shown.
     on = hit & (obj == 0)
     x, z = (np.asarray(raw[name])[on] for name in ("x", "z"))
     near = _bilinear(texture, formats, x, z, d[on], magnify[on])
     far = _bilinear(texture, formats, x, z, np.minimum(d[on] + 1, levels - 1), magnify[on])
-    ground = np.zeros(lam.shape + (3,), dtype=np.int32)
-    ground[on] = lerp(near, far, t[on], LOG_FRAC)
+    ground = np.zeros(lam.shape, dtype=np.int64)
+    ground[on] = _blend(near, far, t[on], LOG_FRAC)
     if colour.faces:
         # Row 0 of the table stands for the ground; an object's row j + 1 holds its faces.
         width = max(len(faces) for faces in colour.faces)
-        table = np.zeros((len(colour.faces) + 1, max(width, 1), 3), dtype=np.int32)
+        table = np.zeros((len(colour.faces) + 1, max(width, 1)), dtype=np.int64)
         for j, faces in enumerate(colour.faces):
-            table[j + 1, :len(faces)] = np.asarray(faces, dtype=np.int32).reshape(-1, 3)
+            table[j + 1, :len(faces)] = _lanes(np.asarray(faces).reshape(-1, 3))
         painted = table[obj, np.minimum(np.asarray(raw["face"]), table.shape[1] - 1)]
-        ground = np.where((obj > 0)[..., None], painted, ground)
+        ground = np.where(obj > 0, painted, ground)
     if colour.haze_on:
         index = np.clip(log_lam + colour.haze_offset, 0, HAZE_ENTRIES - 1)
-        h = np.asarray(HAZE_TABLE, dtype=np.int32)[index][..., None]
+        h = np.asarray(HAZE_TABLE, dtype=np.int64)[index]
     else:
-        h = np.zeros(lam.shape + (1,), dtype=np.int32)
-    haze = np.asarray(colour.haze, dtype=np.int32)
-    lit = lerp(ground, haze, h)
+        h = np.zeros(lam.shape, dtype=np.int64)
+    haze = _lanes(colour.haze)
+    lit = _blend(ground, haze, h)
     w = np.clip(((vy >> sky_pre(formats)) * colour.sky_scale) >> SKY_SHIFT, 0,
-                1 << WEIGHT_BITS)[..., None]
-    sky = lerp(np.asarray(colour.sky_horizon), np.asarray(colour.sky_zenith), w)
-    rgb = np.where(hit[..., None], lit, np.where(oor[..., None], haze, sky))
-    return {name: rgb[..., i].astype(np.int64) for i, name in enumerate(COLOUR_FIELDS)}
+                1 << WEIGHT_BITS)
+    sky = _blend(_lanes(colour.sky_horizon), _lanes(colour.sky_zenith), w)
+    rgb = np.where(hit, lit, np.where(oor, haze, sky))
+    return {name: (rgb >> (_LANE_BITS * i)) & 0xFF for i, name in enumerate(COLOUR_FIELDS)}

@@ -11,6 +11,7 @@ from golden.formats import Formats
 from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, LOG_FRAC, LOG_MANTISSA_BITS,
                             MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, WEIGHT_BITS, Texture,
                             lerp, log2_fixed, pack_rgb, shade, sharpen)
+from golden.shading import _blend, _lanes
 from hdl.colour import ColourStage, Lerp, Log2, Sharpen, texture_banks
 from tests.rtl import run_pipeline
 
@@ -74,6 +75,20 @@ def test_lerp_hand_worked():
     assert lerp(200, 100, 255) == 100
     # The full weight 256 gives b exactly: 10 + (245·256 + 128) >> 8 = 255
     assert lerp(10, 255, 256) == 255
+
+
+@pytest.mark.parametrize("bits", [WEIGHT_BITS, LOG_FRAC])
+def test_lane_blend_is_lerp_of_each_channel(bits):
+    # shade() blends the three channels in one word; each must be the channel's own blend,
+    # a + (((b - a)·w + 2**(bits - 1)) >> bits), for every pair of channel values and weight.
+    a, b = (x.reshape(-1) for x in np.meshgrid(np.arange(256), np.arange(256)))
+    for w in range((1 << bits) + 1):
+        # Three different channels a word: (a, b, 255 - a) blended towards (b, a, 255 - b).
+        starts, ends = (a, b, 255 - a), (b, a, 255 - b)
+        got = _blend(_lanes(np.stack(starts, axis=-1)), _lanes(np.stack(ends, axis=-1)), w, bits)
+        for i, (x, y) in enumerate(zip(starts, ends)):
+            want = x + (((y - x) * w + (1 << (bits - 1))) >> bits)
+            assert np.array_equal((got >> (16 * i)) & 0xFFFF, want), (i, w)
 
 
 def rtl_log2(width, xs):
