@@ -160,6 +160,24 @@ def test_unity_files_include_every_file_once_however_many(tmp_path):
     assert sorted(included["SLOW"]) == sorted(f'#include "{n}.cpp"' for n in slow)
 
 
+def test_a_failing_or_missing_make_is_a_verilator_error(tmp_path, monkeypatch):
+    from sim.simulation.verilator_backend import (VerilatorError, _build_step, _runtime_key,
+                                                  _unity_files)
+    (tmp_path / "Vx.mk").write_text("$(error the makefile is broken)\n")
+    with pytest.raises(VerilatorError, match=r"^Verilator build: make failed \(exit status 2\): "
+                                             r".*the makefile is broken"):
+        _unity_files(tmp_path, "Vx")
+    with pytest.raises(VerilatorError, match=r"^Verilator build: make failed .*broken"):
+        _runtime_key(["make", "-C", str(tmp_path), "-f", "Vx.mk"])
+    # No make on the machine: the PATH holds this directory alone.
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(VerilatorError, match=r"^Verilator build: cannot run make: No such file"):
+        _unity_files(tmp_path, "Vx")
+    with open(tmp_path / "build.log", "w") as log, \
+            pytest.raises(VerilatorError, match=r"^Verilator build: cannot run make: No such"):
+        _build_step(tmp_path, log, ["make", "-C", str(tmp_path)])
+
+
 def test_optimization_level_has_a_key_of_its_own_and_is_checked(monkeypatch, tmp_path):
     from sim.simulation import verilator_backend
     assert verilator_backend.OPT_LEVEL == "-O1"         # tests/conftest.py's

@@ -308,12 +308,33 @@ def cached_build(root, key, files, arguments, executable):
 
 def _build_step(work, log, command):
     log.flush()
-    result = subprocess.run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        result = subprocess.run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
+    except OSError as e:
+        raise VerilatorError(f"Verilator build: cannot run {command[0]}: {e.strerror}") from None
     if result.returncode != 0:
         log.flush()
         tail = (work / "build.log").read_text().splitlines()[-30:]
         raise VerilatorError(f"Verilator build failed (exit status {result.returncode}):"
                              "\n" + "\n".join(tail))
+
+
+def _ask_make(command):
+    """The standard output of ``command``, a make run that only prints (its lists, a dry run).
+
+    Raises
+    ------
+    VerilatorError
+        If make cannot be run or fails; the message holds its own.
+    """
+    try:
+        result = subprocess.run(command, capture_output=True, text=True)
+    except OSError as e:
+        raise VerilatorError(f"Verilator build: cannot run {command[0]}: {e.strerror}") from None
+    if result.returncode != 0:
+        raise VerilatorError(f"Verilator build: {command[0]} failed (exit status "
+                             f"{result.returncode}): {result.stderr.strip()}")
+    return result.stdout
 
 
 def _unity_files(obj_dir, prefix):
@@ -323,10 +344,9 @@ def _unity_files(obj_dir, prefix):
     # Printed by make itself: thousands of names are too long for a shell's command line.
     lists = ("$(VM_CLASSES_FAST) $(VM_SUPPORT_FAST)", "$(VM_CLASSES_SLOW) $(VM_SUPPORT_SLOW)",
              "$(VM_USER_CLASSES)", "$(VM_USER_DIR)")
-    listed = subprocess.run(
-        ["make", "-s", "-C", str(obj_dir), "-f", f"{prefix}.mk", "--eval",
-         "lists: ;" + "".join(f"$(info {names})" for names in lists), "lists"],
-        capture_output=True, text=True, check=True).stdout.splitlines()
+    listed = _ask_make(["make", "-s", "-C", str(obj_dir), "-f", f"{prefix}.mk", "--eval",
+                        "lists: ;" + "".join(f"$(info {names})" for names in lists),
+                        "lists"]).splitlines()
     # The harness: a file named on Verilator's command line, in one of the user's directories.
     user = [next(obj_dir / d / f"{name}.cpp" for d in listed[3].split()
                  if (obj_dir / d / f"{name}.cpp").exists()) for name in listed[2].split()]
@@ -353,9 +373,7 @@ def _unity_files(obj_dir, prefix):
 
 def _runtime_key(make):
     """A digest of the commands that compile the ``RUNTIME_OBJECTS`` (make's dry run)."""
-    commands = subprocess.run([*make, "-n", "--no-print-directory", *RUNTIME_OBJECTS],
-                              capture_output=True,
-                              text=True, check=True).stdout
+    commands = _ask_make([*make, "-n", "--no-print-directory", *RUNTIME_OBJECTS])
     return hashlib.sha256(f"{_verilator_version()}\0{commands}".encode()).hexdigest()[:20]
 
 
