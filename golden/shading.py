@@ -248,12 +248,11 @@ def _blend(a, b, w, bits=WEIGHT_BITS):
         (0xFF * _ONES)
 
 
-def _bilinear(texture, formats, x, z, d, magnify):
+def _bilinear(texture, flat, formats, x, z, d, magnify):
     """Step 3 at level ``d`` (per pixel), the weights sharpened by ``magnify``: words of
-    lanes."""
+    lanes. ``flat`` is every level's texels in order, words of lanes."""
     shift = formats.pos.frac_bits + texture.texel_exp - WEIGHT_BITS + d
     n = np.int64(texture.size) >> d
-    flat = np.concatenate([_lanes(level.reshape(-1, 3)) for level in texture.levels])
     starts = np.cumsum([0] + [level.shape[0] ** 2 for level in texture.levels])[:-1]
     base = starts[d]
     half = 1 << (WEIGHT_BITS - 1)
@@ -288,8 +287,10 @@ def shade(raw, colour, texture, formats, vy):
     # The texture is fetched only where the ground is hit; elsewhere its colour is not shown.
     on = hit & (obj == 0)
     x, z = (np.asarray(raw[name])[on] for name in ("x", "z"))
-    near = _bilinear(texture, formats, x, z, d[on], magnify[on])
-    far = _bilinear(texture, formats, x, z, np.minimum(d[on] + 1, levels - 1), magnify[on])
+    flat = np.concatenate([_lanes(level.reshape(-1, 3)) for level in texture.levels])
+    near = _bilinear(texture, flat, formats, x, z, d[on], magnify[on])
+    far = _bilinear(texture, flat, formats, x, z, np.minimum(d[on] + 1, levels - 1),
+                    magnify[on])
     ground = np.zeros(lam.shape, dtype=np.int64)
     ground[on] = _blend(near, far, t[on], LOG_FRAC)
     if colour.faces:

@@ -306,12 +306,18 @@ def cached_build(root, key, files, arguments, executable):
     return path, True
 
 
-def _build_step(work, log, command):
-    log.flush()
+def _run(command, **options):
+    """``subprocess.run(command, **options)``; a tool that cannot be run is a
+    :class:`VerilatorError`."""
     try:
-        result = subprocess.run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
+        return subprocess.run(command, **options)
     except OSError as e:
         raise VerilatorError(f"Verilator build: cannot run {command[0]}: {e.strerror}") from None
+
+
+def _build_step(work, log, command):
+    log.flush()
+    result = _run(command, cwd=work, stdout=log, stderr=subprocess.STDOUT)
     if result.returncode != 0:
         log.flush()
         tail = (work / "build.log").read_text().splitlines()[-30:]
@@ -327,10 +333,7 @@ def _ask_make(command):
     VerilatorError
         If make cannot be run or fails; the message holds its own.
     """
-    try:
-        result = subprocess.run(command, capture_output=True, text=True)
-    except OSError as e:
-        raise VerilatorError(f"Verilator build: cannot run {command[0]}: {e.strerror}") from None
+    result = _run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise VerilatorError(f"Verilator build: {command[0]} failed (exit status "
                              f"{result.returncode}): {result.stderr.strip()}")
