@@ -1,4 +1,5 @@
 import copy
+import math
 import os
 import tomllib
 
@@ -42,11 +43,28 @@ def default_doc():
     return copy.deepcopy(tomllib.loads(DEFAULT_SCENE_TOML))
 
 
-def small_scene(width=32, height=24, h_blank=16, v_blank=4, surfaces=None, **aircraft):
+#: The most pixel times from the raster to the output of any processor that the small frames
+#: are drawn on at one clock a pixel, with room: the spheres' 101 cycles, the colour stage's 81.
+DRAIN_PX = 110
+
+
+def blanking(width):
+    """The least blanking of a small frame ``width`` pixels wide: two columns, and the fewest
+    lines after the last active pixel that drain a pipeline of ``DRAIN_PX`` pixel times
+    (``sim.host.registers.check_timing``). The Python simulator takes as long for a cycle of
+    blanking as for an active one; 16 columns and 4 lines took 1.4 times as many cycles a frame
+    of 32 x 24, and 1.5 times as many a frame of 16 x 8."""
+    return dict(h_blank=2, v_blank=max(1, math.ceil((DRAIN_PX - 2) / (width + 2))))
+
+
+def small_scene(width=32, height=24, h_blank=None, v_blank=None, surfaces=None, **aircraft):
     """A small test frame of the default geometry: the screen shrunk, its pitch scaled up so the
-    field of view stays the default one, and an explicit timing."""
-    doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), width, height, h_blank=h_blank,
-                  v_blank=v_blank)
+    field of view stays the default one, and an explicit timing, by default the least blanking
+    (:func:`blanking`)."""
+    least = blanking(width)
+    doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), width, height,
+                  h_blank=least["h_blank"] if h_blank is None else h_blank,
+                  v_blank=least["v_blank"] if v_blank is None else v_blank)
     doc["aircraft"].update(aircraft)
     if surfaces is not None:
         doc["surface"] = surfaces

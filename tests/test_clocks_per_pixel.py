@@ -19,7 +19,7 @@ import pytest
 from golden.scene import default_scene, load_scene, parse_scene, resized
 from hdl.processor import ProcessorConfig, processor_for
 from sim.simulation import simulate
-from tests.conftest import small_scene
+from tests.conftest import blanking, small_scene
 
 
 N_VALUES = [2, 3, 4, 6]
@@ -38,7 +38,8 @@ def _small(name):
         return small_scene(16, 8)
     if name == "spheres":
         return small_scene(16, 8, **SPHERES)
-    return parse_scene(resized(tomllib.loads(AIRFIELD.read_text()), 16, 8), "airfield")
+    return parse_scene(resized(tomllib.loads(AIRFIELD.read_text()), 16, 8, **blanking(16)),
+                       "airfield")
 
 
 def _check(result, scene):

@@ -40,7 +40,7 @@ def test_program_commits_every_frame_in_time():
     # frame 0 starts in 37 (START_CYCLES), and the frames of 80x52 cycles follow every 4160.
     # Each later scene moves the aircraft along one axis, so only eye0, then eye2, differ:
     # one write at the start of the frame before, and the commit in the next cycle.
-    size = dict(width=64, height=48)
+    size = dict(width=64, height=48, h_blank=16, v_blank=4)
     scenes = [small_scene(**size), small_scene(position_m=[40.0, 300.0, 0.0], **size),
               small_scene(position_m=[40.0, 300.0, 25.0], **size)]
     program = program_for(PROCESSOR, scenes)

@@ -124,7 +124,8 @@ def test_objects_on_the_spherical_earth_match_golden():
     from golden.scene import DEFAULT_SCENE_TOML, parse_scene, resized
     from hdl.processor import processor_for
     from sim.simulation import simulate
-    doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), 24, 16)
+    from tests.conftest import blanking
+    doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), 24, 16, **blanking(24))
     doc["aircraft"].update(position_m=[0.0, 40.0, 0.0], yaw_deg=0.0, pitch_deg=-5.0,
                            roll_deg=0.0)
     doc["surface"] = [dict(kind="sphere", radius_m=6371000.0)]

@@ -12,14 +12,15 @@ import pytest
 from golden.scene import parse_scene, resized
 from hdl.processor import processor_for
 from sim.simulation import simulate
+from tests.conftest import blanking
 
 
 SCENES = sorted((Path(__file__).parent.parent / "scenes").glob("*.toml"))
 
 
 def _shrunk(path, width=32, height=24):
-    """The scene at a small size with the same field of view and a timing of its own."""
-    return parse_scene(resized(tomllib.loads(path.read_text()), width, height),
+    """The scene at a small size with the same field of view and the least blanking."""
+    return parse_scene(resized(tomllib.loads(path.read_text()), width, height, **blanking(width)),
                        f"{path.name} shrunk")
 
 
