@@ -408,10 +408,7 @@ def verilator_build(processor, trace=None, family=None, reset=False):
         an FST build lacks the LZ4 headers.
     """
     key = build_key(processor, trace, family, reset)
-    executable = BUILD_ROOT / key / f"V{TOP}"
-    if executable.exists():
-        return VerilatorBuild(executable, built=False)
-    if trace == TRACES[".fst"]:
+    if trace == TRACES[".fst"] and not (BUILD_ROOT / key / f"V{TOP}").exists():
         _check_fst_headers()
 
     def files():
