@@ -370,11 +370,14 @@ def cmd_fly(args):
     if not _named(args.out, ".gif", fold_case=True):
         raise CommandError(f"--out {args.out!r}: must name a .gif file")
     _refuse_unwritable("--out", args.out)
+    _refuse_keys_without_terminal(args)
     scene = _load_scene(args)
     _refuse_long_run(args.frames, scene.timing)
     if args.path is not None:
         from golden.path import load_path
         scenes = load_path(args.path).scenes(scene, args.frames)
+    elif args.keys:
+        scenes = _flown_from_keys(scene, args.frames)
     else:
         scenes = flight_path(scene, args.frames)
     result = simulate(hardware_from_arguments(args, scene), scenes, backend=args.backend,
@@ -384,6 +387,39 @@ def cmd_fly(args):
         write_animation(result, scenes, _output_path(args.out))
     print(f"wrote {args.out}: {len(result.frames)} frames")
     return 0 if result.report["mismatches"] == 0 else 1
+
+
+def _refuse_keys_without_terminal(args):
+    if not args.keys:
+        return
+    if args.path is not None:
+        raise CommandError("--keys and --path: fly from the keyboard or along a path, not both")
+    from .keys import KeyboardError, require_terminal
+    try:
+        require_terminal()
+    except KeyboardError as e:
+        raise CommandError(str(e)) from None
+
+
+def _flown_from_keys(scene, frames):
+    """``fly --keys``: the flight recorded from the keyboard at the animation's frame rate, a
+    line of its state shown as it goes; the hardware draws it afterwards."""
+    from golden.flight import Flight, fly
+    from .fly import ANIMATION_FPS
+    from .keys import Keyboard, KeyboardError, fly_from, help_line, state_line
+
+    def show(k, flight):
+        print(f"\rframe {k}/{frames - 1}: {state_line(flight)}   ", end="", flush=True)
+    try:
+        with Keyboard() as keyboard:
+            print(f"flying {frames} frames at {ANIMATION_FPS} frames/s: {help_line()}")
+            scenes = fly_from(Flight(scene), keyboard, frames, ANIMATION_FPS, fly, show=show)
+    except KeyboardError as e:
+        raise CommandError(str(e)) from None
+    print()
+    if len(scenes) < 2:
+        raise CommandError("--keys: the flight ended before its second frame")
+    return scenes
 
 
 def _refuse_core_clock(n, pixel_clock, target, name):
@@ -471,6 +507,7 @@ def cmd_board_fly(args):
                            "pyserial (make installs it)") from None
     if args.frames < 2:
         raise CommandError(f"--frames {args.frames}: a flight needs at least 2 frames")
+    _refuse_keys_without_terminal(args)
     try:
         # Opened before any work: a port that cannot be is refused at once.
         port = serial.serial_for_url(args.port, baudrate=args.baud)
@@ -503,6 +540,8 @@ def _fly_board(args, port):
     scene = fit.scene
     timing = scene.timing
     fps = timing.pixel_clock_mhz * 1e6 / timing.frame_cycles
+    if args.keys:
+        return _fly_board_keys(args, port, top, scene, fps)
     if path is not None:
         frames = max(2, int(path.duration_s * fps) + 1)
         scenes = path.scenes(scene, frames)
@@ -512,6 +551,32 @@ def _fly_board(args, port):
     start = time.monotonic()
     written = stream_packets(port, packets, [n / fps for n in range(len(packets))])
     print(f"streamed {len(packets)} frames, {written} bytes, to {args.port} at "
+          f"{args.baud} baud in {time.monotonic() - start:.1f} s ({fps:.2f} frames/s)")
+    return 0
+
+
+def _fly_board_keys(args, port, top, scene, fps):
+    """``board fly --keys``: each frame's packet streamed as the keyboard flies it, at the
+    board's frame rate."""
+    from golden.flight import Flight, fly
+    from .board import flight_packets
+    from .keys import Keyboard, KeyboardError, fly_from, help_line, state_line
+    state = {"scene": scene, "bytes": port.write(flight_packets(top, [scene])[0])}
+
+    def show(k, flight):
+        # The registers that differ from the frame before, as a flight path's packets are.
+        state["bytes"] += port.write(flight_packets(top, [state["scene"], flight.scene])[1])
+        state["scene"] = flight.scene
+        print(f"\rframe {k}: {state_line(flight)}   ", end="", flush=True)
+    start = time.monotonic()
+    try:
+        with Keyboard() as keyboard:
+            print(f"flying at {fps:.2f} frames/s: {help_line()}")
+            scenes = fly_from(Flight(scene), keyboard, args.frames, fps, fly, show=show)
+    except KeyboardError as e:
+        raise CommandError(str(e)) from None
+    port.flush()
+    print(f"\nstreamed {len(scenes)} frames, {state['bytes']} bytes, to {args.port} at "
           f"{args.baud} baud in {time.monotonic() - start:.1f} s ({fps:.2f} frames/s)")
     return 0
 
@@ -560,7 +625,11 @@ def _add_board_command(commands):
     fly.add_argument("--path", default=None, metavar="FILE",
                      help="a flight path (CSV or TOML, golden/path.py)")
     fly.add_argument("--frames", type=int, default=600, metavar="N",
-                     help="frames of the built-in fly-through without --path (default 600)")
+                     help="frames of the built-in fly-through without --path, and the most "
+                          "of a flight from the keyboard (default 600)")
+    fly.add_argument("--keys", action="store_true",
+                     help="fly from the keyboard in this terminal, each frame streamed as it "
+                          "is flown (golden/flight.py)")
     fly.set_defaults(run=cmd_board_fly)
 
 
@@ -668,6 +737,9 @@ def _add_fly_command(commands):
                      help="fly this flight path (CSV or TOML of time, position and attitude, "
                           "golden/path.py), its frames evenly spaced in time, instead of the "
                           "built-in one")
+    fly.add_argument("--keys", action="store_true",
+                     help="fly from the keyboard in this terminal (golden/flight.py: w/s "
+                          "pitch, a/d roll, q/e yaw, r/f throttle, x to end), then draw it")
     fly.add_argument("--backend", choices=sorted(BACKENDS), default=DEFAULT_BACKEND,
                      help=f"simulator (default: {DEFAULT_BACKEND})")
     add_hardware_arguments(fly)

@@ -4,13 +4,17 @@ import math
 
 from PIL import Image
 
+from golden.flight import wrap_deg
 from golden.scene import POSITION_LIMIT_M, Scene, SceneError, attitude_matrix
 
 from .progress import Progress
 from .render import render
 
 
-__all__ = ["flight_path", "write_animation"]
+__all__ = ["ANIMATION_FPS", "flight_path", "write_animation"]
+
+#: The frame rate of the animations, and of a flight recorded from the keyboard.
+ANIMATION_FPS = 15
 
 
 def flight_path(scene, frames, step_m=40.0, climb_m=150.0, bank_deg=30.0, turn_deg=45.0):
@@ -32,7 +36,7 @@ def flight_path(scene, frames, step_m=40.0, climb_m=150.0, bank_deg=30.0, turn_d
         if max(abs(c) for c in position) > POSITION_LIMIT_M:
             raise SceneError(f"fly: frame {i} would put the aircraft at {position!r}, beyond "
                              f"±{POSITION_LIMIT_M:g} m; use fewer frames")
-        scenes.append(Scene(position, _wrap(yaw), scene.pitch_deg, _wrap(roll),
+        scenes.append(Scene(position, wrap_deg(yaw), scene.pitch_deg, wrap_deg(roll),
                             scene.eye_offset_m, scene.width_px, scene.height_px,
                             scene.pixel_pitch_m, scene.screen_center_m, scene.timing,
                             scene.surfaces, f"{scene.source} frame {i}", scene.objects,
@@ -40,12 +44,7 @@ def flight_path(scene, frames, step_m=40.0, climb_m=150.0, bank_deg=30.0, turn_d
     return scenes
 
 
-def _wrap(angle_deg):
-    """The same angle in [-180, 180)."""
-    return (angle_deg + 180.0) % 360.0 - 180.0
-
-
-def write_animation(result, scenes, path, fps=15):
+def write_animation(result, scenes, path, fps=ANIMATION_FPS):
     """An animated GIF of a run's frames: the hardware's own colours where it has a colour
     stage, else drawn by the host from the decoded frames."""
     if result.images:
