@@ -222,3 +222,11 @@ def test_board_fly_keys_in_a_terminal():
     assert re.search(r"^streamed 5 frames, \d+ bytes, to loop:// at 1000000 baud", text, re.M)
     rolls = [int(m) for m in re.findall(r"roll (-?\d+) deg", text)]
     assert rolls and rolls[-1] > 5
+
+
+def test_keys_without_termios_are_refused(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "termios", None)
+    assert main(["fly", "--keys"]) == 2
+    assert capsys.readouterr().err == (
+        "cpproc fly: error: --keys reads the keyboard with termios, which only POSIX systems "
+        "have; on Windows, run cpproc under WSL, or fly --path FILE\n")

@@ -28,7 +28,13 @@ class KeyboardError(RuntimeError):
 
 def require_terminal(stream=None):
     """Raise :class:`KeyboardError` unless ``stream`` (standard input by default) is a
-    terminal: before any work, so that a flight without one is refused at once."""
+    terminal that Python's termios can read: before any work, so that a flight without one
+    is refused at once."""
+    try:
+        import termios  # noqa: F401
+    except ImportError:
+        raise KeyboardError("--keys reads the keyboard with termios, which only POSIX systems "
+                            "have; on Windows, run cpproc under WSL, or fly --path FILE") from None
     if not (sys.stdin if stream is None else stream).isatty():
         raise KeyboardError("--keys reads the keyboard from a terminal, and standard input is "
                             "not one; run it in a terminal, or fly --path FILE")
