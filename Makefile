@@ -33,8 +33,9 @@ $(STAMP): pyproject.toml
 sim: $(STAMP)
 	$(BIN)/cpproc sim --backend verilator --out build/sim
 
+# The 25 slowest tests are listed at the end, so that a run's log shows where its time went.
 test: $(STAMP)
-	$(BIN)/python -m pytest -n 2 -q
+	$(BIN)/python -m pytest -n 2 -q --durations=25
 
 # The property tests with ten times CI's examples, new ones on every run.
 fuzz: $(STAMP)
