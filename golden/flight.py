@@ -101,8 +101,7 @@ def fly(flight, controls, dt_s, limits=LIMITS):
     yaw = wrap_deg(scene.yaw_deg + (turn + controls.yaw * limits.yaw_rate_dps) * dt_s)
     nose = attitude_matrix(yaw, pitch, 0.0) @ np.array([1.0, 0.0, 0.0])
     step = speed * dt_s * nose
-    turned = _posed(scene, scene.position_m, yaw, pitch, roll)
-    eye = turned.eye_position()
+    eye = _posed(scene, scene.position_m, yaw, pitch, roll).eye_position()
     for surface in scene.surfaces:
         normal, distance = _away(surface, eye)
         towards = float(step @ normal)
