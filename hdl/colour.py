@@ -882,8 +882,14 @@ class ColourStage(wiring.Component):
         self._faces = tuple(faces)
         self._object_bits = object_bits
         self._face_bits = face_bits
+        super().__init__(self.signature_for(formats, texture, faces, object_bits, face_bits))
+
+    @staticmethod
+    def signature_for(formats, texture, faces=(), object_bits=1, face_bits=1, pipelined=False,
+                      multipliers=True):
+        """The ports of the stage these parameters build."""
         point = shape_of(formats.point)
-        super().__init__({
+        return wiring.Signature({
             "hit": In(1), "oor": In(1),
             "object": In(object_bits), "face": In(face_bits),
             "lam": In(shape_of(formats.lam)), "x": In(point), "z": In(point),
@@ -891,7 +897,7 @@ class ColourStage(wiring.Component):
             "lod_offset": In(signed(OFFSET_BITS)), "haze_offset": In(signed(OFFSET_BITS)),
             "haze_on": In(1), "sky_scale": In(SKY_SCALE_BITS),
             "sky_horizon": In(24), "sky_zenith": In(24), "haze": In(24),
-            "face_rgb": In(data.ArrayLayout(24, max(1, sum(self._faces)))),
+            "face_rgb": In(data.ArrayLayout(24, max(1, sum(faces)))),
             "rgb": Out(data.ArrayLayout(8, 3)),
         })
 

@@ -424,6 +424,10 @@ class Processor(wiring.Component):
     Parameters
     ----------
     config : ProcessorConfig
+    colour_stage : callable
+        Makes the colour stage from ``config.colour_parameters``: :class:`hdl.colour.ColourStage`
+        by default. ``sim.fpga.fit`` gives one of the stage's ports and no logic, to count the
+        rest of the processor without it.
 
     Members
     -------
@@ -440,10 +444,11 @@ class Processor(wiring.Component):
     out : Out(config.output_layout)
     """
 
-    def __init__(self, config):
+    def __init__(self, config, *, colour_stage=ColourStage):
         if not isinstance(config, ProcessorConfig):
             raise ValueError(f"a processor is built from a ProcessorConfig, not {config!r}")
         self._config = config
+        self._colour_stage = colour_stage
         super().__init__(config.signature)
 
     @property
@@ -626,7 +631,7 @@ class Processor(wiring.Component):
         """The colour stage, fed the answer and V_y beside it, and the answer waiting for its
         colour at the output; with DVI, the encoder after it."""
         config, regmap = self._config, self._config.register_map
-        m.submodules.colour = colour = ColourStage(**config.colour_parameters)
+        m.submodules.colour = colour = self._colour_stage(**config.colour_parameters)
         m.submodules.vy_delay = vy_delay = Delay(vy.shape(), Intersect.latency_for(config.formats))
         answer = data.StructLayout({**{name: field.shape for name, field in result.shape()},
                                     "p": p.shape()})

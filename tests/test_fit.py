@@ -3,6 +3,7 @@ and the processor chosen for a board, or the scene refused, against the boards' 
 
 import json
 import subprocess
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,7 +15,8 @@ from golden.shading import Texture
 from hdl.colour import ColourStage
 from hdl.platform import Family
 from sim.fpga import fit as fit_module
-from sim.fpga.fit import CAPACITY, FitError, fit_board, needs
+from hdl.processor import processor_for
+from sim.fpga.fit import CAPACITY, FitError, fit_board, needs, processor_needs
 from sim.app.cli import main
 from sim.fpga.tools import installed
 from sim.simulation import simulate
@@ -98,3 +100,14 @@ def test_board_build_refuses_before_any_tool(tmp_path, capsys):
     assert last.endswith("at best (N = 1); the board's ecp5-25k has 28 multipliers, 56 block "
                          "RAMs and 24,288 flip-flops")
     assert not (tmp_path / "out" / "cpproc.il").exists()
+
+
+@pytest.mark.parametrize("n", [1, 2])
+def test_a_processor_counts_as_its_parts(n, tmp_path, monkeypatch):
+    # As processor_needs counts it, without its colour stage and the stage alone, and whole.
+    monkeypatch.setattr(fit_module, "CACHE", tmp_path)
+    scene = default_scene()
+    small = replace(scene, shading=replace(scene.shading,
+                                           texture=scene.shading.texture.reduced(8)))
+    config = processor_for(small, video="dvi", clocks_per_pixel=n)
+    assert processor_needs(config) == needs(config.build())

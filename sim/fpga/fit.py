@@ -26,11 +26,13 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from amaranth.back import rtlil
+from amaranth.hdl import Module
+from amaranth.lib import wiring
 
 from golden.shading import TEXTURE_SIZES
 from hdl.colour import ColourStage
 from hdl.platform import Family
-from hdl.processor import CLOCKS_PER_PIXEL_LIMIT, processor_for
+from hdl.processor import CLOCKS_PER_PIXEL_LIMIT, Processor, processor_for
 from hdl.view import ROTATIONS
 
 from ..simulation.verilator_backend import design_key
@@ -45,6 +47,10 @@ class Resources:
     multipliers: int
     block_rams: int
     flip_flops: int
+
+    def __add__(self, other):
+        return Resources(self.multipliers + other.multipliers,
+                         self.block_rams + other.block_rams, self.flip_flops + other.flip_flops)
 
     def __str__(self):
         return (f"{self.multipliers} multipliers, {self.block_rams} block RAMs, "
@@ -105,8 +111,29 @@ def needs(design):
 
 
 def processor_needs(config):
-    """:func:`needs` of the processor of ``config``, kept in :data:`CACHE`."""
-    return _kept(design_key(config), config.build)
+    """:func:`needs` of the processor of ``config``, kept in :data:`CACHE`.
+
+    With a colour stage, the sum of two counts: the processor with :class:`_ColourPorts` in
+    the stage's place, and the stage (:func:`colour_needs`), which the rotations of one
+    texture share. The texture's initial words take most of a processor's conversion (4 s of
+    the default scene's 6.4 s), and a fit converts up to six forms."""
+    if config.texture is None:
+        return _kept(design_key(config), config.build)
+    described = SimpleNamespace(parameters={**config.parameters,
+                                            "unit": "without its colour stage"})
+    rest = _kept(design_key(described), lambda: Processor(config, colour_stage=_ColourPorts))
+    return rest + colour_needs(config.colour_parameters)
+
+
+class _ColourPorts(wiring.Component):
+    """The colour stage's ports and latency, none of its logic: nothing to count."""
+
+    def __init__(self, **parameters):
+        self.latency = ColourStage.latency_for(**parameters)
+        super().__init__(ColourStage.signature_for(**parameters))
+
+    def elaborate(self, platform):
+        return Module()
 
 
 def colour_needs(parameters):

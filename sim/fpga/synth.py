@@ -263,7 +263,7 @@ def _margin(fmax_mhz, clock_mhz):
 
 
 def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_clock_mhz=None,
-               clocks_per_pixel=1, progress=None):
+               clocks_per_pixel=1, timing_driven=True, progress=None):
     """Synthesize, place and route ``processor`` for ``target``; write ``out_dir/report.json``
     and ``out_dir/summary.md`` beside the tools' inputs, outputs and logs.
 
@@ -285,6 +285,10 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
     clocks_per_pixel : int
         The processor's: it needs this many clocks per pixel, the margins are over that many
         times the pixel clock and the budget's clock (default 1).
+    timing_driven : bool
+        nextpnr's placement driven by timing (default). Without (``--no-tmdriv``) it placed
+        and routed the default processor on the ECP5-85k in 145 s rather than 178 s, to an
+        Fmax of 123 MHz rather than 136: the suite's check of the 50 ns budget uses it.
     progress : callable, optional
         ``progress(stage, seconds)`` while a tool runs (:class:`sim.fpga.tools.Runner`); the
         stages are ``"yosys"`` and ``"nextpnr"``.
@@ -318,14 +322,15 @@ def synthesize(processor, target, freq_mhz, out_dir, timeout_s=None, *, pixel_cl
     harness = PortRegisters(processor)
     text = _rtlil(harness, spec)
     rtlil_seconds = time.monotonic() - start
-    previous = _previous_report(out_dir, text, target, freq_mhz, pixel_clock_mhz)
+    previous = _previous_report(out_dir, text, target, freq_mhz, pixel_clock_mhz,
+                                timing_driven)
     if previous is not None:
         return previous
     (out_dir / f"{TOP}.il").write_text(text)
     (out_dir / "report.json").unlink(missing_ok=True)
 
     yosys, mapper, cells, cells_by_type = _synthesize_netlist(runner, spec, out_dir)
-    nextpnr, code, output = _place_and_route(runner, spec, freq_mhz, out_dir)
+    nextpnr, code, output = _place_and_route(runner, spec, freq_mhz, out_dir, timing_driven)
     report = _report(target, freq_mhz, pixel_clock_mhz, clocks_per_pixel, out_dir,
                      fits=code == 0,
                      nextpnr_output=output, cells=cells, cells_by_type=cells_by_type,
@@ -378,11 +383,13 @@ def _synthesize_netlist(runner, spec, out_dir):
     return yosys, mapper, cells, cells_by_type
 
 
-def _place_and_route(runner, spec, freq_mhz, out_dir):
-    """nextpnr on ``out_dir``'s netlist, asked for ``freq_mhz``; (command, return code,
-    output): a design that does not fit is not an error here."""
+def _place_and_route(runner, spec, freq_mhz, out_dir, timing_driven):
+    """nextpnr on ``out_dir``'s netlist, asked for ``freq_mhz`` (placed for timing if
+    ``timing_driven``); (command, return code, output): a design that does not fit is not an
+    error here."""
     # Out of context there are no IO buffers, so no pins to constrain; iCE40 pins go anywhere.
     placement = ("--out-of-context",) if spec.family == "ecp5" else ("--pcf-allow-unconstrained",)
+    placement += () if timing_driven else ("--no-tmdriv",)
     nextpnr = [_tool(f"yowasp-nextpnr-{spec.family}"), *spec.nextpnr_args, *placement,
                "--json", "netlist.json", "--freq", f"{freq_mhz:g}", "--timing-allow-fail",
                "--report", "nextpnr.json", "-l", "nextpnr.log", "-q"]
@@ -441,16 +448,18 @@ def _report(target, freq_mhz, pixel_clock_mhz, clocks_per_pixel, out_dir, *, fit
     }
 
 
-def _previous_report(out_dir, text, target, freq_mhz, pixel_clock_mhz):
-    """The report of an earlier flow in ``out_dir`` on the same RTLIL, target, frequency and
-    pixel clock, or None: the tools are deterministic, so it would give the same report."""
+def _previous_report(out_dir, text, target, freq_mhz, pixel_clock_mhz, timing_driven):
+    """The report of an earlier flow in ``out_dir`` on the same RTLIL, target, frequency,
+    pixel clock and placement, or None: the tools are deterministic, so it would give the same
+    report."""
     try:
         report = json.loads((out_dir / "report.json").read_text())
         same = (out_dir / f"{TOP}.il").read_text() == text
     except (OSError, ValueError):
         return None
-    if same and (report.get("target"), report.get("requested_mhz"),
-                 report.get("pixel_clock_mhz")) == (target, freq_mhz, pixel_clock_mhz):
+    placed = "--no-tmdriv" not in report.get("commands", {}).get("nextpnr", ())
+    if same and (report.get("target"), report.get("requested_mhz"), report.get("pixel_clock_mhz"),
+                 placed) == (target, freq_mhz, pixel_clock_mhz, timing_driven):
         return report
     return None
 
