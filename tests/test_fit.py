@@ -14,8 +14,8 @@ from golden.scene import DEFAULT_SCENE_TOML, default_scene
 from golden.shading import Texture
 from hdl.colour import ColourStage
 from hdl.platform import Family
-from sim.fpga import fit as fit_module
 from hdl.processor import processor_for
+from sim.fpga import fit as fit_module
 from sim.fpga.fit import CAPACITY, FitError, fit_board, needs, processor_needs
 from sim.app.cli import main
 from sim.fpga.tools import installed

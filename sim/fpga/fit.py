@@ -110,6 +110,17 @@ def needs(design):
     return Resources(multipliers, block_rams, flip_flops)
 
 
+class _ColourPorts(wiring.Component):
+    """The colour stage's ports and latency, none of its logic: nothing to count."""
+
+    def __init__(self, **parameters):
+        self.latency = ColourStage.latency_for(**parameters)
+        super().__init__(ColourStage.signature_for(**parameters))
+
+    def elaborate(self, platform):
+        return Module()
+
+
 def processor_needs(config):
     """:func:`needs` of the processor of ``config``, kept in :data:`CACHE`.
 
@@ -123,17 +134,6 @@ def processor_needs(config):
                                             "unit": "without its colour stage"})
     rest = _kept(design_key(described), lambda: Processor(config, colour_stage=_ColourPorts))
     return rest + colour_needs(config.colour_parameters)
-
-
-class _ColourPorts(wiring.Component):
-    """The colour stage's ports and latency, none of its logic: nothing to count."""
-
-    def __init__(self, **parameters):
-        self.latency = ColourStage.latency_for(**parameters)
-        super().__init__(ColourStage.signature_for(**parameters))
-
-    def elaborate(self, platform):
-        return Module()
 
 
 def colour_needs(parameters):
