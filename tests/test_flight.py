@@ -20,7 +20,7 @@ from PIL import Image
 from golden.flight import LIMITS, Controls, Flight, controls_for, fly, fly_keys
 from golden.scene import check_scene, default_scene, load_scene
 from sim.app.cli import main
-from sim.app.keys import QUIT, fly_from
+from sim.app.keys import QUIT, fly_from, key_latency_s, latency_line
 from tests.conftest import examples
 
 
@@ -222,6 +222,20 @@ def test_board_fly_keys_in_a_terminal():
     assert re.search(r"^streamed 5 frames, \d+ bytes, to loop:// at 1000000 baud", text, re.M)
     rolls = [int(m) for m in re.findall(r"roll (-?\d+) deg", text)]
     assert rolls and rolls[-1] > 5
+    assert re.search(r"^a key reaches the screen within \d+\.\d ms: up to a frame \(16\.7 ms\) "
+                     r"for the next step, \d+\.\d ms to form and write its packet, \d+\.\d\d ms "
+                     r"for the largest packet's \d+ bytes at 1000000 baud", text, re.M)
+
+
+def test_key_latency_on_paper():
+    # At 59.94 frames/s a frame is 16.683 ms. 120 bytes of ten bits at 1 Mbaud are 1.2 ms on
+    # the line; with 2 ms to form the packet: 16.683 + 2 + 1.2 + 16.683 = 36.567 ms.
+    fps = 60000 / 1001
+    assert key_latency_s(fps, 120, 1_000_000, 0.002) == pytest.approx(0.036567, abs=1e-6)
+    assert latency_line(fps, 120, 1_000_000, 0.002).startswith(
+        "a key reaches the screen within 36.6 ms: up to a frame (16.7 ms) for the next step, "
+        "2.0 ms to form and write its packet, 1.20 ms for the largest packet's 120 bytes at "
+        "1000000 baud, and up to a frame")
 
 
 def test_keys_without_termios_are_refused(monkeypatch, capsys):

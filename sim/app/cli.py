@@ -560,12 +560,17 @@ def _fly_board_keys(args, port, top, scene, fps):
     board's frame rate."""
     from golden.flight import Flight, fly
     from .board import flight_packets
-    from .keys import Keyboard, KeyboardError, fly_from, help_line, state_line
-    state = {"scene": scene, "bytes": port.write(flight_packets(top, [scene])[0])}
+    from .keys import Keyboard, KeyboardError, fly_from, help_line, latency_line, state_line
+    state = {"scene": scene, "bytes": port.write(flight_packets(top, [scene])[0]),
+             "largest": 0, "send_s": 0.0}
 
     def show(k, flight):
         # The registers that differ from the frame before, as a flight path's packets are.
-        state["bytes"] += port.write(flight_packets(top, [state["scene"], flight.scene])[1])
+        start = time.monotonic()
+        packet = flight_packets(top, [state["scene"], flight.scene])[1]
+        state["bytes"] += port.write(packet)
+        state["send_s"] = max(state["send_s"], time.monotonic() - start)
+        state["largest"] = max(state["largest"], len(packet))
         state["scene"] = flight.scene
         print(f"\rframe {k}: {state_line(flight)}   ", end="", flush=True)
     start = time.monotonic()
@@ -578,6 +583,7 @@ def _fly_board_keys(args, port, top, scene, fps):
     port.flush()
     print(f"\nstreamed {len(scenes)} frames, {state['bytes']} bytes, to {args.port} at "
           f"{args.baud} baud in {time.monotonic() - start:.1f} s ({fps:.2f} frames/s)")
+    print(latency_line(fps, state["largest"], args.baud, state["send_s"]))
     return 0
 
 

@@ -14,7 +14,7 @@ from golden.flight import KEYS, controls_for
 
 
 __all__ = ["HOLD_S", "QUIT", "KeyboardError", "Keyboard", "require_terminal", "fly_from",
-           "help_line", "state_line"]
+           "key_latency_s", "latency_line", "help_line", "state_line"]
 
 #: How long a key counts as held after its last character, in seconds.
 HOLD_S = 0.15
@@ -89,6 +89,28 @@ class Keyboard:
             for key in data.decode(errors="ignore").lower():
                 self._last[key] = now
         return {key for key, t in self._last.items() if now - t <= HOLD_S}
+
+
+def key_latency_s(fps, packet_bytes, baud, send_s=0.0):
+    """The longest time from a key going down in ``board fly --keys`` to the start of the
+    board's first frame that shows it, in seconds, on paper: up to a frame for the next step
+    (:func:`fly_from` reads the keys once a frame), ``send_s`` to form and write its packet,
+    the packet's ``packet_bytes`` on the serial line at ``baud`` (ten bits a byte: start, 8
+    data, stop), and up to another frame, since a committed set is in force from the next
+    frame (``golden.frames``). The USB-serial adapter's own latency is not counted."""
+    return 2.0 / fps + send_s + 10.0 * packet_bytes / baud
+
+
+def latency_line(fps, packet_bytes, baud, send_s):
+    """:func:`key_latency_s` and its parts, in one line for the user."""
+    frame_ms = 1000.0 / fps
+    line_ms = 10_000.0 * packet_bytes / baud
+    total_ms = 1000.0 * key_latency_s(fps, packet_bytes, baud, send_s)
+    return (f"a key reaches the screen within {total_ms:.1f} ms: up to a frame ({frame_ms:.1f} "
+            f"ms) for the next step, {1000.0 * send_s:.1f} ms to form and write its packet, "
+            f"{line_ms:.2f} ms for the largest packet's {packet_bytes} bytes at {baud} baud, "
+            f"and up to a frame for the board to take it (the USB adapter's own latency not "
+            f"counted)")
 
 
 def fly_from(flight, keyboard, frames, fps, step, *, clock=time.monotonic, sleep=time.sleep,
