@@ -98,17 +98,20 @@ def key_latency_s(fps, packet_bytes, baud, send_s=0.0):
     the packet's ``packet_bytes`` on the serial line at ``baud`` (ten bits a byte: start, 8
     data, stop), and up to another frame, since a committed set is in force from the next
     frame (``golden.frames``). The USB-serial adapter's own latency is not counted."""
-    return 2.0 / fps + send_s + 10.0 * packet_bytes / baud
+    return 2.0 / fps + send_s + _line_s(packet_bytes, baud)
+
+
+def _line_s(packet_bytes, baud):
+    return 10.0 * packet_bytes / baud
 
 
 def latency_line(fps, packet_bytes, baud, send_s):
     """:func:`key_latency_s` and its parts, in one line for the user."""
-    frame_ms = 1000.0 / fps
-    line_ms = 10_000.0 * packet_bytes / baud
     total_ms = 1000.0 * key_latency_s(fps, packet_bytes, baud, send_s)
-    return (f"a key reaches the screen within {total_ms:.1f} ms: up to a frame ({frame_ms:.1f} "
-            f"ms) for the next step, {1000.0 * send_s:.1f} ms to form and write its packet, "
-            f"{line_ms:.2f} ms for the largest packet's {packet_bytes} bytes at {baud} baud, "
+    return (f"a key reaches the screen within {total_ms:.1f} ms: up to a frame "
+            f"({1000.0 / fps:.1f} ms) for the next step, {1000.0 * send_s:.1f} ms to form and "
+            f"write its packet, {1000.0 * _line_s(packet_bytes, baud):.2f} ms for the largest "
+            f"packet's {packet_bytes} bytes at {baud} baud, "
             f"and up to a frame for the board to take it (the USB adapter's own latency not "
             f"counted)")
 
