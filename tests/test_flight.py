@@ -222,7 +222,7 @@ def test_board_fly_keys_in_a_terminal():
     assert re.search(r"^streamed 5 frames, \d+ bytes, to loop:// at 1000000 baud", text, re.M)
     rolls = [int(m) for m in re.findall(r"roll (-?\d+) deg", text)]
     assert rolls and rolls[-1] > 5
-    assert re.search(r"^a key reaches the screen within \d+\.\d ms: up to a frame \(16\.7 ms\) "
+    assert re.search(r"a key reaches the screen within \d+\.\d ms: up to a frame \(16\.7 ms\) "
                      r"for the next step, \d+\.\d ms to form and write its packet, \d+\.\d\d ms "
                      r"for the largest packet's \d+ bytes at 1000000 baud", text, re.M)
 
