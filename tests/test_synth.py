@@ -246,8 +246,8 @@ def test_default_processor_does_not_fit_the_ice40(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_default_processor_fits_the_ecp5_85k_within_budget(tmp_path):
-    # Placed without timing-driven placement, a fifth faster: 123 MHz where timing-driven
-    # placement, which `make synth` reports (docs/synthesis.md), reached 136.
+    # Placed without timing-driven placement, a fifth faster: on this netlist (2026-12-24) it
+    # reached 123 MHz where timing-driven placement, as `make synth` places, reached 136.
     pixel = default_scene().timing.pixel_clock_mhz
     report = synthesize(ProcessorConfig(Formats()).build(), "ecp5-85k", pixel, tmp_path,
                         timeout_s=900, pixel_clock_mhz=pixel, timing_driven=False)
