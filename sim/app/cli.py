@@ -404,22 +404,30 @@ def _refuse_keys_without_terminal(args):
 def _flown_from_keys(scene, frames):
     """``fly --keys``: the flight recorded from the keyboard at the animation's frame rate, a
     line of its state shown as it goes; the hardware draws it afterwards."""
-    from golden.flight import Flight, fly
     from .fly import ANIMATION_FPS
-    from .keys import Keyboard, KeyboardError, fly_from, help_line, state_line
+    from .keys import state_line
 
     def show(k, flight):
         print(f"\rframe {k}/{frames - 1}: {state_line(flight)}   ", end="", flush=True)
-    try:
-        with Keyboard() as keyboard:
-            print(f"flying {frames} frames at {ANIMATION_FPS} frames/s: {help_line()}")
-            scenes = fly_from(Flight(scene), keyboard, frames, ANIMATION_FPS, fly, show=show)
-    except KeyboardError as e:
-        raise CommandError(str(e)) from None
+    scenes = _keyboard_flight(scene, frames, ANIMATION_FPS,
+                              f"flying {frames} frames at {ANIMATION_FPS} frames/s", show)
     print()
     if len(scenes) < 2:
         raise CommandError("--keys: the flight ended before its second frame")
     return scenes
+
+
+def _keyboard_flight(scene, frames, fps, header, show):
+    """The scenes flown from the keyboard from ``scene``, up to ``frames`` at ``fps``
+    (``sim.app.keys.fly_from``), after a line of ``header`` and the keys."""
+    from golden.flight import Flight, fly
+    from .keys import Keyboard, KeyboardError, fly_from, help_line
+    try:
+        with Keyboard() as keyboard:
+            print(f"{header}: {help_line()}")
+            return fly_from(Flight(scene), keyboard, frames, fps, fly, show=show)
+    except KeyboardError as e:
+        raise CommandError(str(e)) from None
 
 
 def _refuse_core_clock(n, pixel_clock, target, name):
@@ -558,9 +566,8 @@ def _fly_board(args, port):
 def _fly_board_keys(args, port, top, scene, fps):
     """``board fly --keys``: each frame's packet streamed as the keyboard flies it, at the
     board's frame rate."""
-    from golden.flight import Flight, fly
     from .board import flight_packets
-    from .keys import Keyboard, KeyboardError, fly_from, help_line, latency_line, state_line
+    from .keys import latency_line, state_line
     state = {"scene": scene, "bytes": port.write(flight_packets(top, [scene])[0]),
              "largest": 0, "send_s": 0.0}
 
@@ -574,12 +581,7 @@ def _fly_board_keys(args, port, top, scene, fps):
         state["scene"] = flight.scene
         print(f"\rframe {k}: {state_line(flight)}   ", end="", flush=True)
     start = time.monotonic()
-    try:
-        with Keyboard() as keyboard:
-            print(f"flying at {fps:.2f} frames/s: {help_line()}")
-            scenes = fly_from(Flight(scene), keyboard, args.frames, fps, fly, show=show)
-    except KeyboardError as e:
-        raise CommandError(str(e)) from None
+    scenes = _keyboard_flight(scene, args.frames, fps, f"flying at {fps:.2f} frames/s", show)
     port.flush()
     print(f"\nstreamed {len(scenes)} frames, {state['bytes']} bytes, to {args.port} at "
           f"{args.baud} baud in {time.monotonic() - start:.1f} s ({fps:.2f} frames/s)")
