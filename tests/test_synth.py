@@ -1,6 +1,8 @@
 """The synthesis flow: its parsers on hand-written tool output, a counter through every target in
-seconds, the command's errors, the default processor refused by the iCE40, and (slow) the default
-processor placed and routed on the ECP5-85k within the 50 ns budget."""
+seconds, the command's errors, the default processor refused by the iCE40 (slow), and make
+synth's verdict on the 50 ns budget. The default processor's own place and route on the ECP5-85k
+is make synth's (sim.fpga.sweep), which exits 1 where it misses the budget: four minutes of
+nextpnr, a quarter of the suite's time."""
 
 import gc
 import json
@@ -12,10 +14,8 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 from amaranth.sim import Simulator
 
-from golden.formats import Formats
-from golden.scene import default_scene
-from hdl.processor import ProcessorConfig
 from sim.app.cli import CommandError, build_parser
+from sim.fpga.sweep import budget_kept
 from sim.fpga.synth import (BUDGET_MHZ, TARGETS, PortRegisters, SynthError,
                        parse_utilisation_log, parse_yosys_stat, summary, synthesize)
 
@@ -244,13 +244,14 @@ def test_default_processor_does_not_fit_the_ice40(tmp_path, capsys):
     assert "no BELs remaining" in report["error"]
 
 
-@pytest.mark.slow
-def test_default_processor_fits_the_ecp5_85k_within_budget(tmp_path):
-    # Placed without timing-driven placement, a fifth faster: on this netlist (2026-12-24) it
-    # reached 123 MHz where timing-driven placement, as `make synth` places, reached 136.
-    pixel = default_scene().timing.pixel_clock_mhz
-    report = synthesize(ProcessorConfig(Formats()).build(), "ecp5-85k", pixel, tmp_path,
-                        timeout_s=900, pixel_clock_mhz=pixel, timing_driven=False)
-    assert "--no-tmdriv" in report["commands"]["nextpnr"]
-    assert report["fits"], summary(report)
-    assert report["fmax_mhz"] >= BUDGET_MHZ, summary(report)
+def test_make_synth_fails_where_the_processor_misses_the_budget(capsys):
+    kept = {"fits": True, "fmax_mhz": BUDGET_MHZ}
+    assert budget_kept(kept, "build/synth/ecp5-85k") == 0
+    assert capsys.readouterr().err == ""
+    assert budget_kept(kept | {"fmax_mhz": 19.5}, "build/synth/ecp5-85k") == 1
+    assert capsys.readouterr().err == (
+        f"make synth: the paper's processor on the ECP5-85k reaches 19.5 MHz, below the "
+        f"{BUDGET_MHZ:g} MHz of the 50 ns budget (build/synth/ecp5-85k/summary.md)\n")
+    assert budget_kept({"fits": False, "fmax_mhz": None}, "d") == 1
+    assert capsys.readouterr().err == ("make synth: the paper's processor on the ECP5-85k "
+                                       "does not fit (d/summary.md)\n")

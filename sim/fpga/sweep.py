@@ -124,7 +124,20 @@ def main(argv=None):
     _write_widths(reports, points, docs)
     print(f"wrote {docs / 'widths.md'}, {docs / 'widths.png'} in "
           f"{(time.time() - started) / 60:.0f} minutes")
-    return 0
+    return budget_kept(reports[("target", "ecp5-85k")], out / "ecp5-85k")
+
+
+def budget_kept(report, directory):
+    """0 where the paper's processor on the ECP5-85k fits and closes the 50 ns budget, else 1
+    with the reason on stderr: ``make synth`` is where that is checked (the suite checks the
+    flows on a counter)."""
+    if report["fits"] and report["fmax_mhz"] is not None and report["fmax_mhz"] >= BUDGET_MHZ:
+        return 0
+    print(f"make synth: the paper's processor on the ECP5-85k "
+          + (f"reaches {report['fmax_mhz']} MHz, below the {BUDGET_MHZ:g} MHz of the 50 ns "
+             f"budget" if report["fits"] else "does not fit") + f" ({directory}/summary.md)",
+          file=sys.stderr)
+    return 1
 
 
 def _flow_minutes(reports):
