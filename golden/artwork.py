@@ -17,11 +17,11 @@ OBJECT_COLOURS = {"facet": (95, 95, 100), "box": (205, 130, 95), "solid": (105, 
 SUN = np.array([-0.6, 0.7, 0.35]) / np.linalg.norm([-0.6, 0.7, 0.35])
 
 
-def default_texture_image(size=256):
-    """The built-in texture: fields in stripes of crops between roads, and a runway along X
-    through the origin with its centreline, edge lines and threshold bars (texel (0, 0) is the
-    origin's; with 4 m texels, 44 m wide and 800 m long, repeated every 1024 m as the texture
-    tiles)."""
+def default_texture_image(size=256, runway=True):
+    """The built-in texture: fields in stripes of crops between roads, and with ``runway`` a
+    runway along X through the origin with its centreline, edge lines and threshold bars (texel
+    (0, 0) is the origin's; with 4 m texels, 44 m wide and 800 m long, repeated every 1024 m as
+    the texture tiles)."""
     i = np.arange(size)
     col, row = np.meshgrid(i, i)
     # Fields: a 4 x 4 grid of blocks, each with its own crop and furrow direction.
@@ -36,6 +36,8 @@ def default_texture_image(size=256):
     # Roads on the blocks' edges, 2 texels wide.
     road = ((row % block) < 2) | ((col % block) < 2)
     rgb[road] = (120, 118, 112)
+    if not runway:
+        return np.clip(rgb, 0, 255).astype(np.uint8)
     # The runway: 11 texels wide centred on row 0 (wrapping), columns -100..99.
     half_w, half_l = size * 11 // 512, size * 100 // 256
     across = (row + size // 2) % size - size // 2

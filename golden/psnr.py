@@ -1,10 +1,11 @@
 """How well a frame filters the texture: its PSNR against the float picture supersampled, beside
-point sampling's (``golden.render``).
+point sampling's (``golden.render``), over the ground and by the length of the pixels'
+footprints on it (docs/colour.md § The measure).
 
-The supersampled picture is the costly part, ``REFERENCE_SAMPLES``² rays a pixel; a caller that
-measures the same scene again (``cpproc sim`` run after run) gives a cache directory, where it is
-kept as ``reference-<key>.npy``, the key a digest of everything the picture depends on: the
-scene's geometry and timing, its shading and texture, the samples and ``REFERENCE_VERSION``.
+The supersampled picture is the costly part, samples² rays a pixel; a caller that measures the
+same scene again (``cpproc sim`` run after run) gives a cache directory, where it is kept as
+``reference-<key>.npz``, the key a digest of everything the picture depends on: the scene's
+geometry and timing, its shading and texture, the samples and ``REFERENCE_VERSION``.
 """
 
 import dataclasses
@@ -16,19 +17,29 @@ from pathlib import Path
 
 import numpy as np
 
-from .render import point_sampled, render_float
+from .render import point_sampled, render_reference
 from .shading import Texture
 
 
-__all__ = ["psnr", "REFERENCE_SAMPLES", "REFERENCE_VERSION", "reference_key", "reference_image",
+__all__ = ["psnr", "REFERENCE_SAMPLES", "REFERENCE_VERSION", "FOOTPRINT_BINS", "bin_names",
+           "reference_key", "reference_file", "reference_image", "footprint_texels", "sharpness",
            "filtering_psnr"]
 
 
-#: The rays per pixel side of the reference that filtered frames are measured against.
+#: The rays per pixel side of the reference that ``cpproc sim`` measures its frames against.
 REFERENCE_SAMPLES = 8
-#: The float picture's model: a change to what ``golden.render`` or ``golden.reference`` draws
-#: must change it, so that no cache returns a picture of the old model.
-REFERENCE_VERSION = 1
+#: The float picture's model: a change to what ``golden.render`` or ``golden.reference`` draws,
+#: or to what the cache holds, must change it, so that no cache returns a picture of the old.
+REFERENCE_VERSION = 2
+#: The footprint lengths, in level-0 texels, between the bins the ground is measured in.
+FOOTPRINT_BINS = (1, 4, 16)
+
+
+def bin_names():
+    """The bins' names, shortest footprints first: "under 1", "1-4", "4-16", "over 16"."""
+    edges = FOOTPRINT_BINS
+    return ([f"under {edges[0]:g}"] + [f"{a:g}-{b:g}" for a, b in zip(edges, edges[1:])] +
+            [f"over {edges[-1]:g}"])
 
 
 def psnr(image, reference, where=None):
@@ -72,9 +83,14 @@ def reference_key(scene, samples=REFERENCE_SAMPLES):
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
+def reference_file(cache_dir, scene, samples=REFERENCE_SAMPLES):
+    """Where :func:`reference_image` keeps the picture of ``scene`` in ``cache_dir``."""
+    return Path(cache_dir) / f"reference-{reference_key(scene, samples)}.npz"
+
+
 def reference_image(scene, samples=REFERENCE_SAMPLES, *, cache_dir=None, progress=None):
-    """``golden.render.render_float(scene, samples)``, read from ``cache_dir`` where it was
-    written before, else drawn and written there.
+    """``golden.render.render_reference(scene, samples)``, (image, ground), read from
+    ``cache_dir`` where it was written before, else drawn and written there.
 
     Parameters
     ----------
@@ -83,62 +99,137 @@ def reference_image(scene, samples=REFERENCE_SAMPLES, *, cache_dir=None, progres
     cache_dir : path-like or None
         The cache's directory, made if missing; None draws the picture every time.
     progress : callable or None
-        ``progress(done, total)`` in pixels, as ``render_float`` calls it; once, with every
+        ``progress(done, total)`` in pixels, as ``render_reference`` calls it; once, with every
         pixel done, when the picture is read from the cache.
     """
-    path = None if cache_dir is None else \
-        Path(cache_dir) / f"reference-{reference_key(scene, samples)}.npy"
+    path = None if cache_dir is None else reference_file(cache_dir, scene, samples)
     if path is not None and path.is_file():
-        image = np.load(path, allow_pickle=False)
+        with np.load(path, allow_pickle=False) as data:
+            image, ground = data["image"], data["ground"]
         if progress is not None:
             pixels = scene.width_px * scene.height_px
             progress(pixels, pixels)
-        return image
-    image = render_float(scene, samples, progress=progress)
+        return image, ground
+    image, ground = render_reference(scene, samples, progress=progress)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         # Written whole and then renamed: a reader never sees half a picture.
-        fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=".reference-", suffix=".npy")
+        fd, temporary = tempfile.mkstemp(dir=path.parent, prefix=".reference-", suffix=".npz")
         try:
             with os.fdopen(fd, "wb") as file:
-                np.save(file, image, allow_pickle=False)
+                np.savez(file, image=image, ground=ground)
             os.replace(temporary, path)
         except BaseException:
             os.unlink(temporary)
             raise
-    return image
+    return image, ground
 
 
-def filtering_psnr(scene, image, *, cache_dir=None, progress=None):
+def footprint_texels(scene, frame):
+    """The length of each pixel's footprint on the surface its centre ray meets, in texels of
+    the texture's level 0: the larger singular value of the Jacobian of (X, Z)/texel_m with
+    respect to the pixel's column and row, so the long axis of the ellipse that a circle one
+    pixel across maps to. NaN where the centre ray meets no surface.
+
+    A step of the ray's direction by a (a pixel's column or row on the screen, in the
+    g-system) moves the point P = r_h + lambda·V on the surface of normal n by
+    lambda·(a - V·(n·a)/(n·V)). A sphere's normal at P is P less its centre.
+
+    ``frame`` is the centre rays' (``golden.reference.trace_float``).
+    """
+    attitude = scene.attitude()
+    view = scene.view_vectors() @ attitude.T
+    pitch = scene.pixel_pitch_m
+    # The steps of sample_views: a column along the screen's third axis, a row down its second.
+    steps = (attitude @ np.array([0.0, 0.0, pitch]), attitude @ np.array([0.0, -pitch, 0.0]))
+    normal = np.zeros(view.shape)
+    point = frame.point()
+    for k, surface in enumerate(scene.surfaces):
+        on = frame.hit & (frame.surface == k)
+        normal[on] = surface.normal if surface.is_plane else \
+            point[on] - np.array([0.0, -surface.radius_m, 0.0])
+    on = frame.hit & (frame.surface < len(scene.surfaces))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        nv = np.where(on, np.einsum("...i,...i", normal, view), np.nan)
+        dx, dz = [], []
+        for a in steps:
+            move = frame.lam[..., None] * (a - view * ((normal @ a) / nv)[..., None])
+            dx.append(move[..., 0] / scene.shading.texture.texel_m)
+            dz.append(move[..., 2] / scene.shading.texture.texel_m)
+    total = dx[0] ** 2 + dx[1] ** 2 + dz[0] ** 2 + dz[1] ** 2
+    det = dx[0] * dz[1] - dx[1] * dz[0]
+    major = np.sqrt((total + np.sqrt(np.maximum(total * total - 4 * det * det, 0.0))) / 2)
+    return np.where(on, major, np.nan)
+
+
+def sharpness(image, reference, where):
+    """The across-view sharpness of ``image`` against ``reference`` over the pixels ``where``:
+    the energy of the differences between neighbours along each row (summed over the
+    channels), over the pairs whose pixels are both in ``where``, as a fraction of the
+    reference's. None where no pair is."""
+    pairs = where[:, 1:] & where[:, :-1]
+    if not pairs.any():
+        return None
+
+    def energy(picture):
+        step = np.diff(np.asarray(picture, dtype=np.float64), axis=1)
+        return float(np.sum(step[pairs] ** 2))
+    truth = energy(reference)
+    return None if truth == 0 else energy(image) / truth
+
+
+def filtering_psnr(scene, image, *, samples=REFERENCE_SAMPLES, cache_dir=None,
+                   progress=None):
     """How well ``image`` (the hardware's or the fixed model's frame of ``scene``) filters the
-    texture, against the float picture supersampled ``REFERENCE_SAMPLES`` x
-    ``REFERENCE_SAMPLES`` (:func:`reference_image`), beside point sampling (the float
-    picture's one ray per pixel, ``golden.render.point_sampled``).
+    texture, against the float picture supersampled ``samples`` x ``samples``
+    (:func:`reference_image`), beside point sampling (the float picture's one ray per pixel,
+    ``golden.render.point_sampled``), on the same pixels (docs/colour.md § The measure).
 
-    Returns {"filtered_db", "point_db", "gain_db"}, each over the whole frame, the same over
-    the ground where the texture is minified (the pixel's footprint lambda·pitch beyond a
-    texel), where point sampling aliases ("..._minified_db"), and "minified_pixels"; and the
-    reference picture itself.
+    The pixels counted are the ground's: those every one of whose reference rays meets a
+    surface. Returns (figures, reference image), the figures a dict:
+    - "samples", "ground_pixels";
+    - "filtered_db", "point_db", "gain_db": over the ground;
+    - "bins": per bin of :data:`FOOTPRINT_BINS` (:func:`footprint_texels` of the centre ray),
+      {"texels": its name, "pixels", "filtered_db", "point_db", "gain_db"}, the figures None
+      where the bin has no pixel;
+    - "sharpness": {"near": ..., "far": ...}, the ground's half nearer the eye and the farther
+      (split at the median distance lambda·|V| of its pixels), each {"filtered": ...,
+      "point": ...}, :func:`sharpness` against the reference.
 
     Parameters
     ----------
     scene : golden.scene.Scene
     image : array (height, width, 3)
+    samples : int
+        The reference's rays a pixel's side.
     cache_dir : path-like or None
         Where the reference is kept between calls (:func:`reference_image`); None: nowhere.
     progress : callable or None
         ``progress(done, total)``, the reference's pixels drawn of all its pixels.
     """
-    reference = reference_image(scene, cache_dir=cache_dir, progress=progress)
-    # The point-sampled picture's rays are the pixels' centres: their frame says where the
-    # texture is minified.
+    reference, ground = reference_image(scene, samples, cache_dir=cache_dir, progress=progress)
     point, frame = point_sampled(scene)
-    minified = frame.hit & (frame.surface < len(scene.surfaces)) & \
-        (np.nan_to_num(frame.lam) * scene.pixel_pitch_m > scene.shading.texture.texel_m)
-    figures = {}
-    for suffix, where in (("", None), ("_minified", minified)):
+    ground = ground & frame.hit & (frame.surface < len(scene.surfaces))
+    length = footprint_texels(scene, frame)
+
+    def measure(where):
+        if not where.any():
+            return {"filtered_db": None, "point_db": None, "gain_db": None}
         filtered, sampled = psnr(image, reference, where), psnr(point, reference, where)
-        figures.update({f"filtered{suffix}_db": filtered, f"point{suffix}_db": sampled,
-                        f"gain{suffix}_db": filtered - sampled})
-    figures["minified_pixels"] = int(minified.sum())
+        return {"filtered_db": filtered, "point_db": sampled, "gain_db": filtered - sampled}
+
+    figures = {"samples": samples, "ground_pixels": int(ground.sum())} | measure(ground)
+    edges = (0.0,) + FOOTPRINT_BINS + (math.inf,)
+    figures["bins"] = []
+    for name, low, high in zip(bin_names(), edges, edges[1:]):
+        where = ground & (length >= low) & (length < high)
+        figures["bins"].append({"texels": name, "pixels": int(where.sum())} | measure(where))
+    distance = np.where(ground, frame.lam * np.linalg.norm(
+        scene.view_vectors() @ scene.attitude().T, axis=-1), np.nan)
+    middle = np.nanmedian(distance) if ground.any() else 0.0
+    figures["sharpness"] = {}
+    for half, where in (("near", ground & (distance <= middle)),
+                        ("far", ground & (distance > middle))):
+        figures["sharpness"][half] = {"filtered": sharpness(image, reference, where),
+                                      "point": sharpness(point, reference, where)}
     return figures, reference

@@ -16,7 +16,7 @@ from .frame import Frame
 from .reference import trace_rays
 
 
-__all__ = ["sample_views", "ray_colours", "render_float", "point_sampled"]
+__all__ = ["sample_views", "ray_colours", "render_float", "render_reference", "point_sampled"]
 
 
 def sample_views(scene, rows, cols, samples):
@@ -66,7 +66,15 @@ def ray_colours(scene, view, frame):
 
 def render_float(scene, samples=1, *, tile_rays=1 << 14, progress=None):
     """The float picture of ``scene``, samples x samples rays a pixel: (height, width, 3)
-    float64 in [0, 255].
+    float64 in [0, 255]. The picture of :func:`render_reference`, which takes the same
+    arguments."""
+    return render_reference(scene, samples, tile_rays=tile_rays, progress=progress)[0]
+
+
+def render_reference(scene, samples=1, *, tile_rays=1 << 14, progress=None):
+    """The float picture of ``scene``, samples x samples rays a pixel, and where it is ground:
+    (image, ground), image (height, width, 3) float64 in [0, 255], ground (height, width) bool,
+    true where every ray of the pixel meets a surface (not an object, not the sky).
 
     The rays are traced and coloured a tile of pixels at a time, fewer than ``tile_rays``
     rays: whole rows where they fit, else equal parts of a row. The default keeps a tile's
@@ -96,6 +104,7 @@ def render_float(scene, samples=1, *, tile_rays=1 << 14, progress=None):
                          f"not {samples!r}")
     height, width = scene.height_px, scene.width_px
     image = np.empty((height, width, 3))
+    ground = np.empty((height, width), dtype=bool)
     row_rays = width * samples * samples
     if row_rays < tile_rays:
         band = (tile_rays - 1) // row_rays
@@ -107,11 +116,14 @@ def render_float(scene, samples=1, *, tile_rays=1 << 14, progress=None):
                  for r in range(height) for c in range(0, width, part)]
     done = 0
     for rows, cols in tiles:
-        image[rows[:, None], cols] = _pixels(scene, rows, cols, samples)[0]
+        pixels, frame = _pixels(scene, rows, cols, samples)
+        image[rows[:, None], cols] = pixels
+        on = frame.hit & (frame.surface < len(scene.surfaces))
+        ground[rows[:, None], cols] = on.reshape(len(rows), len(cols), -1).all(axis=-1)
         done += len(rows) * len(cols)
         if progress is not None:
             progress(done, height * width)
-    return image
+    return image, ground
 
 
 def point_sampled(scene):

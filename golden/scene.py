@@ -391,7 +391,8 @@ def parse_scene(document, source="<scene>"):
             shading = Shading.parse(fields, base)
         except ShadingError as e:
             raise SceneError(str(e)) from None
-        fields.done(("texture", "texel_m", "haze_m", "sky_horizon", "sky_zenith", "haze"))
+        fields.done(("texture", "builtin_runway", "texel_m", "haze_m", "sky_horizon",
+                     "sky_zenith", "haze"))
     top.done(sections)
 
     scene = Scene(position, yaw, pitch, roll, offset, width, height, pixel_pitch, center,

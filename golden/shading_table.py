@@ -50,6 +50,18 @@ class Shading:
                                f"from {2.0 ** TEXEL_EXPONENTS[0]:g} to "
                                f"{2.0 ** TEXEL_EXPONENTS[-1]:g} metres (the hardware shifts "
                                f"X and Z by it)")
+        if fields.has("builtin_runway"):
+            runway = fields.raw("builtin_runway", "")
+            if not isinstance(runway, bool):
+                raise ShadingError(f"{fields.name('builtin_runway')} = {runway!r}: must be true "
+                                   f"(the built-in texture's runway, the default) or false "
+                                   f"(its fields and roads alone)")
+            if fields.has("texture"):
+                raise ShadingError(f"{fields.name('builtin_runway')} = "
+                                   f"{'true' if runway else 'false'}: only for the built-in "
+                                   f"texture, not with texture = {fields.raw('texture', '')!r}")
+        else:
+            runway = True
         if fields.has("texture"):
             path = fields.raw("texture", "must be the path of a PNG image")
             if not isinstance(path, str) or not path:
@@ -58,7 +70,8 @@ class Shading:
             texture = Texture(_read_png(Path(base) / path, fields.name("texture")), exp,
                               str(path))
         else:
-            texture = Texture(default_texture_image(), exp)
+            texture = Texture(default_texture_image(runway=runway), exp,
+                              "<built-in>" if runway else "<built-in, no runway>")
         haze_m = fields.number("haze_m", "must be 0 (no haze) or a finite number of metres "
                                          "from 1 to 1e6", 0.0, 1e6) \
             if fields.has("haze_m") else cls.haze_m

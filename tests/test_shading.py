@@ -5,7 +5,9 @@ float picture (golden.render), the filtering's measured gain and the reference's
 
 import math
 import re
+import tomllib
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,10 +17,12 @@ from golden.colour_registers import colour_registers
 from golden.fixed import frame_registers, trace_fixed_raw
 from golden.formats import Formats
 from golden import psnr
-from golden.psnr import filtering_psnr, reference_image, reference_key
-from golden.render import point_sampled, render_float
+from golden.psnr import (bin_names, filtering_psnr, footprint_texels, reference_file,
+                         reference_image, reference_key, sharpness)
+from golden.render import point_sampled, render_float, render_reference
 from golden.reference import trace_float
-from golden.scene import DEFAULT_SCENE_TOML, SceneError, default_scene, load_scene
+from golden.scene import (DEFAULT_SCENE_TOML, SceneError, default_scene, load_scene,
+                          parse_scene, resized)
 from golden.shading import (HAZE_ENTRIES, HAZE_LOG_RANGE, HAZE_TABLE, LOG_FRAC, COLOUR_FIELDS,
                             ShadingError, Texture, log2_fixed, pack_rgb, sharpen)
 from tests.conftest import small_scene
@@ -138,6 +142,26 @@ def test_shading_table(tmp_path):
     assert not colour_registers(scene, F).haze_on
 
 
+def test_the_built_in_texture_without_its_runway(tmp_path):
+    # The runway's asphalt, (70, 70, 74), and its white paint are the runway's alone: without
+    # it, neither is in the texture, and the rest is the same texels.
+    scene = load_scene(_scene_with(tmp_path, "builtin_runway = false\n"))
+    plain = scene.shading.texture.levels[0]
+    full = default_scene().shading.texture.levels[0]
+    for colour in ((70, 70, 74), (255, 255, 250)):
+        assert (full == colour).all(axis=-1).any() and not (plain == colour).all(axis=-1).any()
+    differ = (plain != full).any(axis=-1)
+    rows, cols = np.nonzero(differ)
+    # The runway is 11 texels wide, centred on row 0 (wrapping), and 200 long, columns -100
+    # to 99: every one of its texels differs, and no other.
+    across = np.minimum(rows, 256 - rows)
+    along = np.where(cols < 128, cols, cols - 256)
+    assert across.max() == 5 and along.min() == -100 and along.max() == 99
+    assert differ.sum() == 11 * 200
+    airfield = load_scene("scenes/airfield.toml").shading.texture
+    np.testing.assert_array_equal(airfield.levels[0], plain)
+
+
 @pytest.mark.parametrize("shading, message", [
     ("texel_m = 3.0", "shading.texel_m = 3.0: must be a power of two from 0.0625 to 256 metres "
                       "(the hardware shifts X and Z by it)"),
@@ -159,8 +183,13 @@ def test_shading_table(tmp_path):
                                  "green and blue, each 0 to 255"),
     ("haze = [1.5, 0, 0]", "shading.haze = [1.5, 0, 0]: must be 3 integers, red, green and "
                            "blue, each 0 to 255"),
-    ("fog = 1", "shading.fog = 1: unknown field; shading has haze, haze_m, sky_horizon, "
-                "sky_zenith, texel_m, texture"),
+    ("fog = 1", "shading.fog = 1: unknown field; shading has builtin_runway, haze, haze_m, "
+                "sky_horizon, sky_zenith, texel_m, texture"),
+    ("builtin_runway = 0", "shading.builtin_runway = 0: must be true (the built-in texture's "
+                           "runway, the default) or false (its fields and roads alone)"),
+    ('texture = "odd.png"\nbuiltin_runway = false',
+     "shading.builtin_runway = false: only for the built-in texture, not with texture = "
+     "'odd.png'"),
 ])
 def test_shading_table_refuses(tmp_path, shading, message):
     (tmp_path / "notes.txt").write_text("not a picture")
@@ -191,7 +220,104 @@ def test_filtering_gains_six_db_on_the_default_scene():
                           scene.shading.texture)
     image = np.stack([raw[name] for name in COLOUR_FIELDS], axis=-1)
     figures, _ = filtering_psnr(scene, image)
-    assert figures["gain_db"] >= 6 and figures["gain_minified_db"] >= 6
+    assert figures["gain_db"] >= 6
+    # Every ground pixel's footprint is longer than a texel: 300 m up, pixels of 0.19 m
+    # at the nearest.
+    assert [b["texels"] for b in figures["bins"]] == ["under 1", "1-4", "4-16", "over 16"]
+    assert figures["bins"][0]["pixels"] == 0 and figures["bins"][0]["gain_db"] is None
+    assert sum(b["pixels"] for b in figures["bins"]) == figures["ground_pixels"]
+    assert all(b["gain_db"] >= 6 for b in figures["bins"][1:])
+
+
+def _looking(width, height, **aircraft):
+    """A small scene of the default ground, level (yaw and roll 0) unless told."""
+    return small_scene(width, height, **({"yaw_deg": 0.0, "roll_deg": 0.0} | aircraft))
+
+
+def test_footprint_looking_straight_down():
+    # Nose down: the eye 100 m up (the eye's offset is 0.5 m behind the aircraft's origin,
+    # which is now below it), the screen 1 m in front of it. The centre pixel of an odd frame
+    # looks straight down, and a pixel p across is p·100/1 m on the ground both ways: its
+    # footprint is 100·p / 4 texels of 4 m.
+    scene = _looking(31, 23, pitch_deg=-90.0, position_m=[0.0, 100.5, 0.0])
+    assert scene.eye_position()[1] == pytest.approx(100.0)
+    _, frame = point_sampled(scene)
+    length = footprint_texels(scene, frame)
+    assert length[11, 15] == pytest.approx(100 * scene.pixel_pitch_m / 4, rel=1e-12)
+
+
+def test_footprint_along_a_level_view():
+    # Level flight, the eye H = 50 m up: the pixel r rows below the centre, on the centre
+    # column, looks along V = (1, -y, 0), y = r·p, and meets the ground at X = H/y. A row
+    # moves that by H·p/y² along X, a column by H·p/y along Z: the long axis is H·p/y² m.
+    scene = _looking(31, 23, pitch_deg=0.0, position_m=[0.0, 48.8, 0.0])
+    assert scene.eye_position()[1] == pytest.approx(50.0)
+    _, frame = point_sampled(scene)
+    length = footprint_texels(scene, frame)
+    p = scene.pixel_pitch_m
+    for r in (12, 16, 22):
+        y = (r - 11) * p
+        assert length[r, 15] == pytest.approx(50 * p / y ** 2 / 4, rel=1e-9)
+    # Above the horizon, no surface.
+    assert np.isnan(length[:11]).all()
+
+
+@pytest.mark.parametrize("path", [None, "scenes/cruise.toml", "scenes/valley.toml"])
+def test_footprint_is_the_points_neighbours(path):
+    # Independently: the Jacobian of the centre rays' points by central differences of their
+    # neighbours' (the float reference), its larger singular value by numpy's SVD. Planes of
+    # any slope and the sphere, banked and turned.
+    scene = load_scene(path)
+    _, frame = point_sampled(scene)
+    length = footprint_texels(scene, frame)
+    texel = scene.shading.texture.texel_m
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(1000):
+        r, c = rng.integers(1, scene.height_px - 1), rng.integers(1, scene.width_px - 1)
+        near = frame.surface[r - 1:r + 2, c - 1:c + 2]
+        if not (frame.hit[r - 1:r + 2, c - 1:c + 2].all() and (near == near[1, 1]).all()
+                and near[1, 1] < len(scene.surfaces)):
+            continue
+        x, z = frame.x / texel, frame.z / texel
+        ahead = np.array([[x[r, c + 1] - x[r, c], x[r + 1, c] - x[r, c]],
+                          [z[r, c + 1] - z[r, c], z[r + 1, c] - z[r, c]]])
+        behind = np.array([[x[r, c] - x[r, c - 1], x[r, c] - x[r - 1, c]],
+                           [z[r, c] - z[r, c - 1], z[r, c] - z[r - 1, c]]])
+        # Near the horizon a pixel's neighbours are too far for a difference to be a
+        # derivative: only where the differences ahead and behind agree within 1 %.
+        if np.abs(ahead - behind).max() > 0.01 * np.abs(ahead + behind).max() / 2:
+            continue
+        jacobian = (ahead + behind) / 2
+        assert length[r, c] == pytest.approx(np.linalg.svd(jacobian)[1][0], rel=1e-4)
+        checked += 1
+    assert checked > 100
+
+
+def test_sharpness_counts_the_pairs_within():
+    reference = np.zeros((2, 4, 3))
+    reference[:, 1::2] = 10.0                  # steps of 10 between every pair
+    image = reference / 2                       # half the steps: a quarter of the energy
+    where = np.ones((2, 4), dtype=bool)
+    assert sharpness(image, reference, where) == pytest.approx(0.25)
+    where[:, 1] = False                         # only the pair (2, 3) of each row is left
+    image[:, 3] = 20.0                          # its step is 20 there, the reference's 10
+    assert sharpness(image, reference, where) == pytest.approx(4.0)
+    assert sharpness(image, reference, np.eye(2, 4, dtype=bool)) is None
+
+
+def test_ground_is_where_every_ray_meets_a_surface():
+    doc = resized(tomllib.loads(Path("scenes/airfield.toml").read_text()), 64, 48)
+    scene = parse_scene(doc, "scenes/airfield.toml")
+    image, ground = render_reference(scene, 3)
+    np.testing.assert_array_equal(image, render_float(scene, 3))
+    _, frame = point_sampled(scene)
+    on = frame.hit & (frame.surface < len(scene.surfaces))
+    # A pixel of ground has its centre ray on a surface; the runway's and the hill's pixels
+    # and the horizon's row are not ground.
+    assert not (ground & ~on).any()
+    assert (on & ~ground).any() and ground.any()
+    assert not ground[frame.surface >= len(scene.surfaces)].any()
 
 
 def test_render_is_the_same_in_any_tiles():
@@ -226,19 +352,24 @@ def test_reference_cache_reads_the_file_the_second_time(tmp_path, monkeypatch):
     scene = small_scene(16, 12)
     first = reference_image(scene, 2, cache_dir=tmp_path / "cache")
     files = list((tmp_path / "cache").iterdir())
-    assert [f.name for f in files] == [f"reference-{reference_key(scene, 2)}.npy"]
-    np.testing.assert_array_equal(np.load(files[0]), render_float(scene, 2))
-    monkeypatch.setattr(psnr, "render_float", _fail_render)
+    assert files == [reference_file(tmp_path / "cache", scene, 2)]
+    assert files[0].name == f"reference-{reference_key(scene, 2)}.npz"
+    with np.load(files[0]) as data:
+        for kept, drawn in zip((data["image"], data["ground"]), render_reference(scene, 2)):
+            np.testing.assert_array_equal(kept, drawn)
+    monkeypatch.setattr(psnr, "render_reference", _fail_render)
     progress = []
     again = reference_image(scene, 2, cache_dir=tmp_path / "cache",
                             progress=lambda *a: progress.append(a))
-    np.testing.assert_array_equal(again, first)
+    for kept, drawn in zip(again, first):
+        np.testing.assert_array_equal(kept, drawn)
     assert progress == [(16 * 12, 16 * 12)]
     # The same scene and texture read from other files are the same picture.
     texture = scene.shading.texture
     same = replace(scene, source="elsewhere.toml", shading=replace(
         scene.shading, texture=Texture(texture.levels[0], texture.texel_exp, "ground.png")))
-    np.testing.assert_array_equal(reference_image(same, 2, cache_dir=tmp_path / "cache"), first)
+    np.testing.assert_array_equal(reference_image(same, 2, cache_dir=tmp_path / "cache")[0],
+                                  first[0])
 
 
 def _changed_scenes(scene):
@@ -279,11 +410,11 @@ def test_reference_cache_misses_on_a_change(tmp_path, change):
     scene = small_scene(16, 12)
     reference_image(scene, 2, cache_dir=tmp_path)
     other = _changed_scenes(scene)[change]
-    image = reference_image(other, 2, cache_dir=tmp_path)
+    image, _ = reference_image(other, 2, cache_dir=tmp_path)
     np.testing.assert_array_equal(image, render_float(other, 2))
     assert not np.array_equal(image, render_float(scene, 2))
-    assert sorted(f.name for f in tmp_path.iterdir()) == sorted(
-        f"reference-{reference_key(s, 2)}.npy" for s in (scene, other))
+    assert sorted(tmp_path.iterdir()) == sorted(
+        reference_file(tmp_path, s, 2) for s in (scene, other))
 
 
 def test_filtering_psnr_is_the_same_from_the_cache(tmp_path, monkeypatch):
@@ -291,7 +422,7 @@ def test_filtering_psnr_is_the_same_from_the_cache(tmp_path, monkeypatch):
     image = np.full((12, 16, 3), 128, dtype=np.uint8)
     figures, reference = filtering_psnr(scene, image)
     filtering_psnr(scene, image, cache_dir=tmp_path)
-    monkeypatch.setattr(psnr, "render_float", _fail_render)
+    monkeypatch.setattr(psnr, "render_reference", _fail_render)
     cached, cached_reference = filtering_psnr(scene, image, cache_dir=tmp_path)
     assert cached == figures
     np.testing.assert_array_equal(cached_reference, reference)

@@ -6,12 +6,13 @@ from pathlib import Path
 
 import numpy as np
 
-from golden.psnr import REFERENCE_SAMPLES, filtering_psnr, reference_key
+from golden.psnr import REFERENCE_SAMPLES, filtering_psnr, reference_file
 
 from .render import render, render_diff, save_png
 
 
-__all__ = ["REFERENCE_CACHE", "reference_cached", "write_outputs", "write_video", "summary"]
+__all__ = ["REFERENCE_CACHE", "reference_cached", "write_outputs", "write_video", "summary",
+           "psnr_lines", "db_text", "ratio_text"]
 
 
 #: Where the supersampled references of the PSNR are kept, one file per scene and pose.
@@ -20,7 +21,7 @@ REFERENCE_CACHE = Path(__file__).resolve().parents[2] / "build" / "reference"
 
 def reference_cached(scene):
     """Whether the PSNR's reference of ``scene`` is in :data:`REFERENCE_CACHE`."""
-    return (REFERENCE_CACHE / f"reference-{reference_key(scene)}.npy").exists()
+    return reference_file(REFERENCE_CACHE, scene).exists()
 
 
 def write_outputs(result, scene, out_dir, *, video=False, psnr=True, progress=None):
@@ -108,6 +109,33 @@ def write_video(result, scene, out_dir):
     return written
 
 
+def db_text(value, sign=""):
+    """A PSNR or a gain in dB, to a tenth, or "-" for None (a bin with no pixel)."""
+    return "-" if value is None else f"{value:{sign}.1f} dB"
+
+
+def ratio_text(value):
+    """A sharpness to a hundredth, or "-" for None."""
+    return "-" if value is None else f"{value:.2f}"
+
+
+def psnr_lines(q):
+    """The lines of the summary that say how well the frame filters the texture, from
+    ``golden.psnr.filtering_psnr``'s figures ``q``."""
+    n = q["samples"]
+    bins = ", ".join(f"{b['texels']} {db_text(b['gain_db'], '+')} ({b['pixels']:,} px)"
+                     for b in q["bins"])
+    s = q["sharpness"]
+    return [f"texture filtering over the ground ({q['ground_pixels']:,} pixels): "
+            f"{db_text(q['filtered_db'])} PSNR against {n}x{n} supersampling, point sampling "
+            f"{db_text(q['point_db'])} (gain {db_text(q['gain_db'], '+')})",
+            f"  gain by footprint length in texels: {bins}",
+            f"  across-view sharpness (reference 1): near half "
+            f"{ratio_text(s['near']['filtered'])}, far half {ratio_text(s['far']['filtered'])}; "
+            f"point sampling "
+            f"{ratio_text(s['near']['point'])} and {ratio_text(s['far']['point'])}"]
+
+
 def summary(report):
     r = report
     verdict = "PASS" if r["mismatches"] == 0 else "FAIL"
@@ -124,12 +152,7 @@ def summary(report):
         f"{r['golden_seconds']:.2f} s, compared in {r['compare_seconds']:.2f} s",
     ]
     if "psnr" in r:
-        q = r["psnr"]
-        lines.append(f"texture filtering: {q['filtered_db']:.1f} dB PSNR against "
-                     f"{REFERENCE_SAMPLES}x{REFERENCE_SAMPLES} supersampling, point sampling "
-                     f"{q['point_db']:.1f} dB (gain {q['gain_db']:+.1f} dB); where the texture "
-                     f"is minified, {q['filtered_minified_db']:.1f} against "
-                     f"{q['point_minified_db']:.1f} dB ({q['gain_minified_db']:+.1f} dB)")
+        lines += psnr_lines(r["psnr"])
     if "dvi" in r:
         v = r["dvi"]
         timing = v["timing"]
