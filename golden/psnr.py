@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .reference import footprint
 from .render import point_sampled, render_reference
 from .shading import Texture
 
@@ -127,39 +128,14 @@ def reference_image(scene, samples=REFERENCE_SAMPLES, *, cache_dir=None, progres
 
 def footprint_texels(scene, frame):
     """The length of each pixel's footprint on the surface its centre ray meets, in texels of
-    the texture's level 0: the larger singular value of the Jacobian of (X, Z)/texel_m with
-    respect to the pixel's column and row, so the long axis of the ellipse that a circle one
-    pixel across maps to. NaN where the centre ray meets no surface.
-
-    A step of the ray's direction by a (a pixel's column or row on the screen, in the
-    g-system) moves the point P = r_h + lambda·V on the surface of normal n by
-    lambda·(a - V·(n·a)/(n·V)). A sphere's normal at P is P less its centre.
-
-    ``frame`` is the centre rays' (``golden.reference.trace_float``).
-    """
-    attitude = scene.attitude()
-    view = scene.view_vectors() @ attitude.T
-    pitch = scene.pixel_pitch_m
-    # The steps of sample_views: a column along the screen's third axis, a row down its second.
-    steps = (attitude @ np.array([0.0, 0.0, pitch]), attitude @ np.array([0.0, -pitch, 0.0]))
-    normal = np.zeros(view.shape)
-    point = frame.point()
-    for k, surface in enumerate(scene.surfaces):
-        on = frame.hit & (frame.surface == k)
-        normal[on] = surface.normal if surface.is_plane else \
-            point[on] - np.array([0.0, -surface.radius_m, 0.0])
-    on = frame.hit & (frame.surface < len(scene.surfaces))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        nv = np.where(on, np.einsum("...i,...i", normal, view), np.nan)
-        dx, dz = [], []
-        for a in steps:
-            move = frame.lam[..., None] * (a - view * ((normal @ a) / nv)[..., None])
-            dx.append(move[..., 0] / scene.shading.texture.texel_m)
-            dz.append(move[..., 2] / scene.shading.texture.texel_m)
-    total = dx[0] ** 2 + dx[1] ** 2 + dz[0] ** 2 + dz[1] ** 2
-    det = dx[0] * dz[1] - dx[1] * dz[0]
-    major = np.sqrt((total + np.sqrt(np.maximum(total * total - 4 * det * det, 0.0))) / 2)
-    return np.where(on, major, np.nan)
+    the texture's level 0: the larger singular value of ``golden.reference.footprint``'s
+    Jacobian over texel_m, so the long axis of the ellipse that a circle one pixel across maps
+    to. NaN where the centre ray meets no surface. ``frame`` is the centre rays'
+    (``golden.reference.trace_float``)."""
+    j = footprint(scene, frame) / scene.shading.texture.texel_m
+    total = np.sum(j * j, axis=(-2, -1))
+    det = j[..., 0, 0] * j[..., 1, 1] - j[..., 0, 1] * j[..., 1, 0]
+    return np.sqrt((total + np.sqrt(np.maximum(total * total - 4 * det * det, 0.0))) / 2)
 
 
 def sharpness(image, reference, where):

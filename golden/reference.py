@@ -9,7 +9,8 @@ import numpy as np
 from .frame import Frame, nearest_hit
 
 
-__all__ = ["trace_float", "trace_rays", "plane_lambda", "sphere_lambda", "object_lambda"]
+__all__ = ["trace_float", "trace_rays", "plane_lambda", "sphere_lambda", "object_lambda",
+           "footprint"]
 
 
 def plane_lambda(normal, d, eye, view):
@@ -90,3 +91,37 @@ def trace_rays(scene, view):
     point = eye + lam[..., None] * view
     return Frame(point[..., 0], point[..., 1], point[..., 2], lam, ~np.isnan(lam),
                  surface.astype(np.int16), face=face.astype(np.int16))
+
+
+def footprint(scene, frame):
+    """The Jacobian of each centre ray's point on its surface, (X, Z), with respect to the
+    pixel's column and row: shape (height, width, 2, 2), [..., axis, step], axis 0 X and 1 Z,
+    step 0 a column and 1 a row, in metres; NaN where the centre ray meets no surface.
+
+    A step of the ray's direction by a (a pixel's column or row on the screen, in the
+    g-system) moves the point P = r_h + lambda·V on the surface of normal n by
+    lambda·(a - V·(n·a)/(n·V)). A sphere's normal at P is P less its centre.
+
+    ``frame`` is the centre rays' (:func:`trace_float`).
+    """
+    attitude = scene.attitude()
+    view = scene.view_vectors() @ attitude.T
+    pitch = scene.pixel_pitch_m
+    # The steps of golden.render.sample_views: a column along the screen's third axis, a row
+    # down its second.
+    steps = (attitude @ np.array([0.0, 0.0, pitch]), attitude @ np.array([0.0, -pitch, 0.0]))
+    normal = np.zeros(view.shape)
+    point = frame.point()
+    for k, surface in enumerate(scene.surfaces):
+        on = frame.hit & (frame.surface == k)
+        normal[on] = surface.normal if surface.is_plane else \
+            point[on] - np.array([0.0, -surface.radius_m, 0.0])
+    on = frame.hit & (frame.surface < len(scene.surfaces))
+    jacobian = np.full(view.shape[:-1] + (2, 2), np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        nv = np.where(on, np.einsum("...i,...i", normal, view), np.nan)
+        for step, a in enumerate(steps):
+            move = frame.lam[..., None] * (a - view * ((normal @ a) / nv)[..., None])
+            jacobian[..., 0, step] = np.where(on, move[..., 0], np.nan)
+            jacobian[..., 1, step] = np.where(on, move[..., 2], np.nan)
+    return jacobian

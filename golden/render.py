@@ -16,7 +16,8 @@ from .frame import Frame
 from .reference import trace_rays
 
 
-__all__ = ["sample_views", "ray_colours", "render_float", "render_reference", "point_sampled"]
+__all__ = ["sample_views", "ray_colours", "hazed", "render_float", "render_reference",
+           "point_sampled"]
 
 
 def sample_views(scene, rows, cols, samples):
@@ -53,15 +54,28 @@ def ray_colours(scene, view, frame):
         for face, rgb in face_colours(obj):
             mask = frame.hit & (frame.surface == surfaces + k) & (frame.face == face)
             colour = [np.where(mask, c, plane) for c, plane in zip(rgb, colour)]
-    norm = np.sqrt(view[..., 0] * view[..., 0] + view[..., 1] * view[..., 1] +
-                   view[..., 2] * view[..., 2])
-    if shading.haze_m > 0:
-        h = 1 - np.exp(-(np.where(frame.hit, frame.lam, 0.0) * norm) / shading.haze_m)
-        colour = [plane + (haze - plane) * h for haze, plane in zip(shading.haze, colour)]
+    colour = hazed(scene, colour, view, np.where(frame.hit, frame.lam, 0.0))
+    norm = _norm(view)
     w = np.clip(view[..., 1] / norm, 0.0, 1.0)
     return np.stack([np.where(frame.hit, plane, horizon + (zenith - horizon) * w)
                      for plane, horizon, zenith in zip(colour, shading.sky_horizon,
                                                        shading.sky_zenith)])
+
+
+def _norm(view):
+    return np.sqrt(view[..., 0] * view[..., 0] + view[..., 1] * view[..., 1] +
+                   view[..., 2] * view[..., 2])
+
+
+def hazed(scene, colour, view, lam):
+    """The colours ``colour`` (red, green and blue planes, each of ``lam``'s shape) of the
+    points lambda·``view`` from the eye, blended towards the scene's haze by exactly
+    1 - exp(-distance/haze_m); as they are where the haze is off."""
+    shading = scene.shading
+    if shading.haze_m <= 0:
+        return colour
+    h = 1 - np.exp(-(lam * _norm(view)) / shading.haze_m)
+    return [plane + (haze - plane) * h for haze, plane in zip(shading.haze, colour)]
 
 
 def render_float(scene, samples=1, *, tile_rays=1 << 14, progress=None):

@@ -4,7 +4,8 @@ figures and scenes."""
 import numpy as np
 
 from golden.psnr import bin_names
-from sim.reports.pictures import ZOOM, ZOOM_WINDOW, table, verdict, zoom_window, zoomed
+from sim.reports.pictures import (DESIGN_TAPS, ZOOM, ZOOM_WINDOW, design_table, table, verdict,
+                                  zoom_window, zoomed)
 
 from tests.conftest import small_scene
 
@@ -55,3 +56,12 @@ def test_zoom_window_is_in_the_frame_on_the_ground():
     strip = zoomed(images, top, left)
     assert strip.shape == (height * ZOOM, 3 * width * ZOOM, 3)
     assert (strip[:, :width * ZOOM] == 1).all() and (strip[:, -width * ZOOM:] == 3).all()
+
+
+def test_design_table_has_each_taps_gain():
+    rows = [("a", {m: _figures(float(m), [None, 1.0, 2.0, 3.0]) for m in DESIGN_TAPS})]
+    lines = design_table(rows).splitlines()
+    assert len(lines) == 3 and all(line.count("|") == lines[0].count("|") for line in lines)
+    for m in DESIGN_TAPS:
+        assert f"| {float(m):+.1f} dB | - / +1.0 dB / +2.0 dB / +3.0 dB | 0.80 / 0.90 |" in \
+            lines[2]

@@ -5,7 +5,8 @@ against the golden model, and the colour stage's filtering measured on every exa
     python -m sim.reports.pictures --docs docs --readme README.md
 
 The filtering is measured as the issue of anisotropic filtering asks: each scene with its haze
-off, against :data:`SAMPLES` x :data:`SAMPLES` rays a pixel.
+off, against :data:`SAMPLES` x :data:`SAMPLES` rays a pixel. The anisotropic filter's design
+(``golden.anisotropic``, not yet hardware) is measured beside it, at :data:`DESIGN_TAPS` taps.
 """
 
 import argparse
@@ -17,6 +18,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from golden.anisotropic import anisotropic_float
 from golden.psnr import bin_names, filtering_psnr, footprint_texels
 from golden.render import point_sampled
 from golden.scene import load_scene
@@ -33,11 +35,15 @@ SCENES = (None, "scenes/approach.toml", "scenes/airfield.toml", "scenes/valley.t
           "scenes/cruise.toml")
 #: The reference's rays a pixel's side.
 SAMPLES = 16
+#: The taps of the anisotropic filter's design (golden.anisotropic) that are measured.
+DESIGN_TAPS = (4, 8)
 #: The zoom of the far ground: a window of ZOOM_WINDOW pixels (width, height), magnified ZOOM
 #: times, centred across the frame, at the rows whose footprints are near ZOOM_TEXELS long.
 ZOOM, ZOOM_WINDOW, ZOOM_TEXELS = 3, (160, 60), 16
-#: The generated sections of docs/colour.md and the README lie between these lines.
-BEGIN, END = "<!-- make pictures: begin -->", "<!-- make pictures: end -->"
+#: The generated sections of docs/colour.md and the README: the hardware's measure, and in
+#: docs/colour.md the design's, each between its two lines.
+MEASURE = ("<!-- make pictures: begin -->", "<!-- make pictures: end -->")
+DESIGN = ("<!-- make pictures, the design: begin -->", "<!-- make pictures, the design: end -->")
 
 
 def hardware_frame(scene, name):
@@ -95,7 +101,8 @@ def table(rows):
 
 
 def verdict(rows):
-    """The issue's two musts and its goal, each met or not, on these figures."""
+    """The issue's two musts and its goal, each met or not, on these figures (rows of (scene,
+    figures))."""
     worst = min(rows, key=lambda row: row[1]["gain_db"])
     losing = [f"{name} {b['texels']} ({b['gain_db']:+.1f} dB)" for name, q in rows
               for b in q["bins"] if b["gain_db"] is not None and b["gain_db"] < 0]
@@ -112,12 +119,31 @@ def verdict(rows):
             ("met." if not blurred else f"not met, in {len(blurred)}: {', '.join(blurred)}.")]
 
 
-def replace_section(path, body):
-    """Replace the text between :data:`BEGIN` and :data:`END` in the file ``path``."""
+def design_table(rows):
+    """The design's figures: a row a scene, with each number of taps' gain, by bin, and
+    sharpness."""
+    lines = ["| scene | " + " | ".join(f"{m} taps: gain | by footprint | sharpness near / far"
+                                        for m in DESIGN_TAPS) + " |",
+             "|---|" + "---|---|---|" * len(DESIGN_TAPS)]
+    for name, by_taps in rows:
+        cells = []
+        for m in DESIGN_TAPS:
+            q = by_taps[m]
+            s = q["sharpness"]
+            cells += [db_text(q["gain_db"], "+"),
+                      " / ".join(db_text(b["gain_db"], "+") for b in q["bins"]),
+                      f"{ratio_text(s['near']['filtered'])} / {ratio_text(s['far']['filtered'])}"]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def replace_section(path, body, marks=MEASURE):
+    """Replace the text between the two lines ``marks`` in the file ``path``."""
+    begin, end = marks
     text = path.read_text()
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    path.write_text(f"{head}{BEGIN}\n{body}\n{END}{tail}")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    path.write_text(f"{head}{begin}\n{body}\n{end}{tail}")
 
 
 def main(argv=None):
@@ -127,7 +153,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     docs = Path(args.docs)
     start = time.perf_counter()
-    rows, zooms = [], []
+    rows, zooms, designs = [], [], []
     for path in SCENES:
         name = path or "default"
         scene = load_scene(path)
@@ -151,10 +177,18 @@ def main(argv=None):
               f"point sampled, over the ground", file=sys.stderr, flush=True)
         point, _ = point_sampled(measured)
         zooms.append(zoomed([point, image, reference], *zoom_window(measured)))
+        by_taps = {}
+        for m in DESIGN_TAPS:
+            by_taps[m], _ = filtering_psnr(measured, anisotropic_float(measured, m),
+                                           samples=SAMPLES, cache_dir=REFERENCE_CACHE)
+        designs.append((name, by_taps))
     Image.fromarray(np.concatenate(zooms, axis=0)).save(docs / "filtering.png")
     body = (f"{table(rows)}\n\nEach scene with its haze off, against {SAMPLES}x{SAMPLES} rays "
             f"a pixel, each the nearest texel of level 0.\n\n" + "\n".join(verdict(rows)))
     replace_section(docs / "colour.md", body)
+    design = {m: [(name, by_taps[m]) for name, by_taps in designs] for m in DESIGN_TAPS}
+    replace_section(docs / "colour.md", design_table(designs) + "\n\n" + "\n".join(
+        f"{m} taps:\n" + "\n".join(verdict(design[m])) for m in DESIGN_TAPS), DESIGN)
     replace_section(Path(args.readme), "\n".join(verdict(rows)))
     print(f"wrote {docs}/colour.png, {docs}/airfield.png, {docs}/filtering.png, "
           f"{docs}/colour.md, {args.readme} ({time.perf_counter() - start:.0f} s)")
