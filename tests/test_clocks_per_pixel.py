@@ -12,6 +12,7 @@ airfield's lanes, and of lanes of planes and of spheres, are fuzzed in Verilator
 (tests/test_pipeline_fuzz.py), whose sphere processors draw the spheres' scene here."""
 
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -86,11 +87,11 @@ def test_the_spheres_scene_shows_the_second_sphere():
 
 @pytest.mark.slow
 def test_airfield_and_default_full_size_on_verilator():
-    # The airfield's processor draws the default scene too: the object units it does not use
-    # are left empty.
+    # The airfield's processor draws the default scene too, in the airfield's texture, which
+    # its colour stage holds: the object units it does not use are left empty.
     airfield = load_scene(AIRFIELD)
     processor = processor_for(airfield, clocks_per_pixel=2, video="dvi")
-    for scene in (default_scene(), airfield):
+    for scene in (replace(default_scene(), shading=airfield.shading), airfield):
         _check(simulate(processor, [scene], backend="verilator"), scene)
 
 

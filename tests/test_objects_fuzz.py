@@ -126,8 +126,10 @@ def cases(draw, airfield):
                           position_m=[float(x) for x in eye]), ground, objects, size
 
 
-def _scene(aircraft, ground, objects, width, height):
+def _scene(aircraft, ground, objects, width, height, shading=None):
     doc = resized(tomllib.loads(DEFAULT_SCENE_TOML), width, height, h_blank=16, v_blank=8)
+    if shading is not None:
+        doc["shading"] = shading
     doc["aircraft"].update(aircraft)
     doc["eye"] = dict(offset_m=[0.0, 0.0, 0.0])
     doc["screen"]["center_m"] = [1.0, 0.0, 0.0]
@@ -144,7 +146,9 @@ def _run(case, backend):
             ProcessorConfig(**ANY_SLAB)
     processor = PROCESSORS[key]
     try:
-        scene = _scene(aircraft, ground, objects, width, height)
+        # On the airfield's processor, in the texture its colour stage holds.
+        shading = tomllib.loads(AIRFIELD.read_text())["shading"] if airfield else None
+        scene = _scene(aircraft, ground, objects, width, height, shading)
         program_for(processor, [scene])
     except SceneError:
         assume(False)       # refused by the loader or the processor, with its message
