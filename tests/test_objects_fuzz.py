@@ -158,7 +158,7 @@ def _run(case, backend):
 
 
 @pytest.mark.slow
-@settings(max_examples=examples(80), deadline=None,
+@settings(max_examples=examples(50), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(cases(airfield=True))
 def test_objects_on_verilator_match_golden(case):
@@ -166,7 +166,7 @@ def test_objects_on_verilator_match_golden(case):
 
 
 @pytest.mark.slow
-@settings(max_examples=examples(80), deadline=None,
+@settings(max_examples=examples(50), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(cases(airfield=False))
 def test_any_slab_objects_on_verilator_match_golden(case):

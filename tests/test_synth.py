@@ -1,8 +1,9 @@
 """The synthesis flow: its parsers on hand-written tool output, a counter through every target in
-seconds, the command's errors, the default processor refused by the iCE40 (slow), and make
-synth's verdict on the 50 ns budget. The default processor's own place and route on the ECP5-85k
-is make synth's (sim.fpga.sweep), which exits 1 where it misses the budget: four minutes of
-nextpnr, a quarter of the suite's time."""
+seconds, the command's errors, a design refused by the iCE40, and make synth's verdict on the
+50 ns budget. The default processor's own flows, its place and route on the ECP5-85k within the
+budget and its refusal by the iCE40, are make synth's (sim.fpga.sweep, docs/synthesis.md), which
+exits 1 where the 85k misses the budget: five minutes of the tools, a third of the suite's
+time."""
 
 import gc
 import json
@@ -14,6 +15,7 @@ from amaranth.lib import wiring
 from amaranth.lib.wiring import In, Out
 from amaranth.sim import Simulator
 
+from hdl.processor import ProcessorConfig
 from sim.app.cli import CommandError, build_parser
 from sim.fpga.sweep import budget_kept
 from sim.fpga.synth import (BUDGET_MHZ, TARGETS, PortRegisters, SynthError,
@@ -226,9 +228,26 @@ def test_command_refuses_no_surface_units(tmp_path):
         args.run(args)
 
 
-@pytest.mark.slow
-def test_default_processor_does_not_fit_the_ice40(tmp_path, capsys):
-    # Without its colour stage, which only adds to what does not fit, and takes yosys minutes.
+class Products(wiring.Component):
+    """``count`` registered 16 x 16 products, one DSP block each on the iCE40."""
+
+    def __init__(self, count):
+        self._count = count
+        super().__init__({"a": In(16 * count), "b": In(16 * count), "p": Out(32 * count)})
+
+    def elaborate(self, platform):
+        m = Module()
+        for k in range(self._count):
+            m.d.sync += self.p[32 * k:32 * (k + 1)].eq(self.a[16 * k:16 * (k + 1)] *
+                                                      self.b[16 * k:16 * (k + 1)])
+        return m
+
+
+def test_a_design_beyond_the_ice40s_multipliers_is_refused(tmp_path, capsys, monkeypatch):
+    # `cpproc synth` of a design of 10 multiplications where the iCE40UP5K has 8 DSP blocks,
+    # in seconds; the default processor's own refusal, minutes of yosys, is make synth's
+    # (docs/synthesis.md).
+    monkeypatch.setattr(ProcessorConfig, "build", lambda self: Products(10))
     args = synth_args(["--target", "ice40-up5k", "--no-colour", "--out", str(tmp_path)])
     assert args.run(args) == 1
     out, err = capsys.readouterr()
@@ -236,11 +255,10 @@ def test_default_processor_does_not_fit_the_ice40(tmp_path, capsys):
     report = json.loads((tmp_path / "report.json").read_text())
     assert not report["fits"] and report["fmax_mhz"] is None
     overused = {o["resource"]: o for o in report["overused"]}
-    assert {"ICESTORM_LC", "ICESTORM_DSP"} <= set(overused)
     dsp = overused["ICESTORM_DSP"]
-    assert dsp["used"] == report["cells"]["multipliers"] > dsp["available"]
+    assert dsp["used"] == report["cells"]["multipliers"] == 10 and dsp["available"] == 8
     assert "**Does not fit** the iCE40UP5K (SG48)." in out
-    assert f"- ICESTORM_DSP: needs {dsp['used']}, the iCE40UP5K has {dsp['available']}" in out
+    assert "- ICESTORM_DSP: needs 10, the iCE40UP5K has 8" in out
     assert "no BELs remaining" in report["error"]
 
 
