@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from PIL import Image
 from amaranth.back import rtlil
 
 from golden.formats import Formats
@@ -89,9 +90,12 @@ def test_a_pixel_clock_beyond_the_core_clock_is_refused():
 
 def test_board_build_refuses_before_any_tool(tmp_path, capsys):
     # The default scene and a box: at one clock a pixel, more multipliers than the 25F has.
+    # A texture of 8 x 8 texels, which the board holds: the fit converts no 256 x 256 one.
+    Image.fromarray(np.full((8, 8, 3), 90, dtype=np.uint8)).save(tmp_path / "small.png")
     scene = tmp_path / "tower.toml"
     scene.write_text(DEFAULT_SCENE_TOML + '\n[[object]]\nkind = "box"\n'
-                     'center_m = [600.0, 20.0, -150.0]\nsize_m = [10.0, 40.0, 10.0]\n')
+                     'center_m = [600.0, 20.0, -150.0]\nsize_m = [10.0, 40.0, 10.0]\n'
+                     '\n[shading]\ntexture = "small.png"\n')
     assert main(["board", "build", str(scene), "--board", "ulx3s-25f",
                  "--clocks-per-pixel", "1", "--out", str(tmp_path / "out")]) == 2
     last = capsys.readouterr().err.strip().splitlines()[-1]
