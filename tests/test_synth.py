@@ -2,8 +2,8 @@
 seconds, the command's errors, a design refused by the iCE40, and make synth's verdict on the
 50 ns budget. The default processor's own flows, its place and route on the ECP5-85k within the
 budget and its refusal by the iCE40, are make synth's (sim.fpga.sweep, docs/synthesis.md), which
-exits 1 where the 85k misses the budget: five minutes of the tools, a third of the suite's
-time."""
+exits 1 where the 85k misses the budget: five minutes of the tools, a fifth of the suite's
+test time."""
 
 import gc
 import json
