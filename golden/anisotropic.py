@@ -22,7 +22,7 @@ Per pixel on a surface, with J the Jacobian of its footprint in level-0 texels
 
 import numpy as np
 
-from .reference import footprint
+from .reference import footprint, pixel_views
 from .render import hazed, point_sampled
 
 
@@ -107,7 +107,7 @@ def anisotropic_float(scene, taps=8):
     jacobian = footprint(scene, frame)[on] / texture.texel_m
     colour = filtered_float(texture, frame.x[on] / texture.texel_m,
                             frame.z[on] / texture.texel_m, jacobian, taps)
-    view = (scene.view_vectors() @ scene.attitude().T)[on]
+    view = pixel_views(scene)[on]
     image[on] = np.stack(hazed(scene, list(np.moveaxis(colour, -1, 0)), view, frame.lam[on]),
                          axis=-1)
     return image

@@ -27,6 +27,7 @@ The closed form F/G of eq. 15 (:func:`closed_form_lambda`) is the exact answer w
 
 import numpy as np
 
+from .reference import pixel_views
 from .scene import sphere_geometry
 
 
@@ -83,7 +84,7 @@ def iterate_lambda(radius, eye, view, iterations):
 def iterate_sphere(scene, radius_m, iterations):
     """:func:`iterate_lambda` for every pixel of ``scene``: lambda of shape (height, width),
     V = A·V_v the g-system view vectors and r_h the scene's eye."""
-    view = scene.view_vectors() @ scene.attitude().T
+    view = pixel_views(scene)
     return iterate_lambda(radius_m, scene.eye_position(), view, iterations)
 
 
@@ -111,7 +112,7 @@ def closed_form_lambda(radius, eye, view):
 
 def closed_form_sphere(scene, radius_m):
     """:func:`closed_form_lambda` for every pixel of ``scene``, shape (height, width)."""
-    view = scene.view_vectors() @ scene.attitude().T
+    view = pixel_views(scene)
     return closed_form_lambda(radius_m, scene.eye_position(), view)
 
 

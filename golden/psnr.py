@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .reference import footprint
+from .reference import footprint, pixel_views
 from .render import point_sampled, render_reference
 from .shading import Texture
 
@@ -200,8 +200,8 @@ def filtering_psnr(scene, image, *, samples=REFERENCE_SAMPLES, cache_dir=None,
     for name, low, high in zip(bin_names(), edges, edges[1:]):
         where = ground & (length >= low) & (length < high)
         figures["bins"].append({"texels": name, "pixels": int(where.sum())} | measure(where))
-    distance = np.where(ground, frame.lam * np.linalg.norm(
-        scene.view_vectors() @ scene.attitude().T, axis=-1), np.nan)
+    distance = np.where(ground, frame.lam * np.linalg.norm(pixel_views(scene), axis=-1),
+                        np.nan)
     middle = np.nanmedian(distance) if ground.any() else 0.0
     figures["sharpness"] = {}
     for half, where in (("near", ground & (distance <= middle)),

@@ -9,8 +9,8 @@ import numpy as np
 from .frame import Frame, nearest_hit
 
 
-__all__ = ["trace_float", "trace_rays", "plane_lambda", "sphere_lambda", "object_lambda",
-           "footprint"]
+__all__ = ["pixel_views", "trace_float", "trace_rays", "plane_lambda", "sphere_lambda",
+           "object_lambda", "footprint"]
 
 
 def plane_lambda(normal, d, eye, view):
@@ -68,10 +68,15 @@ def surface_lambdas(scene, eye, view):
                      else sphere_lambda(s.radius_m, eye, view) for s in scene.surfaces])
 
 
+def pixel_views(scene):
+    """V_g = A·V_v of every pixel's centre ray, shape (height, width, 3), in the g-system."""
+    return scene.view_vectors() @ scene.attitude().T
+
+
 def trace_float(scene):
     """Trace every pixel of ``scene``: V_g = A·V_v and r_h = r0 + A·h (eq. 21), the nearest
     positive lambda (eq. 3), P = r_h + lambda·V_g (eq. 20)."""
-    return trace_rays(scene, scene.view_vectors() @ scene.attitude().T)
+    return trace_rays(scene, pixel_views(scene))
 
 
 def trace_rays(scene, view):
@@ -104,12 +109,10 @@ def footprint(scene, frame):
 
     ``frame`` is the centre rays' (:func:`trace_float`).
     """
-    attitude = scene.attitude()
-    view = scene.view_vectors() @ attitude.T
-    pitch = scene.pixel_pitch_m
-    # The steps of golden.render.sample_views: a column along the screen's third axis, a row
-    # down its second.
-    steps = (attitude @ np.array([0.0, 0.0, pitch]), attitude @ np.array([0.0, -pitch, 0.0]))
+    view = pixel_views(scene)
+    # A column's step and a row's, as the scene lays its pixels out (Scene.view_vectors).
+    corner = scene.view_vectors(np.arange(2), np.arange(2)) @ scene.attitude().T
+    steps = (corner[0, 1] - corner[0, 0], corner[1, 0] - corner[0, 0])
     normal = np.zeros(view.shape)
     point = frame.point()
     for k, surface in enumerate(scene.surfaces):

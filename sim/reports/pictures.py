@@ -33,6 +33,8 @@ from ..simulation import simulate
 #: The scenes measured: the default and every example.
 SCENES = (None, "scenes/approach.toml", "scenes/airfield.toml", "scenes/valley.toml",
           "scenes/cruise.toml")
+#: The scene of docs/airfield.png.
+AIRFIELD = "scenes/airfield.toml"
 #: The reference's rays a pixel's side.
 SAMPLES = 16
 #: The taps of the anisotropic filter's design (golden.anisotropic) that are measured.
@@ -159,13 +161,14 @@ def main(argv=None):
         scene = load_scene(path)
         print(f"{name}: the hardware's frame in Verilator ({time.perf_counter() - start:.0f} s "
               f"so far)", file=sys.stderr, flush=True)
-        image = hardware_frame(scene, name)
+        # The scene as it is, with its haze, only for the pictures the README shows.
+        image = hardware_frame(scene, name) if path in (None, AIRFIELD) else None
         if path is None:
             point, _ = point_sampled(scene)
             _, reference = filtering_psnr(scene, image, cache_dir=REFERENCE_CACHE)
             strip = np.concatenate([np.round(point), image, np.round(reference)], axis=1)
             Image.fromarray(strip.astype(np.uint8)).save(docs / "colour.png")
-        if path == "scenes/airfield.toml":
+        if path == AIRFIELD:
             Image.fromarray(image).save(docs / "airfield.png")
         measured = replace(scene, shading=replace(scene.shading, haze_m=0.0))
         image = hardware_frame(measured, name)

@@ -22,7 +22,7 @@ from golden.bound import RULE_FOOTPRINT, RULE_PX
 from golden.formats import Formats
 from golden.frame import Frame
 from golden.iteration import closed_form_sphere, contraction, horizon_distance, iterate_sphere
-from golden.reference import trace_float
+from golden.reference import pixel_views, trace_float
 from golden.scene import DEFAULT_SCENE_TOML, attitude_matrix, parse_scene, resized
 from golden.screen import footprint_errors, screen_errors
 
@@ -112,7 +112,7 @@ class Reach:
 
 
 def _frame(scene, lam):
-    view = scene.view_vectors() @ scene.attitude().T
+    view = pixel_views(scene)
     point = scene.eye_position() + lam[..., None] * view
     hit = ~np.isnan(lam)
     return Frame(point[..., 0], point[..., 1], point[..., 2], lam, hit,
@@ -131,7 +131,7 @@ def reach(case, iterations=ITERATIONS, radius_m=EARTH_RADIUS_M, width=640, heigh
     """Measure ``case``: see :class:`Reach`."""
     scene = sphere_scene(case, radius_m, width, height)
     eye = scene.eye_position()
-    view = scene.view_vectors() @ scene.attitude().T
+    view = pixel_views(scene)
     exact = trace_float(scene)
     hit = exact.hit
     horizon = horizon_distance(radius_m, eye)
