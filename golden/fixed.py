@@ -34,20 +34,21 @@ are zero on sky.
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .bound import frame_bounds
+from .colour_registers import colour_registers
 from .frame import Frame
 from .nearest import nearest_hit
 from .scene import check_pitch
-from .shading import shade
+from .shading import COLOUR_FIELDS, shade
 
 
 __all__ = ["FrameRegisters", "ObjectSlab", "object_slabs", "frame_registers", "view_vectors",
            "rotate", "dot_normal", "divide", "divide_int", "isqrt", "plane_unit", "sphere_unit",
-           "object_unit", "intersect", "trace_fixed_raw", "decode", "trace_fixed",
+           "object_unit", "intersect", "trace_fixed_raw", "decode", "trace_fixed", "colour_fixed",
            "PIXEL_FIELDS"]
 
 
@@ -279,10 +280,11 @@ def intersect(formats, eye, lam, vg):
         ((np.asarray(lam, dtype=np.int64)[..., None] * vg) >> formats.p_shift)
 
 
-def trace_fixed_raw(regs, formats, rows, cols, texture=None):
+def trace_fixed_raw(regs, formats, rows, cols, texture=None, taps=0):
     """Every pixel field of the pixels rows x cols, as the hardware drives them (integers);
     with the colour stage's ``texture`` (``regs.colour`` then holds its registers), its
-    ``golden.shading.COLOUR_FIELDS`` too."""
+    ``golden.shading.COLOUR_FIELDS`` too, filtered by ``taps`` anisotropic taps a pixel (0,
+    the isotropic filter)."""
     vg = rotate(formats, regs.a, view_vectors(regs, rows, cols))
     zero = np.zeros(vg.shape[:-1], dtype=np.int64)
     units = [(*plane_unit(formats, n, f, vg), zero) if kind == "plane"
@@ -299,7 +301,7 @@ def trace_fixed_raw(regs, formats, rows, cols, texture=None):
            "face": near["best_face"], "lam": near["best_q"],
            "x": point[..., 0], "y": point[..., 1], "z": point[..., 2]}
     if texture is not None:
-        raw.update(shade(raw, regs.colour, texture, formats, vg[..., 1]))
+        raw.update(shade(raw, regs.colour, texture, formats, vg, regs.a, taps))
     return raw
 
 
@@ -325,3 +327,13 @@ def trace_fixed(scene, formats):
     regs = frame_registers(scene, formats)
     return decode(trace_fixed_raw(regs, formats, np.arange(scene.height_px),
                                   np.arange(scene.width_px)), formats, len(scene.surfaces))
+
+
+def colour_fixed(scene, formats, taps=0):
+    """The whole frame's colours through the fixed-point model, (height, width, 3) uint8, the
+    colour stage filtering with ``taps`` anisotropic taps a pixel (0, the isotropic filter)."""
+    regs = replace(frame_registers(scene, formats),
+                   colour=colour_registers(scene, formats, anisotropic=taps > 0))
+    raw = trace_fixed_raw(regs, formats, np.arange(scene.height_px), np.arange(scene.width_px),
+                          scene.shading.texture, taps)
+    return np.stack([raw[name] for name in COLOUR_FIELDS], axis=-1).astype(np.uint8)

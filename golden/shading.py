@@ -9,8 +9,7 @@ Every surface is textured by its hit point's (X, Z); an object's face has a colo
 Per pixel, in integers (``LOG_FRAC`` fraction bits on every logarithm, ``WEIGHT_BITS`` on the
 bilinear weights and blends):
 
-1. log2 by a table: L(x) = e·2**LOG_FRAC + LOG_TABLE[k], e = floor(log2 x) and k the
-   ``LOG_MANTISSA_BITS`` bits after x's leading one; L(0) = 0. Within 1/32 of log2 x.
+1. log2 by a table: L(x) of ``golden.logarithm``, within 1/32 of log2 x.
 2. The level of detail: lod = L(lambda) - (L(|V_y|) - (L(|V_y|) >> 2)) + ``lod_offset``, log2
    of the footprint lambda·pitch in texels, stretched by the grazing angle's stretch over level
    ground, |V|/|V_y| (|V| taken as the centre ray's), to the power 3/4: between the footprint's
@@ -20,12 +19,20 @@ bilinear weights and blends):
    ``MAGNIFY_LIMIT``).
 3. At level d (n = size >> d texels a side): s = (x >> (pos_frac + texel_exp - WEIGHT_BITS + d))
    - 2**(WEIGHT_BITS - 1), the texel coordinate less half a texel; i0 = (s >> WEIGHT_BITS) mod n,
-   i1 = (i0 + 1) mod n, the weight f = :func:`sharpen`(s mod 2**WEIGHT_BITS, m), which is the
+   i1 = (i0 + 1) mod n, the weight f = :func:`sharpen`(s mod 2**WEIGHT_BITS, m·2**LOG_FRAC), the
    plain bilinear weight unless magnified, and there the texels' edges as a pixel's box
    filter sees them; the same for z. Bilinear:
    lerp(lerp(T[j0][i0], T[j0][i1], fx), lerp(T[j1][i0], T[j1][i1], fx), fz), where
    lerp(a, b, w) = a + (((b - a)·w + 2**(bits - 1)) >> bits) per channel, bits = WEIGHT_BITS.
 4. Trilinear: lerp of levels d and d + 1 by t, bits = LOG_FRAC (t = 0 at the last level).
+   With M = ``taps`` anisotropic taps a pixel (a power of two), steps 2 to 4 are instead:
+2a. The footprint of ``golden.footprint``: the level lod (clamped as in step 2), log2 n, the
+   major step u, the spacing's log G and level 0's boxes' logs E_x, E_z.
+3a. The spacing s = exp2_scale(u, G + WEIGHT_BITS·2**LOG_FRAC), for X and Z; tap i of M is
+   step 3 at the coordinate (x >> (pos_frac + texel_exp - WEIGHT_BITS)) + ((s·(2(i mod n)
+   + 1 - n)) >> 1), the same for z, its weights at level 0 sharpened by m = clamp(-E, 0,
+   MAGNIFY_LIMIT·2**LOG_FRAC) for each axis (:func:`sharpen`), none at level 1.
+4a. Each tap trilinear as in step 4; the pixel's texture colour (sum + M/2) >> log2 M.
 5. Haze: h = HAZE_TABLE[clamp(L(lambda) + haze_offset, 0, HAZE_ENTRIES - 1)] (0 when haze is
    off), the table of 256·(1 - exp(-distance/haze_m)) over log2(distance/haze_m) in
    ``HAZE_LOG_RANGE``; the colour becomes lerp(colour, haze, h).
@@ -50,22 +57,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .footprint import footprint_fixed
+from .logarithm import LOG_FRAC, exp2_scale, log2_fixed
 
-__all__ = ["WEIGHT_BITS", "LOG_FRAC", "LOG_MANTISSA_BITS", "LOG_TABLE", "MAGNIFY_LIMIT",
+
+__all__ = ["WEIGHT_BITS", "MAGNIFY_LIMIT",
            "HAZE_LOG_RANGE", "HAZE_ENTRIES", "HAZE_TABLE", "SKY_SHIFT", "SKY_SCALE_BITS",
            "OFFSET_BITS", "SKY_VY_BITS", "TEXTURE_SIZES", "TEXEL_EXPONENTS", "COLOUR_FIELDS",
-           "ShadingError", "Texture", "sky_pre", "pack_rgb", "log2_fixed", "sharpen", "lerp",
+           "ShadingError", "Texture", "sky_pre", "pack_rgb", "sharpen", "lerp",
            "shade"]
 
 
 WEIGHT_BITS = 8
-LOG_FRAC = 5
-#: The bits after a logarithm's leading one that its fraction's table reads.
-LOG_MANTISSA_BITS = 6
-#: log2(1 + m) for the middle of each of those bins, LOG_FRAC bits, at most 2**LOG_FRAC - 1.
-LOG_TABLE = tuple(min((1 << LOG_FRAC) - 1,
-                      round((1 << LOG_FRAC) * math.log2(1 + (k + 0.5) / (1 << LOG_MANTISSA_BITS))))
-                  for k in range(1 << LOG_MANTISSA_BITS))
 #: The most octaves of magnification the weights are sharpened for.
 MAGNIFY_LIMIT = 7
 #: log2(distance / haze_m) from the first entry of the haze table to beyond its last.
@@ -193,21 +196,12 @@ def pack_rgb(rgb):
     return (r << 16) | (g << 8) | b
 
 
-def log2_fixed(x):
-    """L(x) of step 1, element-wise on non-negative int64 below 2**53."""
-    x = np.asarray(x, dtype=np.int64)
-    e = np.frexp(np.maximum(x, 1).astype(np.float64))[1].astype(np.int64) - 1
-    shift = e - LOG_MANTISSA_BITS
-    mantissa = np.where(shift >= 0, x >> np.maximum(shift, 0), x << np.maximum(-shift, 0)) & \
-        ((1 << LOG_MANTISSA_BITS) - 1)
-    return np.where(x > 0, (e << LOG_FRAC) + np.asarray(LOG_TABLE)[mantissa], 0)
-
-
 def sharpen(f, magnify):
-    """Step 3's weight at a magnification of 2**magnify: clamp(((f - 2**(WEIGHT_BITS - 1))
-    << magnify) + 2**(WEIGHT_BITS - 1), 0, 2**WEIGHT_BITS)."""
+    """A bilinear weight at a magnification of 2**(magnify/2**LOG_FRAC): clamp((f -
+    2**(WEIGHT_BITS - 1))·2**(magnify/2**LOG_FRAC) + 2**(WEIGHT_BITS - 1), 0, 2**WEIGHT_BITS),
+    the product by ``golden.logarithm.exp2_scale``; exact where magnify is whole octaves."""
     half = 1 << (WEIGHT_BITS - 1)
-    return np.clip(((np.asarray(f, dtype=np.int64) - half) << magnify) + half, 0,
+    return np.clip(exp2_scale(np.asarray(f, dtype=np.int64) - half, magnify) + half, 0,
                    1 << WEIGHT_BITS)
 
 
@@ -248,51 +242,83 @@ def _blend(a, b, w, bits=WEIGHT_BITS):
         (0xFF * _ONES)
 
 
-def _bilinear(texture, flat, formats, x, z, d, magnify):
-    """Step 3 at level ``d`` (per pixel), the weights sharpened by ``magnify``: words of
+def _bilinear(texture, flat, sx, sz, d, mx, mz):
+    """Step 3 at level ``d`` (per pixel) of the coordinates (sx, sz) in level 0's texels with
+    WEIGHT_BITS of fraction, each axis's weights sharpened by its magnification: words of
     lanes. ``flat`` is every level's texels in order, words of lanes."""
-    shift = formats.pos.frac_bits + texture.texel_exp - WEIGHT_BITS + d
     n = np.int64(texture.size) >> d
     starts = np.cumsum([0] + [level.shape[0] ** 2 for level in texture.levels])[:-1]
     base = starts[d]
     half = 1 << (WEIGHT_BITS - 1)
-    sx, sz = (np.asarray(x, dtype=np.int64) >> shift) - half, \
-        (np.asarray(z, dtype=np.int64) >> shift) - half
+    sx, sz = (np.asarray(sx, dtype=np.int64) >> d) - half, (np.asarray(sz, dtype=np.int64) >> d) - half
     mask = (1 << WEIGHT_BITS) - 1
     i0, j0 = (sx >> WEIGHT_BITS) & (n - 1), (sz >> WEIGHT_BITS) & (n - 1)
     i1, j1 = (i0 + 1) & (n - 1), (j0 + 1) & (n - 1)
-    fx, fz = (sharpen(f & mask, magnify) for f in (sx, sz))
+    fx, fz = sharpen(sx & mask, mx), sharpen(sz & mask, mz)
     row0, row1 = base + j0 * n, base + j1 * n
     top = _blend(flat[row0 + i0], flat[row0 + i1], fx)
     bottom = _blend(flat[row1 + i0], flat[row1 + i1], fx)
     return _blend(top, bottom, fz)
 
 
-def shade(raw, colour, texture, formats, vy):
+def _trilinear(texture, flat, sx, sz, lod, mx, mz):
+    """Steps 3 and 4 at the clamped ``lod``: level d's sample (sharpened where it is level 0)
+    blended with level d + 1's."""
+    top = len(texture.levels) - 1
+    d, t = lod >> LOG_FRAC, lod & ((1 << LOG_FRAC) - 1)
+    near = _bilinear(texture, flat, sx, sz, d, np.where(d == 0, mx, 0), np.where(d == 0, mz, 0))
+    far = _bilinear(texture, flat, sx, sz, np.minimum(d + 1, top), 0, 0)
+    return _blend(near, far, t, LOG_FRAC)
+
+
+def _anisotropic(texture, flat, sx, sz, lam, vg, steps, a, lod_offset, formats, taps):
+    """Steps 2a to 4a: the mean of ``taps`` trilinear taps along the footprint
+    (``golden.footprint``), words of lanes."""
+    fp = footprint_fixed(formats, lam, vg[..., 0], vg[..., 2], steps, a, lod_offset, taps)
+    lod = np.clip(fp["lod"], 0, (len(texture.levels) - 1) << LOG_FRAC)
+    m = {axis: np.clip(-fp["e" + axis], 0, MAGNIFY_LIMIT << LOG_FRAC) for axis in "xz"}
+    spacing = {axis: exp2_scale(fp["u" + axis], fp["spacing"] + (WEIGHT_BITS << LOG_FRAC))
+               for axis in "xz"}
+    n = np.int64(1) << fp["k"]
+    total = 0
+    for i in range(taps):
+        odd = 2 * (i & (n - 1)) + 1 - n
+        total = total + _trilinear(texture, flat, sx + ((spacing["x"] * odd) >> 1),
+                                   sz + ((spacing["z"] * odd) >> 1), lod, m["x"], m["z"])
+    log_taps = taps.bit_length() - 1
+    return ((total + (taps >> 1) * _ONES) >> log_taps) & (0xFF * _ONES)
+
+
+def shade(raw, colour, texture, formats, vg, a=None, taps=0):
     """The colour of every pixel, {"r", "g", "b"} of int64 arrays, from the geometry's
     ``raw`` fields (``golden.fixed.trace_fixed_raw``), the frame's registers
-    (``golden.colour_registers.ColourRegisters``), the hardware's texture and V_y
-    (``Formats.vg``) of every pixel."""
+    (``golden.colour_registers.ColourRegisters``), the hardware's texture and V_g
+    (``Formats.vg``, shape (..., 3)) of every pixel; with ``taps``, a power of two, the
+    anisotropic filter of that many taps a pixel, which takes A's registers ``a``."""
     hit, oor = np.asarray(raw["hit"], dtype=bool), np.asarray(raw["oor"], dtype=bool)
     lam = np.asarray(raw["lam"], dtype=np.int64)
-    vy = np.asarray(vy, dtype=np.int64)
+    vg = np.asarray(vg, dtype=np.int64)
+    vy = vg[..., 1]
     levels = len(texture.levels)
     log_lam = log2_fixed(lam)
-    log_vy = log2_fixed(np.abs(vy))
-    lod = log_lam - (log_vy - (log_vy >> 2)) + colour.lod_offset
-    magnify = np.clip(-lod >> LOG_FRAC, 0, MAGNIFY_LIMIT)
-    lod = np.clip(lod, 0, (levels - 1) << LOG_FRAC)
-    d, t = lod >> LOG_FRAC, lod & ((1 << LOG_FRAC) - 1)
     obj = np.asarray(raw["object"])
     # The texture is fetched only where the ground is hit; elsewhere its colour is not shown.
     on = hit & (obj == 0)
-    x, z = (np.asarray(raw[name])[on] for name in ("x", "z"))
+    shift = formats.pos.frac_bits + texture.texel_exp - WEIGHT_BITS
+    sx, sz = (np.asarray(raw[name])[on] >> shift for name in ("x", "z"))
     flat = np.concatenate([_lanes(level.reshape(-1, 3)) for level in texture.levels])
-    near = _bilinear(texture, flat, formats, x, z, d[on], magnify[on])
-    far = _bilinear(texture, flat, formats, x, z, np.minimum(d[on] + 1, levels - 1),
-                    magnify[on])
     ground = np.zeros(lam.shape, dtype=np.int64)
-    ground[on] = _blend(near, far, t[on], LOG_FRAC)
+    if taps:
+        steps = np.asarray(colour.steps, dtype=np.int64).reshape(-1, 4)
+        ground[on] = _anisotropic(texture, flat, sx, sz, lam[on], vg[on],
+                                  steps[np.asarray(raw["surface"])[on]], a, colour.lod_offset,
+                                  formats, taps)
+    else:
+        log_vy = log2_fixed(np.abs(vy[on]))
+        lod = log_lam[on] - (log_vy - (log_vy >> 2)) + colour.lod_offset
+        magnify = np.clip(-lod >> LOG_FRAC, 0, MAGNIFY_LIMIT) << LOG_FRAC
+        ground[on] = _trilinear(texture, flat, sx, sz,
+                                np.clip(lod, 0, (levels - 1) << LOG_FRAC), magnify, magnify)
     if colour.faces:
         # Row 0 of the table stands for the ground; an object's row j + 1 holds its faces.
         width = max(len(faces) for faces in colour.faces)

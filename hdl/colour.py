@@ -15,9 +15,9 @@ from amaranth.lib import data, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from golden.shading import (HAZE_ENTRIES, HAZE_TABLE, LOG_FRAC, LOG_MANTISSA_BITS, LOG_TABLE,
-                            MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, SKY_SHIFT, WEIGHT_BITS,
-                            pack_rgb, sky_pre)
+from golden.logarithm import LOG_FRAC, LOG_MANTISSA_BITS, LOG_TABLE
+from golden.shading import (HAZE_ENTRIES, HAZE_TABLE, MAGNIFY_LIMIT, OFFSET_BITS,
+                            SKY_SCALE_BITS, SKY_SHIFT, WEIGHT_BITS, pack_rgb, sky_pre)
 
 from .delay import Delay
 from .rom import DEPTH, ROM

@@ -8,9 +8,9 @@ import pytest
 from golden.artwork import default_texture_image
 from golden.colour_registers import ColourRegisters
 from golden.formats import Formats
-from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, LOG_FRAC, LOG_MANTISSA_BITS,
-                            MAGNIFY_LIMIT, OFFSET_BITS, SKY_SCALE_BITS, WEIGHT_BITS, Texture,
-                            lerp, log2_fixed, pack_rgb, shade, sharpen)
+from golden.logarithm import LOG_FRAC, LOG_MANTISSA_BITS, log2_fixed
+from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, MAGNIFY_LIMIT, OFFSET_BITS,
+                            SKY_SCALE_BITS, WEIGHT_BITS, Texture, lerp, pack_rgb, shade, sharpen)
 from golden.shading import _blend, _lanes
 from hdl.colour import ColourStage, Lerp, Log2, Sharpen, texture_banks
 from tests.rtl import run_pipeline
@@ -32,6 +32,11 @@ def random_answers(rng, n, faces):
     return {"hit": kind == 0, "oor": kind == 1, "object": obj, "face": face,
             "lam": np.where(kind == 0, lam, 0),
             "x": rng.integers(-span, span, n), "z": rng.integers(-span, span, n)}, vy
+
+
+def vg_of(vy):
+    """V_g whose Y is ``vy``: the isotropic filter reads no other."""
+    return np.stack([np.zeros_like(vy), vy, np.zeros_like(vy)], axis=-1)
 
 
 def random_registers(rng, faces):
@@ -119,7 +124,7 @@ def test_sharpen_matches_golden_exhaustively(pipelined):
     pairs = [(f, k) for k in range(MAGNIFY_LIMIT + 1) for f in range(1 << WEIGHT_BITS)]
     got = run_pipeline(dut, [[(dut.f, f), (dut.magnify, k)] for f, k in pairs], {"w": dut.w},
                        dut.latency)
-    assert [g["w"] for g in got] == [int(sharpen(f, k)) for f, k in pairs]
+    assert [g["w"] for g in got] == [int(sharpen(f, k << LOG_FRAC)) for f, k in pairs]
 
 
 @pytest.mark.parametrize("pipelined, multipliers", [(False, True), (True, True), (False, False),
@@ -163,7 +168,7 @@ def test_colour_stage_matches_golden(size, texel_exp, seed, pipelined, multiplie
     faces = (6, 10)
     raw, vy = random_answers(rng, 300, faces)
     colour = random_registers(rng, faces)
-    want = shade(raw, colour, texture, F, vy)
+    want = shade(raw, colour, texture, F, vg_of(vy))
     got = rtl_shade(texture, faces, raw, colour, vy, pipelined, multipliers)
     for name in COLOUR_FIELDS:
         np.testing.assert_array_equal(got[name], want[name], err_msg=name)
@@ -177,7 +182,7 @@ def test_colour_stage_full_size_texture(pipelined):
     texture = Texture(default_texture_image(), 2)
     raw, vy = random_answers(rng, 200, (6,))
     colour = random_registers(rng, (6,))
-    want = shade(raw, colour, texture, F, vy)
+    want = shade(raw, colour, texture, F, vg_of(vy))
     got = rtl_shade(texture, (6,), raw, colour, vy, pipelined)
     for name in COLOUR_FIELDS:
         np.testing.assert_array_equal(got[name], want[name], err_msg=name)

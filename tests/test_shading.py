@@ -23,8 +23,9 @@ from golden.render import point_sampled, render_float, render_reference
 from golden.reference import trace_float
 from golden.scene import (DEFAULT_SCENE_TOML, SceneError, default_scene, load_scene,
                           parse_scene, resized)
-from golden.shading import (HAZE_ENTRIES, HAZE_LOG_RANGE, HAZE_TABLE, LOG_FRAC, COLOUR_FIELDS,
-                            ShadingError, Texture, log2_fixed, pack_rgb, sharpen)
+from golden.logarithm import LOG_FRAC, log2_fixed
+from golden.shading import (HAZE_ENTRIES, HAZE_LOG_RANGE, HAZE_TABLE, COLOUR_FIELDS,
+                            ShadingError, Texture, pack_rgb, sharpen)
 from tests.conftest import small_scene
 
 
@@ -82,11 +83,14 @@ def test_log2_is_within_its_bound():
     assert np.abs(error).max() < 1 / 32
 
 
-@pytest.mark.parametrize("f, magnify, sharp", [(200, 0, 200), (200, 1, 272 - 16), (100, 2, 16),
-                                               (10, 3, 0), (128, 7, 128)])
-def test_sharpen_hand_worked(f, magnify, sharp):
+@pytest.mark.parametrize("f, octaves, sharp", [(200, 0, 200), (200, 1, 272), (100, 2, 16),
+                                               (10, 3, 0), (128, 7, 128), (200, 0.5, 229),
+                                               (100, 0.5, 88)])
+def test_sharpen_hand_worked(f, octaves, sharp):
     # ((200 - 128) << 1) + 128 = 272, clamped to 256; ((100 - 128) << 2) + 128 = 16.
-    assert int(sharpen(f, magnify)) == min(sharp, 256)
+    # Half an octave: 2**8.5 = 362.04, so 72·362 >> 8 = 101 (101.8 floored) and
+    # -28·362 >> 8 = -40 (-39.6 floored).
+    assert int(sharpen(f, round(octaves * (1 << LOG_FRAC)))) == min(sharp, 256)
 
 
 def test_haze_table():

@@ -5,8 +5,9 @@ against the golden model, and the colour stage's filtering measured on every exa
     python -m sim.reports.pictures --docs docs --readme README.md
 
 The filtering is measured as the issue of anisotropic filtering asks: each scene with its haze
-off, against :data:`SAMPLES` x :data:`SAMPLES` rays a pixel. The anisotropic filter's design
-(``golden.anisotropic``, not yet hardware) is measured beside it, at :data:`DESIGN_TAPS` taps.
+off, against :data:`SAMPLES` x :data:`SAMPLES` rays a pixel. The anisotropic filter, bit for
+bit as the golden model specifies it (``golden.footprint``; not yet hardware), is measured
+beside it, at :data:`DESIGN_TAPS` taps.
 """
 
 import argparse
@@ -18,7 +19,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from golden.anisotropic import anisotropic_float
+from golden.fixed import colour_fixed
+from golden.formats import Formats
 from golden.psnr import bin_names, filtering_psnr, footprint_texels
 from golden.render import point_sampled
 from golden.scene import load_scene
@@ -37,8 +39,8 @@ SCENES = (None, "scenes/approach.toml", "scenes/airfield.toml", "scenes/valley.t
 AIRFIELD = "scenes/airfield.toml"
 #: The reference's rays a pixel's side.
 SAMPLES = 16
-#: The taps of the anisotropic filter's design (golden.anisotropic) that are measured.
-DESIGN_TAPS = (4, 8)
+#: The taps of the anisotropic filter (golden.footprint) that are measured.
+DESIGN_TAPS = (2, 4, 8)
 #: The zoom of the far ground: a window of ZOOM_WINDOW pixels (width, height), magnified ZOOM
 #: times, centred across the frame, at the rows whose footprints are near ZOOM_TEXELS long.
 ZOOM, ZOOM_WINDOW, ZOOM_TEXELS = 3, (160, 60), 16
@@ -182,7 +184,7 @@ def main(argv=None):
         zooms.append(zoomed([point, image, reference], *zoom_window(measured)))
         by_taps = {}
         for m in DESIGN_TAPS:
-            by_taps[m], _ = filtering_psnr(measured, anisotropic_float(measured, m),
+            by_taps[m], _ = filtering_psnr(measured, colour_fixed(measured, Formats(), m),
                                            samples=SAMPLES, cache_dir=REFERENCE_CACHE)
         designs.append((name, by_taps))
     Image.fromarray(np.concatenate(zooms, axis=0)).save(docs / "filtering.png")
