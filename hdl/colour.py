@@ -10,21 +10,23 @@ its static ``latency_for`` computes from its parameters; a value that skips comp
 in an ``hdl.delay.Delay`` as long as they are.
 """
 
-from amaranth.hdl import Array, Cat, Const, Module, Mux, Shape, Signal, signed, unsigned
+from amaranth.hdl import Array, Cat, Const, Module, Mux, Signal, signed, unsigned
 from amaranth.lib import data, wiring
 from amaranth.lib.memory import Memory
 from amaranth.lib.wiring import In, Out
 
-from golden.logarithm import LOG_FRAC, LOG_MANTISSA_BITS, LOG_TABLE
+from golden.logarithm import EXP2_BITS, EXP2_TABLE, LOG_FRAC
 from golden.shading import (HAZE_ENTRIES, HAZE_TABLE, MAGNIFY_LIMIT, OFFSET_BITS,
                             SKY_SCALE_BITS, SKY_SHIFT, WEIGHT_BITS, pack_rgb, sky_pre)
 
 from .delay import Delay
+from .footprint import Footprint, TapPoint, STEP_LAYOUT, magnify_shape
+from .logarithm import Log2
 from .rom import DEPTH, ROM
 from .shapes import shape_of
 
 
-__all__ = ["ColourStage", "texture_banks", "Lerp", "Log2", "LevelOfDetail", "HazeWeight",
+__all__ = ["ColourStage", "texture_banks", "Lerp", "LevelOfDetail", "HazeWeight",
            "TexelIndices", "Sharpen", "TextureBanks", "TexelFetch", "Bilinear", "Trilinear",
            "Sky", "Shade"]
 
@@ -139,75 +141,6 @@ class Lerp(wiring.Component):
             total = keep + ((product + (1 << (self._frac_bits - 1))) >> self._frac_bits)
             out.append(total[:8])
         m.d.sync += self.o.eq(Cat(out[2], out[1], out[0]))
-        return m
-
-
-class Log2(wiring.Component):
-    """L(x) of ``golden.shading.log2_fixed``: e·2**LOG_FRAC plus ``LOG_TABLE``'s entry for the
-    ``LOG_MANTISSA_BITS`` bits after x's leading one, e its position; L(0) = 0.
-
-    Four stages: x registered; the position of its leading one; x shifted to it, the bits
-    after it; the table. One logarithm per clock.
-
-    Parameters
-    ----------
-    width : int
-        Width of the unsigned x.
-
-    Members
-    -------
-    x : In(width)
-    log : Out(log_shape(width))
-
-    Raises
-    ------
-    ValueError
-        If x has no more bits than the table reads after its leading one.
-    """
-
-    def __init__(self, *, width):
-        self.latency_for(width=width)
-        self._width = width
-        super().__init__({"x": In(width), "log": Out(self.log_shape(width))})
-
-    @staticmethod
-    def log_shape(width):
-        """The shape of L(x) for x of ``width`` bits."""
-        return unsigned(LOG_FRAC + Shape.cast(range(width)).width)
-
-    @staticmethod
-    def latency_for(*, width):
-        if width <= LOG_MANTISSA_BITS:
-            raise ValueError(f"log2 width must be more than {LOG_MANTISSA_BITS} bits, not "
-                             f"{width!r}")
-        return 4
-
-    @property
-    def latency(self):
-        return self.latency_for(width=self._width)
-
-    def elaborate(self, platform):
-        m = Module()
-        width = self._width
-        x = Signal(width, name="x_reg")
-        m.d.sync += x.eq(self.x)
-        lead = Signal(range(width))
-        for i in range(width):
-            with m.If(x[i]):
-                m.d.comb += lead.eq(i)
-        e, x_e = Signal.like(lead, name="e"), Signal.like(x, name="x_e")
-        m.d.sync += [e.eq(lead), x_e.eq(x)]
-        normalize = Signal(range(width))
-        normal = Signal(width)
-        m.d.comb += [normalize.eq(width - 1 - e), normal.eq(x_e << normalize)]
-        mantissa, e_m = Signal(LOG_MANTISSA_BITS), Signal.like(e, name="e_m")
-        m.d.sync += [mantissa.eq(normal[width - 1 - LOG_MANTISSA_BITS:width - 1]), e_m.eq(e)]
-        fraction = Signal(LOG_FRAC)
-        with m.Switch(mantissa):
-            for k, entry in enumerate(LOG_TABLE):
-                with m.Case(k):
-                    m.d.comb += fraction.eq(entry)
-        m.d.sync += self.log.eq(Cat(fraction, e_m))
         return m
 
 
@@ -393,22 +326,34 @@ class Sharpen(wiring.Component):
     """A bilinear weight sharpened where the texture is magnified: ``golden.shading.sharpen``.
 
     One stage, the shift and the clamp; ``pipelined``, two, the clamp in the second. One
-    weight per clock.
+    weight per clock. Whole octaves are a shift; ``fractional`` ones, the anisotropic
+    filter's, take a product by ``golden.logarithm.EXP2_TABLE``'s entry first.
+
+    Parameters
+    ----------
+    pipelined : bool
+    fractional : bool
+        The magnification's fraction bits read (default False: they must be 0).
+    multipliers : bool
+        A fractional product as ``*`` (default), or else in the fabric.
 
     Members
     -------
     f : In(WEIGHT_BITS)
-    magnify : In(range(MAGNIFY_LIMIT + 1))
+    magnify : In(magnify_shape())
+        LOG_FRAC fraction bits.
     w : Out(WEIGHT_BITS + 1)
     """
 
-    def __init__(self, pipelined=False):
+    def __init__(self, pipelined=False, fractional=False, multipliers=True):
         self._pipelined = pipelined
-        super().__init__({"f": In(WEIGHT_BITS), "magnify": In(range(MAGNIFY_LIMIT + 1)),
+        self._fractional = fractional
+        self._multipliers = multipliers
+        super().__init__({"f": In(WEIGHT_BITS), "magnify": In(magnify_shape()),
                           "w": Out(_WEIGHT)})
 
     @staticmethod
-    def latency_for(pipelined=False):
+    def latency_for(pipelined=False, fractional=False, multipliers=True):
         return 2 if pipelined else 1
 
     @property
@@ -418,9 +363,21 @@ class Sharpen(wiring.Component):
     def elaborate(self, platform):
         m = Module()
         half = 1 << (WEIGHT_BITS - 1)
-        sharp = Signal(signed(WEIGHT_BITS + MAGNIFY_LIMIT + 2))
-        m.d["sync" if self._pipelined else "comb"] += \
-            sharp.eq(((self.f - half) << self.magnify) + half)
+        octaves = self.magnify[LOG_FRAC:]
+        sharp = Signal(signed(WEIGHT_BITS + EXP2_BITS + MAGNIFY_LIMIT + 3))
+        if self._fractional:
+            entry = Signal(range(1 << (EXP2_BITS + 1)))
+            with m.Switch(self.magnify[:LOG_FRAC]):
+                for f, value in enumerate(EXP2_TABLE):
+                    with m.Case(f):
+                        m.d.comb += entry.eq(value)
+            centred = self.f - half
+            product = centred * entry if self._multipliers else \
+                sum(Mux(entry[i], centred, 0) << i for i in range(len(entry)))
+            scaled = ((product << octaves) >> EXP2_BITS) + half
+        else:
+            scaled = ((self.f - half) << octaves) + half
+        m.d["sync" if self._pipelined else "comb"] += sharp.eq(scaled)
         m.d.sync += self.w.eq(Mux(sharp < 0, 0, Mux(sharp > 2 * half, 2 * half, sharp)))
         return m
 
@@ -533,7 +490,8 @@ class TextureBanks(wiring.Component):
 
 class TexelFetch(wiring.Component):
     """Both levels' bilinear samples: :class:`TexelIndices`, then the texels from
-    :class:`TextureBanks` and, beside them, the weights through :class:`Sharpen`.
+    :class:`TextureBanks` and, beside them, the weights, level d's through :class:`Sharpen`
+    where d is level 0.
 
     Latency ``latency``, the indices' and the banks'; one pixel per clock.
 
@@ -542,27 +500,33 @@ class TexelFetch(wiring.Component):
     texture : golden.shading.Texture
     pipelined : bool
         :class:`TextureBanks`'s.
+    fractional, multipliers : bool
+        :class:`Sharpen`'s.
 
     Members
     -------
     level : In(range(levels))
-    magnify : In(range(MAGNIFY_LIMIT + 1))
+    mx, mz : In(magnify_shape())
+        Each axis's magnification, LOG_FRAC fraction bits.
     x, z : In(WEIGHT_BITS + size_bits)
         As :class:`TexelIndices`'s.
     samples : Out(ArrayLayout(sample, 2))
-        Level d's and the other level's texels and sharpened weights.
+        Level d's and the other level's texels and weights.
     """
 
-    def __init__(self, texture, pipelined=False):
+    def __init__(self, texture, pipelined=False, fractional=False, multipliers=True):
         self._texture = texture
         self._pipelined = pipelined
+        self._fractional = fractional
+        self._multipliers = multipliers
         span = WEIGHT_BITS + texture.size_bits
         super().__init__({"level": In(range(len(texture.levels))),
-                          "magnify": In(range(MAGNIFY_LIMIT + 1)), "x": In(span), "z": In(span),
+                          "mx": In(magnify_shape()), "mz": In(magnify_shape()),
+                          "x": In(span), "z": In(span),
                           "samples": Out(data.ArrayLayout(_SAMPLE, 2))})
 
     @staticmethod
-    def latency_for(texture, pipelined=False):
+    def latency_for(texture, pipelined=False, fractional=False, multipliers=True):
         return (TexelIndices.latency_for(texture) +
                 TextureBanks.latency_for(texture, pipelined))
 
@@ -574,18 +538,28 @@ class TexelFetch(wiring.Component):
         m = Module()
         m.submodules.indices = indices = TexelIndices(self._texture)
         m.submodules.banks = banks = TextureBanks(self._texture, self._pipelined)
-        m.submodules.magnify_delay = magnify = Delay(self.magnify.shape(), indices.latency)
         m.d.comb += [indices.level.eq(self.level), indices.x.eq(self.x), indices.z.eq(self.z),
-                     magnify.i.eq(self.magnify), banks.samples.eq(indices.samples)]
+                     banks.samples.eq(indices.samples)]
+        # Level d's weights are sharpened where d is level 0 (at a lower level the
+        # magnification is 0); the other level's never are, its weight 0 where it is level 0.
+        at_zero = indices.samples[0].level == 0
         for k, sample in enumerate(self.samples):
             m.d.comb += sample.texels.eq(banks.texels[k])
             for name in ("fx", "fz"):
-                m.submodules[f"sharpen_{name}{k}"] = sharpen = Sharpen(self._pipelined)
-                m.submodules[f"{name}{k}_delay"] = delay = Delay(
-                    _WEIGHT, banks.latency - sharpen.latency)
-                m.d.comb += [sharpen.f.eq(getattr(indices, name)[k]),
-                             sharpen.magnify.eq(magnify.o), delay.i.eq(sharpen.w),
-                             sample[name].eq(delay.o)]
+                weight = getattr(indices, name)[k]
+                if k == 0:
+                    m.submodules[f"{name}_magnify"] = magnify = Delay(
+                        magnify_shape(), indices.latency)
+                    m.d.comb += magnify.i.eq(getattr(self, "m" + name[1]))
+                    m.submodules[f"sharpen_{name}"] = sharpen = Sharpen(
+                        self._pipelined, self._fractional, self._multipliers)
+                    m.d.comb += [sharpen.f.eq(weight),
+                                 sharpen.magnify.eq(Mux(at_zero, magnify.o, 0))]
+                    weight, depth = sharpen.w, banks.latency - sharpen.latency
+                else:
+                    depth = banks.latency
+                m.submodules[f"{name}{k}_delay"] = delay = Delay(_WEIGHT, depth)
+                m.d.comb += [delay.i.eq(weight), sample[name].eq(delay.o)]
         return m
 
 
@@ -832,7 +806,7 @@ class Shade(wiring.Component):
 
 
 class ColourStage(wiring.Component):
-    """Each pixel's colour from its answer, V_y and the frame's colour registers.
+    """Each pixel's colour from its answer, V_g and the frame's colour registers.
 
     The components in order: :class:`Log2` of lambda and of |V_y|; :class:`LevelOfDetail`
     (and :class:`HazeWeight` beside it); :class:`TexelFetch`, whose texture and mip levels are
@@ -840,6 +814,12 @@ class ColourStage(wiring.Component):
     levels; :class:`Trilinear`; and :class:`Shade`. The sky's gradient (:class:`Sky`) is
     computed beside them. Latency ``latency``, their sum (:meth:`latency_for`); one pixel per
     clock; the weights and rounding are ``golden.shading``'s.
+
+    With ``taps`` (M, a power of two from 2), the anisotropic filter: a pixel's inputs held
+    for ``clocks`` clocks (N >= M), :class:`hdl.footprint.Footprint` replaces the level of
+    detail, and on the pixel's clock i < M the texel fetch and the trilinear blend take tap i
+    (:class:`hdl.footprint.TapPoint`); after tap M - 1 the taps' rounded mean is registered,
+    and held for the pixel's N clocks, for the shading, whose other inputs wait M clocks more.
 
     Parameters
     ----------
@@ -852,7 +832,11 @@ class ColourStage(wiring.Component):
     pipelined : bool
         :class:`TextureBanks`'s, for a clock of several pixel clocks.
     multipliers : bool
-        :class:`Lerp`'s, for its nine blends.
+        :class:`Lerp`'s, for its nine blends, and :class:`Sharpen`'s.
+    taps : int
+        0, the isotropic filter, or M.
+    surfaces, clocks : int
+        With taps: the surface units, and N.
 
     Members
     -------
@@ -871,10 +855,23 @@ class ColourStage(wiring.Component):
         The objects' faces' colours, object by object.
     rgb : Out(ArrayLayout(8, 3))
         Red, green and blue.
+
+    With taps, also:
+
+    vx, vz : In(V_g's shape)
+    surface : In(range(max(surfaces, 2)))
+    clock : In(range(clocks))
+        The clock of the pixel at the inputs, 0 to N - 1.
+    steps : In(ArrayLayout(hdl.footprint.STEP_LAYOUT, surfaces))
+    a : In(ArrayLayout(A's shape, 4))
+        As :class:`hdl.footprint.Footprint`'s.
     """
 
     def __init__(self, formats, texture, faces=(), object_bits=1, face_bits=1,
-                 pipelined=False, multipliers=True):
+                 pipelined=False, multipliers=True, taps=0, surfaces=1, clocks=1):
+        if taps and (taps & (taps - 1) or not 2 <= taps <= clocks):
+            raise ValueError(f"taps must be 0 or a power of two from 2 to the clocks a pixel, "
+                             f"{clocks}, not {taps!r}")
         self._pipelined = pipelined
         self._multipliers = multipliers
         self._formats = formats
@@ -882,14 +879,18 @@ class ColourStage(wiring.Component):
         self._faces = tuple(faces)
         self._object_bits = object_bits
         self._face_bits = face_bits
-        super().__init__(self.signature_for(formats, texture, faces, object_bits, face_bits))
+        self._taps = taps
+        self._surfaces = surfaces
+        self._clocks = clocks
+        super().__init__(self.signature_for(formats, texture, faces, object_bits, face_bits,
+                                            taps=taps, surfaces=surfaces, clocks=clocks))
 
     @staticmethod
     def signature_for(formats, texture, faces=(), object_bits=1, face_bits=1, pipelined=False,
-                      multipliers=True):
+                      multipliers=True, taps=0, surfaces=1, clocks=1):
         """The ports of the stage these parameters build."""
         point = shape_of(formats.point)
-        return wiring.Signature({
+        members = {
             "hit": In(1), "oor": In(1),
             "object": In(object_bits), "face": In(face_bits),
             "lam": In(shape_of(formats.lam)), "x": In(point), "z": In(point),
@@ -899,65 +900,142 @@ class ColourStage(wiring.Component):
             "sky_horizon": In(24), "sky_zenith": In(24), "haze": In(24),
             "face_rgb": In(data.ArrayLayout(24, max(1, sum(faces)))),
             "rgb": Out(data.ArrayLayout(8, 3)),
-        })
+        }
+        if taps:
+            members.update({
+                "vx": In(shape_of(formats.vg)), "vz": In(shape_of(formats.vg)),
+                "surface": In(range(max(surfaces, 2))), "clock": In(range(max(clocks, 2))),
+                "steps": In(data.ArrayLayout(STEP_LAYOUT, max(surfaces, 1))),
+                "a": In(data.ArrayLayout(shape_of(formats.coef), 4)),
+            })
+        return wiring.Signature(members)
 
     @staticmethod
     def latency_for(formats, texture, faces=(), object_bits=1, face_bits=1, pipelined=False,
-                    multipliers=True):
+                    multipliers=True, taps=0, surfaces=1, clocks=1):
         """Stages from the inputs to ``rgb`` of the stage these parameters build."""
-        return (Log2.latency_for(width=formats.lam.width) +
-                LevelOfDetail.latency_for(formats, len(texture.levels), pipelined) +
+        detail = Footprint.LATENCY + TapPoint.latency if taps else \
+            LevelOfDetail.latency_for(formats, len(texture.levels), pipelined)
+        return (Log2.latency_for(width=formats.lam.width) + detail +
                 TexelFetch.latency_for(texture, pipelined) + Trilinear.latency_for(pipelined) +
-                Shade.latency_for(tuple(faces), object_bits, face_bits, pipelined))
+                taps + Shade.latency_for(tuple(faces), object_bits, face_bits, pipelined))
 
     @property
     def latency(self):
         return self.latency_for(self._formats, self._texture, self._faces, self._object_bits,
-                                self._face_bits, self._pipelined)
+                                self._face_bits, self._pipelined, taps=self._taps)
 
     def elaborate(self, platform):
         m = Module()
         fm, tex = self._formats, self._texture
         m.submodules.lam_log = lam_log = Log2(width=fm.lam.width)
-        m.submodules.vy_log = vy_log = Log2(width=fm.vg.width)
-        m.submodules.detail = detail = LevelOfDetail(fm, len(tex.levels), self._pipelined)
         m.submodules.haze_weight = haze_weight = HazeWeight(fm)
-        m.submodules.fetch = fetch = TexelFetch(tex, self._pipelined)
+        m.submodules.fetch = fetch = TexelFetch(tex, self._pipelined, self._taps > 0,
+                                                self._multipliers)
         m.submodules.filter = filter_ = Trilinear(self._pipelined, self._multipliers)
         m.submodules.sky = sky = Sky(fm, self._pipelined, self._multipliers)
         m.submodules.shade = shade = Shade(self._faces, self._object_bits, self._face_bits,
                                            self._pipelined, self._multipliers)
         m.d.comb += [
-            lam_log.x.eq(self.lam), vy_log.x.eq(Mux(self.vy < 0, -self.vy, self.vy)),
-            detail.lam_log.eq(lam_log.log), detail.vy_log.eq(vy_log.log),
-            detail.offset.eq(self.lod_offset),
+            lam_log.x.eq(self.lam),
             haze_weight.lam_log.eq(lam_log.log), haze_weight.offset.eq(self.haze_offset),
             haze_weight.on.eq(self.haze_on),
-            fetch.level.eq(detail.level), fetch.magnify.eq(detail.magnify),
             filter_.samples.eq(fetch.samples),
             sky.vy.eq(self.vy), sky.scale.eq(self.sky_scale),
             sky.horizon.eq(self.sky_horizon), sky.zenith.eq(self.sky_zenith),
-            shade.ground.eq(filter_.o), shade.face_rgb.eq(self.face_rgb),
-            shade.haze.eq(self.haze), self.rgb.eq(shade.rgb),
+            shade.face_rgb.eq(self.face_rgb), shade.haze.eq(self.haze), self.rgb.eq(shade.rgb),
         ]
-        # The stages at which the texel fetch and the shading take their inputs; what they
-        # take from further back waits for them.
-        fetch_at = lam_log.latency + detail.latency
-        shade_at = fetch_at + fetch.latency + filter_.latency
         # Only X's and Z's bits that reach a texel wait: in level 0's texels, with
         # WEIGHT_BITS of fraction, modulo the texture's side.
         shift = fm.pos.frac_bits + tex.texel_exp - WEIGHT_BITS
         span = WEIGHT_BITS + tex.size_bits
-        waits = {
-            "x": (fetch.x, self.x[shift:shift + span], fetch_at),
-            "z": (fetch.z, self.z[shift:shift + span], fetch_at),
-            "t": (filter_.t, detail.t, fetch.latency),
+        point = {"x": self.x[shift:shift + span], "z": self.z[shift:shift + span]}
+        waits = {}
+        if self._taps:
+            fetch_at, t_from = self._anisotropic(m, lam_log, fetch, point, waits)
+        else:
+            fetch_at, t_from = self._isotropic(m, lam_log, fetch, point, waits)
+        # The stages at which the shading takes its inputs; what it takes from further back
+        # waits for it.
+        filtered_at = fetch_at + fetch.latency + filter_.latency
+        shade_at = filtered_at + self._taps
+        if self._taps:
+            self._mean(m, filter_.o, shade.ground, filtered_at)
+        else:
+            m.d.comb += shade.ground.eq(filter_.o)
+        waits.update({
+            "t": (filter_.t, t_from, fetch.latency),
             "h": (shade.h, haze_weight.h, shade_at - lam_log.latency - haze_weight.latency),
             "sky": (shade.sky, sky.o, shade_at - sky.latency),
             **{name: (getattr(shade, name), getattr(self, name), shade_at)
                for name in ("hit", "oor", "object", "face")},
-        }
+        })
         for name, (port, value, depth) in waits.items():
             m.submodules[f"{name}_delay"] = delay = Delay(port.shape(), depth)
             m.d.comb += [delay.i.eq(value), port.eq(delay.o)]
         return m
+
+    def _isotropic(self, m, lam_log, fetch, point, waits):
+        """The level of detail of L(lambda) and L(|V_y|); returns the stage at which the
+        fetch takes its inputs, and the trilinear weight there."""
+        fm, tex = self._formats, self._texture
+        m.submodules.vy_log = vy_log = Log2(width=fm.vg.width)
+        m.submodules.detail = detail = LevelOfDetail(fm, len(tex.levels), self._pipelined)
+        magnify = detail.magnify << LOG_FRAC
+        m.d.comb += [
+            vy_log.x.eq(Mux(self.vy < 0, -self.vy, self.vy)),
+            detail.lam_log.eq(lam_log.log), detail.vy_log.eq(vy_log.log),
+            detail.offset.eq(self.lod_offset),
+            fetch.level.eq(detail.level), fetch.mx.eq(magnify), fetch.mz.eq(magnify),
+        ]
+        fetch_at = lam_log.latency + detail.latency
+        for axis in "xz":
+            waits[axis] = (getattr(fetch, axis), point[axis], fetch_at)
+        return fetch_at, detail.t
+
+    def _anisotropic(self, m, lam_log, fetch, point, waits):
+        """The footprint, then each clock's tap; returns the stage at which the fetch takes
+        its inputs, and the trilinear weight there."""
+        fm, tex = self._formats, self._texture
+        m.submodules.footprint = footprint = Footprint(fm, len(tex.levels), tex.size_bits,
+                                                       self._surfaces, self._taps)
+        m.d.comb += [footprint.lam_log.eq(lam_log.log), footprint.steps.eq(self.steps),
+                     footprint.a.eq(self.a), footprint.lod_offset.eq(self.lod_offset)]
+        for name in ("lam", "vx", "vz", "surface"):
+            waits[name] = (getattr(footprint, name), getattr(self, name), lam_log.latency)
+        at = lam_log.latency + footprint.latency
+        m.submodules.tap_delay = tap = Delay(self.clock.shape(), at)
+        m.d.comb += tap.i.eq(self.clock)
+        for axis in "xz":
+            m.submodules[f"tap_{axis}"] = place = TapPoint(len(point[axis]), self._taps)
+            m.d.comb += [place.s.eq(getattr(footprint, "s" + axis)), place.k.eq(footprint.k),
+                         place.tap.eq(tap.o[:len(place.tap)]),
+                         getattr(fetch, axis).eq(place.o)]
+            waits[axis] = (place.x, point[axis], at)
+        fetch_at = at + TapPoint.latency
+        waits.update({
+            "level": (fetch.level, footprint.level, TapPoint.latency),
+            "mx": (fetch.mx, footprint.mx, TapPoint.latency),
+            "mz": (fetch.mz, footprint.mz, TapPoint.latency),
+        })
+        m.submodules.t_early = t = Delay(footprint.t.shape(), TapPoint.latency)
+        m.d.comb += t.i.eq(footprint.t)
+        return fetch_at, t.o
+
+    def _mean(self, m, colour, ground, filtered_at):
+        """The taps' rounded mean per channel, registered after tap M - 1 and held."""
+        taps = self._taps
+        m.submodules.tap_out_delay = tap = Delay(self.clock.shape(), filtered_at)
+        m.d.comb += tap.i.eq(self.clock)
+        mean = []
+        for ch in range(3):
+            lo = 8 * (2 - ch)
+            total = Signal(8 + taps.bit_length(), name=f"taps_sum{ch}")
+            running = Signal.like(total, name=f"taps_running{ch}")
+            m.d.comb += total.eq(Mux(tap.o == 0, 0, running) + colour[lo:lo + 8])
+            m.d.sync += running.eq(total)
+            kept = Signal(8, name=f"taps_mean{ch}")
+            with m.If(tap.o == taps - 1):
+                m.d.sync += kept.eq((total + (taps >> 1)) >> (taps.bit_length() - 1))
+            mean.append(kept)
+        m.d.comb += ground.eq(Cat(mean[2], mean[1], mean[0]))

@@ -105,6 +105,10 @@ class SerialConfig:
         return self._processor.texture
 
     @property
+    def taps(self):
+        return self._processor.taps
+
+    @property
     def video_latency(self):
         return self._processor.video_latency
 

@@ -11,6 +11,7 @@ from amaranth.hdl import Array, C, Module, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
+from golden.footprint import STEP_COLUMNS
 from golden.formats import Formats
 from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
 from golden.scene import SURFACE_LIMIT
@@ -19,6 +20,7 @@ from golden.tmds import LANES, SYMBOL_BITS
 
 from .colour import ColourStage
 from .delay import Delay
+from .footprint import STEP_LAYOUT
 from .intersect import Intersect
 from .nearest import NearestHit
 from .raster import Raster, RasterTag
@@ -140,6 +142,11 @@ class ProcessorConfig:
         Every frame register's value at reset, by name (``RegisterMap.checked_values``): the
         set in force from reset, which the raster draws from its first frame without a
         write (default None: zeros, a blank frame; see ``golden.frames``).
+    taps : int or None
+        M, the colour stage's anisotropic taps a pixel (``hdl.colour.ColourStage``): 0, the
+        isotropic filter, or a power of two from 2 to N, one tap a clock. None (the default)
+        takes the largest power of two up to N, and 0 at N = 1, without a texture, or with
+        the ``"incremental"`` rotation, which has no registers of A for the footprint.
 
     Raises
     ------
@@ -150,7 +157,7 @@ class ProcessorConfig:
     def __init__(self, formats=None, surfaces=2, counter_bits=12, rotation="canonical",
                  horizontal=0, spheres=0, objects=0, slabs=3, object_horizontal=False,
                  texture=None, video=None, clocks_per_pixel=1, colour_multipliers=True,
-                 colour_pipelined=None, reset_registers=None):
+                 colour_pipelined=None, reset_registers=None, taps=None):
         formats = Formats() if formats is None else formats
         if not isinstance(surfaces, int) or surfaces < 1:
             raise ValueError(f"the number of surface units must be a positive integer, "
@@ -193,11 +200,25 @@ class ProcessorConfig:
         if not isinstance(colour_pipelined, bool):
             raise ValueError(f"colour_pipelined must be True, False or None, "
                              f"not {colour_pipelined!r}")
+        if taps is None:
+            taps = 1 << (clocks_per_pixel.bit_length() - 1) if clocks_per_pixel > 1 and \
+                texture is not None and rotation != "incremental" else 0
+        if not isinstance(taps, int) or isinstance(taps, bool) or taps < 0 or \
+                taps & (taps - 1) or taps == 1 or taps > clocks_per_pixel:
+            raise ValueError(f"taps must be 0 (the isotropic filter) or a power of two from 2 "
+                             f"to clocks_per_pixel, {clocks_per_pixel}, not {taps!r}")
+        if taps and texture is None:
+            raise ValueError("the anisotropic filter's taps need the colour stage: give a "
+                             "texture")
+        if taps and rotation == "incremental":
+            raise ValueError("the anisotropic filter reads A's registers, which rotation "
+                             "'incremental' does not have: use 'canonical' or 'first_column', "
+                             "or taps=0")
         kinds = ("sphere",) * spheres + ("horizontal",) * horizontal + \
             ("plane",) * (surfaces - spheres - horizontal)
         self._map = RegisterMap(formats, kinds, counter_bits, rotation, slabs,
                                 object_horizontal, colour=texture is not None,
-                                video=video is not None)
+                                video=video is not None, footprint=taps > 0)
         if reset_registers is not None:
             reset_registers = self._map.checked_values(reset_registers)
         self._parameters = dict(formats=formats, surfaces=surfaces, counter_bits=counter_bits,
@@ -207,7 +228,7 @@ class ProcessorConfig:
                                 video=video, clocks_per_pixel=clocks_per_pixel,
                                 colour_multipliers=colour_multipliers,
                                 colour_pipelined=colour_pipelined,
-                                reset_registers=reset_registers)
+                                reset_registers=reset_registers, taps=taps)
 
     def __eq__(self, other):
         return isinstance(other, ProcessorConfig) and self.parameters == other.parameters
@@ -257,6 +278,11 @@ class ProcessorConfig:
         return self._parameters["clocks_per_pixel"]
 
     @property
+    def taps(self):
+        """M, the anisotropic filter's taps a pixel; 0 for the isotropic filter."""
+        return self._parameters["taps"]
+
+    @property
     def lanes(self):
         """The units of the hardware, :class:`Lane` s: each run of units of one kind in the
         register map's order, cut into groups of ``clocks_per_pixel``. An object lane has the
@@ -290,7 +316,8 @@ class ProcessorConfig:
                     faces=tuple(2 * n for n in self._map.slabs),
                     object_bits=NearestHit.object_bits(self.objects), face_bits=self.face_bits,
                     pipelined=self._parameters["colour_pipelined"],
-                    multipliers=self._parameters["colour_multipliers"])
+                    multipliers=self._parameters["colour_multipliers"],
+                    taps=self.taps, surfaces=self.surfaces, clocks=self.clocks_per_pixel)
 
     @property
     def nearest_parameters(self):
@@ -355,7 +382,7 @@ class ProcessorConfig:
 def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizontal=None,
                   rotation="canonical", objects=None, slabs=None, colour=True, video=None,
                   counter_bits=12, clocks_per_pixel=1, colour_multipliers=True,
-                  colour_pipelined=None):
+                  colour_pipelined=None, taps=None):
     """The configuration of the smallest processor that draws ``scene`` and the flights
     through it, with any of its choices given explicitly instead.
 
@@ -374,7 +401,7 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
         ``ProcessorConfig``'s, None for the scene's.
     slabs : int or None
         Slabs of every object unit, None for each object's own.
-    rotation, video, counter_bits, clocks_per_pixel, colour_multipliers, colour_pipelined
+    rotation, video, counter_bits, clocks_per_pixel, colour_multipliers, colour_pipelined, taps
         ``ProcessorConfig``'s.
     colour : bool
         With the colour stage, drawing the scene's texture (default True).
@@ -426,6 +453,17 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
             not 1 <= clocks_per_pixel <= CLOCKS_PER_PIXEL_LIMIT:
         raise ValueError(f"clocks_per_pixel = {clocks_per_pixel}: must be a number of clocks "
                          f"per pixel, 1 to {CLOCKS_PER_PIXEL_LIMIT}")
+    if taps is not None and (not isinstance(taps, int) or taps < 0 or taps & (taps - 1) or
+                             taps == 1 or taps > clocks_per_pixel):
+        raise ValueError(f"taps = {taps}: must be 0 (the isotropic filter) or a power of two "
+                         f"from 2 to the clocks a pixel, {clocks_per_pixel}")
+    if taps and not colour:
+        raise ValueError(f"taps = {taps}: the anisotropic filter is the colour stage's; "
+                         f"leave out --no-colour, or give 0")
+    if taps and rotation == "incremental":
+        raise ValueError(f"taps = {taps}: the anisotropic filter reads A's registers, which "
+                         f"rotation 'incremental' does not have: use 'canonical' or "
+                         f"'first_column', or give 0")
     per_unit = tuple([slabs] * objects if slabs is not None else
                      needed + [max(needed, default=3)] * (objects - len(needed)))
     flat = bool(scene.objects) and all(obj.slabs[0].horizontal for obj in scene.objects)
@@ -435,7 +473,7 @@ def processor_for(scene, *, formats=None, surfaces=None, spheres=None, horizonta
                            texture=scene.shading.texture if colour else None, video=video,
                            clocks_per_pixel=clocks_per_pixel,
                            colour_multipliers=colour_multipliers,
-                           colour_pipelined=colour_pipelined)
+                           colour_pipelined=colour_pipelined, taps=taps if colour else 0)
 
 
 class Processor(wiring.Component):
@@ -535,7 +573,7 @@ class Processor(wiring.Component):
             m.d.comb += [self.out[name].eq(result_delay.o[name]) for name in _RESULT_PORTS]
             m.d.comb += self.out.p.eq(intersect.p)
         else:
-            self._colour(m, active, result_delay.o, intersect.p, vg_delay.o[1], raster.phase)
+            self._colour(m, active, result_delay.o, intersect.p, vg_delay.o, raster.phase)
         return m
 
     def _clock_at(self, m, phase, stage):
@@ -649,18 +687,19 @@ class Processor(wiring.Component):
                 ports.setdefault(port, []).append(register)
         return ports
 
-    def _colour(self, m, active, result, p, vy, phase):
+    def _colour(self, m, active, result, p, vg, phase):
         """The colour stage, fed the answer and V_y beside it, and the answer waiting for its
         colour at the output; with DVI, the encoder after it."""
         config, regmap = self._config, self._config.register_map
         m.submodules.colour = colour = self._colour_stage(**config.colour_parameters)
-        m.submodules.vy_delay = vy_delay = Delay(vy.shape(), Intersect.latency_for(config.formats))
+        m.submodules.vg_delay_colour = vg_delay = Delay(vg.shape(),
+                                                        Intersect.latency_for(config.formats))
         answer = data.StructLayout({**{name: field.shape for name, field in result.shape()},
                                     "p": p.shape()})
         m.submodules.answer_delay = answer_delay = Delay(answer, colour.latency)
         m.d.comb += [
-            vy_delay.i.eq(vy),
-            colour.vy.eq(vy_delay.o),
+            vg_delay.i.eq(vg),
+            colour.vy.eq(vg_delay.o[1]),
             *(getattr(colour, name).eq(result[name])
               for name in ("hit", "oor", "object", "face", "lam")),
             colour.x.eq(p[0]),
@@ -675,6 +714,16 @@ class Processor(wiring.Component):
         faces = [(j, f) for j, slabs in enumerate(regmap.slabs) for f in range(2 * slabs)]
         m.d.comb += [colour.face_rgb[n].eq(active[regmap.face_rgb(j, f)])
                      for n, (j, f) in enumerate(faces)]
+        if config.taps:
+            columns = [c for (x, z), _ in STEP_COLUMNS.values() for c in (x, z)]
+            m.d.comb += [
+                colour.vx.eq(vg_delay.o[0]), colour.vz.eq(vg_delay.o[2]),
+                colour.surface.eq(result["surface"]),
+                colour.clock.eq(self._clock_at(m, phase, config.stage("colour"))),
+                *(colour.a[i].eq(active[regmap.a(c)]) for i, c in enumerate(columns)),
+                *(colour.steps[k][name].eq(active[regmap.footprint_step(k, name)])
+                  for k in range(regmap.surfaces) for name in STEP_LAYOUT.members),
+            ]
         if config.video_latency is not None:
             # A pulse is high on the wire where its bit of sync_high is set, else low.
             held = config.clocks_per_pixel > 1

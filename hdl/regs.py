@@ -9,13 +9,14 @@ the values the file is built with, so that a processor can draw a scene from pow
 
 from dataclasses import dataclass
 
-from amaranth.hdl import Module, Signal, signed, unsigned
+from amaranth.hdl import Module, Shape, Signal, signed, unsigned
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
 from golden.frames import TIMING_REGISTERS
 from golden.shading import OFFSET_BITS, SKY_SCALE_BITS
 
+from .footprint import STEP_LAYOUT
 from .shapes import shape_of
 
 
@@ -48,6 +49,9 @@ class RegisterMap:
     video : bool
         The processor has a DVI output: ``sync_high``, bit 0 set where the hsync pulse is high
         on the wire, bit 1 the vsync pulse's.
+    footprint : bool
+        The colour stage has the anisotropic filter: for each surface unit, k_a = (n·a)/F of
+        a column's and a row's step, each a pair (K, S) (``hdl.footprint.STEP_LAYOUT``).
     """
     formats: object
     surface_kinds: tuple
@@ -57,6 +61,7 @@ class RegisterMap:
     object_horizontal: bool = False
     colour: bool = False
     video: bool = False
+    footprint: bool = False
 
     TIMING = TIMING_REGISTERS
 
@@ -146,6 +151,12 @@ class RegisterMap:
         return f"o{j}_closed"
 
     @staticmethod
+    def footprint_step(k, name):
+        """Surface unit k's footprint register ``name``, a field of
+        ``hdl.footprint.STEP_LAYOUT``: ``k_col``, ``s_col``, ``k_row`` or ``s_row``."""
+        return f"fp{k}_{name}"
+
+    @staticmethod
     def face_rgb(j, f):
         """Object unit j's face f's colour."""
         return f"rgb{j}_{f}"
@@ -196,8 +207,13 @@ class RegisterMap:
         shapes = dict(lod_offset=signed(OFFSET_BITS), haze_offset=signed(OFFSET_BITS),
                       haze_on=unsigned(1), sky_scale=unsigned(SKY_SCALE_BITS))
         fields = [(name, shapes.get(name, unsigned(24))) for name in self.COLOUR]
-        return fields + [(self.face_rgb(j, f), unsigned(24)) for j, slabs in
-                         enumerate(self.slabs) for f in range(2 * slabs)]
+        fields += [(self.face_rgb(j, f), unsigned(24)) for j, slabs in
+                   enumerate(self.slabs) for f in range(2 * slabs)]
+        if self.footprint:
+            fields += [(self.footprint_step(k, name), Shape.cast(field.shape))
+                       for k in range(self.surfaces)
+                       for name, field in STEP_LAYOUT]
+        return fields
 
     @property
     def fields(self):

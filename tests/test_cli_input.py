@@ -263,6 +263,15 @@ OUT_OF_RANGE = [
     (["sim", "--vcd", "w.vcd", "--vcd-window", ""], f"--vcd-window '': {_WINDOW}"),
     (["sim", "--vcd-window", "0:10"],
      "--vcd-window '0:10': only with --vcd FILE, the waveform it cuts"),
+    (["sim", "--clocks-per-pixel", "4", "--taps", "3"],
+     "--taps 3: must be 0 (the isotropic filter) or a power of two from 2 to the clocks a "
+     "pixel, 4"),
+    (["sim", "--taps", "2"],
+     "--taps 2: must be 0 (the isotropic filter) or a power of two from 2 to the clocks a "
+     "pixel, 1"),
+    (["sim", "--clocks-per-pixel", "2", "--taps", "2", "--rotation", "incremental"],
+     "--taps 2: the anisotropic filter reads A's registers, which rotation 'incremental' does "
+     "not have: use 'canonical' or 'first_column', or give 0"),
 ]
 
 

@@ -49,15 +49,19 @@ def _check(result, scene):
     assert result.frames[0].hit.any()
 
 
-@pytest.mark.parametrize("name, n", [("default", n) for n in N_VALUES] +
-                         [("spheres", 3), ("airfield", 4)])
-def test_on_amaranth(name, n):
+@pytest.mark.parametrize("name, n, taps", [("default", n, None) for n in N_VALUES + [8]] +
+                         [("default", 4, 0), ("spheres", 3, None), ("airfield", 4, None)])
+def test_on_amaranth(name, n, taps):
+    # The default scene with its colour stage: at every N its anisotropic filter's taps, the
+    # largest power of two up to N (2, 2, 4, 4, 8), and the isotropic filter at N = 4.
     scene = _small(name)
     processor = processor_for(scene, clocks_per_pixel=n, colour=name == "default",
-                              video="dvi" if name == "default" else None)
+                              video="dvi" if name == "default" else None, taps=taps)
     result = simulate(processor, [scene], backend="amaranth")
     _check(result, scene)
     assert result.report["clocks_per_pixel"] == n
+    if name == "default":
+        assert processor.taps == (1 << (n.bit_length() - 1) if taps is None else taps)
 
 
 def test_the_lanes_serve_every_unit():
@@ -108,6 +112,32 @@ def test_config_refuses_a_bad_n():
             ProcessorConfig(clocks_per_pixel=bad)
 
 
+def test_config_refuses_bad_taps():
+    texture = default_scene().shading.texture
+    for bad in (1, 3, 8, -2, 2.0, True):
+        with pytest.raises(ValueError, match=r"^taps must be 0 \(the isotropic filter\) or a "
+                                             r"power of two from 2 to clocks_per_pixel, 4, not"):
+            ProcessorConfig(texture=texture, clocks_per_pixel=4, taps=bad)
+    with pytest.raises(ValueError, match="^the anisotropic filter's taps need the colour stage"):
+        ProcessorConfig(clocks_per_pixel=4, taps=4)
+    with pytest.raises(ValueError, match="^the anisotropic filter reads A's registers, which "
+                                         "rotation 'incremental' does not have"):
+        ProcessorConfig(texture=texture, clocks_per_pixel=4, taps=4, rotation="incremental")
+    # By default: none at N = 1, without a texture, or with the incremental rotation.
+    assert ProcessorConfig(texture=texture).taps == 0
+    assert ProcessorConfig(clocks_per_pixel=4).taps == 0
+    assert ProcessorConfig(texture=texture, clocks_per_pixel=4, rotation="incremental").taps == 0
+    assert ProcessorConfig(texture=texture, clocks_per_pixel=6).taps == 4
+    # processor_for names the option, as the command line spells it.
+    scene = default_scene()
+    with pytest.raises(ValueError, match=r"^taps = 3: must be 0 \(the isotropic filter\) or a "
+                                         r"power of two from 2 to the clocks a pixel, 4$"):
+        processor_for(scene, clocks_per_pixel=4, taps=3)
+    with pytest.raises(ValueError, match=r"^taps = 2: the anisotropic filter is the colour "
+                                         r"stage's"):
+        processor_for(scene, clocks_per_pixel=4, taps=2, colour=False)
+
+
 @pytest.mark.parametrize("field", ["r", "tmds1"])
 def test_comparison_checks_every_held_clock(field):
     # A pixel's colour, and a TMDS symbol, wrong on the last of its three clocks only.
@@ -121,7 +151,8 @@ def test_comparison_checks_every_held_clock(field):
     words, _ = run_amaranth(processor, program)
     layout = processor.output_layout
     args = (program, processor.formats, processor.latency)
-    kwargs = dict(texture=processor.texture, video_latency=processor.video_latency)
+    kwargs = dict(texture=processor.texture, video_latency=processor.video_latency,
+                  taps=processor.taps)
     fields = unpack(words, layout)
     assert compare(fields, *args, **kwargs).ok
     cycle = int(np.flatnonzero(fields["de"])[3 * 13]) + 2

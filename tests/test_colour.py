@@ -2,12 +2,15 @@
 input, on small and full-size textures, in Amaranth's simulator; and its components against
 golden.shading's functions."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from golden.artwork import default_texture_image
 from golden.colour_registers import ColourRegisters
 from golden.formats import Formats
+from golden.footprint import K_BITS, S_LIMIT, STEP_COLUMNS
 from golden.logarithm import LOG_FRAC, LOG_MANTISSA_BITS, log2_fixed
 from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, MAGNIFY_LIMIT, OFFSET_BITS,
                             SKY_SCALE_BITS, WEIGHT_BITS, Texture, lerp, pack_rgb, shade, sharpen)
@@ -118,13 +121,18 @@ def test_log2_refuses_a_narrow_input():
         Log2.latency_for(width=LOG_MANTISSA_BITS)
 
 
-@pytest.mark.parametrize("pipelined", [False, True])
-def test_sharpen_matches_golden_exhaustively(pipelined):
-    dut = Sharpen(pipelined)
-    pairs = [(f, k) for k in range(MAGNIFY_LIMIT + 1) for f in range(1 << WEIGHT_BITS)]
-    got = run_pipeline(dut, [[(dut.f, f), (dut.magnify, k)] for f, k in pairs], {"w": dut.w},
+@pytest.mark.parametrize("pipelined, fractional, multipliers",
+                         [(False, False, True), (True, False, True), (False, True, True),
+                          (True, True, True), (True, True, False)])
+def test_sharpen_matches_golden_exhaustively(pipelined, fractional, multipliers):
+    # Whole octaves for the isotropic filter; every fraction for the anisotropic one.
+    dut = Sharpen(pipelined, fractional, multipliers)
+    step = 1 if fractional else 1 << LOG_FRAC
+    pairs = [(f, m) for m in range(0, (MAGNIFY_LIMIT << LOG_FRAC) + 1, step)
+             for f in range(1 << WEIGHT_BITS)]
+    got = run_pipeline(dut, [[(dut.f, f), (dut.magnify, m)] for f, m in pairs], {"w": dut.w},
                        dut.latency)
-    assert [g["w"] for g in got] == [int(sharpen(f, k << LOG_FRAC)) for f, k in pairs]
+    assert [g["w"] for g in got] == [int(sharpen(f, m)) for f, m in pairs]
 
 
 @pytest.mark.parametrize("pipelined, multipliers", [(False, True), (True, True), (False, False),
@@ -186,3 +194,72 @@ def test_colour_stage_full_size_texture(pipelined):
     got = rtl_shade(texture, (6,), raw, colour, vy, pipelined)
     for name in COLOUR_FIELDS:
         np.testing.assert_array_equal(got[name], want[name], err_msg=name)
+
+
+def random_anisotropic(rng, n, faces, surfaces):
+    """n pixels' answers and V_g as random_answers gives them, each on one of ``surfaces``;
+    the anisotropic filter's registers: random (K, S), a random rotation's A, and a level
+    offset about the example scenes'."""
+    raw, vy = random_answers(rng, n, faces)
+    raw["surface"] = rng.integers(0, surfaces, n)
+    vg = np.stack([rng.integers(F.vg.min_int, F.vg.max_int + 1, n), vy,
+                   rng.integers(F.vg.min_int, F.vg.max_int + 1, n)], axis=-1)
+    vg[: n // 4, 0] >>= rng.integers(0, 20, n // 4)
+    limit = 1 << (K_BITS - 1)
+    steps = tuple((int(rng.integers(-limit + 1, limit)), int(rng.integers(0, S_LIMIT + 1)),
+                   int(rng.integers(-limit + 1, limit)), int(rng.integers(0, S_LIMIT + 1)))
+                  for _ in range(surfaces))
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    a = [int(x) for x in F.coef.quantize(q).ravel()]
+    return raw, vg, steps, a
+
+
+def rtl_shade_taps(texture, faces, raw, colour, vg, a, taps, clocks, surfaces):
+    """The anisotropic colour stage: each pixel's inputs held for ``clocks`` clocks, the clock
+    counted beside them; the output on every clock of each pixel's window."""
+    dut = ColourStage(F, texture, faces, object_bits=3, face_bits=4, pipelined=True,
+                      taps=taps, surfaces=surfaces, clocks=clocks)
+    n = len(vg)
+    inputs = []
+    for i in range(n):
+        pixel = [(dut.hit, int(raw["hit"][i])), (dut.oor, int(raw["oor"][i])),
+                 (dut.object, int(raw["object"][i])), (dut.face, int(raw["face"][i])),
+                 (dut.lam, int(raw["lam"][i])), (dut.x, int(raw["x"][i])),
+                 (dut.z, int(raw["z"][i])), (dut.vx, int(vg[i, 0])), (dut.vy, int(vg[i, 1])),
+                 (dut.vz, int(vg[i, 2])), (dut.surface, int(raw["surface"][i]))]
+        inputs += [pixel + [(dut.clock, c)] for c in range(clocks)]
+    # The clock goes on counting after the last pixel, as the raster's does.
+    inputs += [[(dut.clock, c)] for c in range(clocks)]
+    constants = [(dut.lod_offset, colour.lod_offset), (dut.haze_offset, colour.haze_offset),
+                 (dut.haze_on, int(colour.haze_on)), (dut.sky_scale, colour.sky_scale),
+                 (dut.sky_horizon, pack_rgb(colour.sky_horizon)),
+                 (dut.sky_zenith, pack_rgb(colour.sky_zenith)), (dut.haze, pack_rgb(colour.haze))]
+    flat = [c for face in colour.faces for c in face]
+    constants += [(dut.face_rgb[i], pack_rgb(c)) for i, c in enumerate(flat)]
+    columns = [c for (x, z), _ in STEP_COLUMNS.values() for c in (x, z)]
+    constants += [(dut.a[i], a[column]) for i, column in enumerate(columns)]
+    for j, registers in enumerate(colour.steps):
+        for name, value in zip(("k_col", "s_col", "k_row", "s_row"), registers):
+            constants.append((dut.steps[j][name], value))
+    got = run_pipeline(dut, inputs, {name: dut.rgb[i] for i, name in enumerate(COLOUR_FIELDS)},
+                       dut.latency, constants)
+    return {name: np.array([g[name] for g in got[:n * clocks]]).reshape(n, clocks)
+            for name in COLOUR_FIELDS}
+
+
+@pytest.mark.parametrize("taps, clocks, size, seed", [(2, 2, 16, 1), (2, 3, 4, 2),
+                                                      (4, 4, 32, 3), (8, 8, 16, 4)])
+def test_anisotropic_colour_stage_matches_golden(taps, clocks, size, seed):
+    # Every clock of every pixel's window shows golden.shading's colour with M taps.
+    rng = np.random.default_rng(seed)
+    texture = Texture(rng.integers(0, 256, (size, size, 3), dtype=np.uint8), 0)
+    faces, surfaces = (6, 10), 3
+    raw, vg, steps, a = random_anisotropic(rng, 200, faces, surfaces)
+    # The haze off, so that every textured pixel shows its taps' mean unblended.
+    colour = replace(random_registers(rng, faces), steps=steps, haze_on=False,
+                     lod_offset=int(rng.integers(-1400, -600)))
+    want = shade(raw, colour, texture, F, vg, a, taps)
+    got = rtl_shade_taps(texture, faces, raw, colour, vg, a, taps, clocks, surfaces)
+    for name in COLOUR_FIELDS:
+        np.testing.assert_array_equal(got[name], np.repeat(want[name][:, None], clocks, 1),
+                                      err_msg=name)

@@ -88,15 +88,28 @@ def test_colour_table_matches_the_stage():
     from golden.artwork import default_texture_image
     from golden.shading import Texture
     from hdl.colour import ColourStage
-    text = DOC.read_text().split("## The colour stage", 1)[1].split("\n## ", 1)[0]
-    rows = re.findall(r"^\| (\d+) → (\d+) \|.*\| (\d+) \|$", text, re.M)
-    assert [int(a) for a, _, _ in rows[1:]] == [int(b) for _, b, _ in rows[:-1]]
-    assert all(int(b) - int(a) == int(n) for a, b, n in rows)
+    section = DOC.read_text().split("## The colour stage", 1)[1].split("\n## ", 1)[0]
+    text, anisotropic = section.split("### The anisotropic filter")
+    tables = []
+    for part in (text, anisotropic):
+        rows = re.findall(r"^\| (\d+) → (\d+) \|.*\| (\d+) \|$", part, re.M)
+        assert [int(a) for a, _, _ in rows[1:]] == [int(b) for _, b, _ in rows[:-1]]
+        assert all(int(b) - int(a) == int(n) for a, b, n in rows)
+        tables.append(rows)
     processor = ProcessorConfig(texture=Texture(default_texture_image(4), 0))
     latency = ColourStage.latency_for(processor.formats, processor.texture)
-    assert int(rows[-1][1]) == latency
+    assert int(tables[0][-1][1]) == latency
     assert f"its latency is {latency} cycles, the processor's {processor.latency} with it" \
         in text
+    # With taps: the numbered rows to the blends, then M for the mean and 6 for the shading.
+    filtered = int(tables[1][-1][1])
+    assert f"| {filtered} → {filtered} + M |" in anisotropic
+    assert f"| {filtered} + M → {filtered + 6} + M |" in anisotropic
+    latencies = [ColourStage.latency_for(processor.formats, processor.texture, pipelined=True,
+                                         taps=m, clocks=m) for m in (2, 4, 8)]
+    assert latencies == [filtered + 6 + m for m in (2, 4, 8)]
+    assert f"latency is {filtered + 6} + M cycles: {latencies[0]} at M = 2, {latencies[1]} at " \
+        f"4, {latencies[2]} at 8" in " ".join(anisotropic.split())
 
 
 def test_airfield_latencies_match():

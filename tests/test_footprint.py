@@ -1,7 +1,8 @@
 """golden.footprint, the anisotropic filter's footprint in integers, against a hand-worked view
 and against the float design's footprint (golden.reference.footprint) over whole frames: its
-level, its taps, their spacing and level 0's boxes; and the anisotropic colour stage of
-golden.shading against the float design of the same filter (golden.anisotropic)."""
+level, its taps, their spacing and level 0's boxes; the anisotropic colour stage of
+golden.shading against the float design of the same filter (golden.anisotropic); and
+hdl.footprint against golden.footprint in Amaranth's simulator."""
 
 import math
 from dataclasses import replace
@@ -12,14 +13,16 @@ import pytest
 from golden.anisotropic import anisotropic_float
 from golden.colour_registers import colour_registers, step_register, step_registers
 from golden.fixed import colour_fixed, frame_registers, rotate, trace_fixed_raw, view_vectors
-from golden.footprint import footprint_fixed
+from golden.footprint import K_BITS, S_LIMIT, STEP_COLUMNS, footprint_fixed
 from golden.formats import Formats
-from golden.logarithm import LOG_FRAC, exp2_scale
+from golden.logarithm import LOG_FRAC, exp2_scale, log2_fixed
 from golden.psnr import psnr
 from golden.reference import footprint, trace_float
 from golden.render import point_sampled
 from golden.scene import load_scene
-from golden.shading import WEIGHT_BITS
+from golden.shading import MAGNIFY_LIMIT, WEIGHT_BITS
+from hdl.footprint import Footprint
+from tests.rtl import run_pipeline
 
 
 F = Formats()
@@ -145,3 +148,55 @@ def test_anisotropic_shade_against_the_float_design(path):
     for taps in (2, 4, 8):
         image = colour_fixed(scene, F, taps).astype(np.float64)
         assert psnr(image, anisotropic_float(scene, taps), on) > 33
+
+
+def random_footprints(rng, n, surfaces):
+    """n pixels' inputs over every range the footprint takes: lambda log-uniform, V_g's X and Z
+    anywhere in its format, any surface; and random per-frame registers."""
+    lam = np.minimum((2.0 ** rng.uniform(0, F.lam.width, n)).astype(np.int64), F.lam.max_int)
+    vx, vz = (rng.integers(F.vg.min_int, F.vg.max_int + 1, n) for _ in range(2))
+    vx[: n // 4] >>= rng.integers(0, 20, n // 4)
+    surface = rng.integers(0, surfaces, n)
+    limit = 1 << (K_BITS - 1)
+    steps = [(int(rng.integers(-limit + 1, limit)), int(rng.integers(0, S_LIMIT + 1)),
+              int(rng.integers(-limit + 1, limit)), int(rng.integers(0, S_LIMIT + 1)))
+             for _ in range(surfaces)]
+    # A's registers: a random rotation's, as the host quantizes it.
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    a = [int(x) for x in F.coef.quantize(q).ravel()]
+    return lam, vx, vz, surface, steps, a
+
+
+@pytest.mark.parametrize("taps, size_bits, seed", [(2, 8, 1), (4, 2, 2), (8, 6, 3)])
+def test_footprint_unit_matches_golden(taps, size_bits, seed):
+    # The hardware's footprint against golden.footprint and the spacing and magnifications
+    # that golden.shading takes from it, every output on every pixel.
+    rng = np.random.default_rng(seed)
+    levels, surfaces = size_bits, 3
+    lam, vx, vz, surface, steps, a = random_footprints(rng, 400, surfaces)
+    lod_offset = int(rng.integers(-1400, -600))
+    fp = footprint_fixed(F, lam, vx, vz, np.asarray(steps)[surface], a, lod_offset, taps)
+    span = WEIGHT_BITS + size_bits
+    lod = np.clip(fp["lod"], 0, (levels - 1) << LOG_FRAC)
+    want = {"level": lod >> LOG_FRAC, "t": lod & (ONE - 1), "k": fp["k"],
+            **{"s" + axis: exp2_scale(fp["u" + axis], fp["spacing"] + (WEIGHT_BITS << LOG_FRAC))
+               & ((1 << (span + 1)) - 1) for axis in "xz"},
+            **{"m" + axis: np.clip(-fp["e" + axis], 0, MAGNIFY_LIMIT << LOG_FRAC)
+               for axis in "xz"}}
+    assert (fp["k"] > 0).any() and (want["mx"] > 0).any() and (want["level"] > 0).any()
+    dut = Footprint(F, levels, size_bits, surfaces, taps)
+    columns = [c for (c, _), _ in STEP_COLUMNS.values()] + \
+        [z for (_, z), _ in STEP_COLUMNS.values()]
+    constants = [(dut.lod_offset, lod_offset)]
+    constants += [(dut.a[i], a[column]) for i, column in
+                  enumerate((columns[0], columns[2], columns[1], columns[3]))]
+    for j, registers in enumerate(steps):
+        for name, value in zip(("k_col", "s_col", "k_row", "s_row"), registers):
+            constants.append((dut.steps[j][name], value))
+    logs = log2_fixed(lam)
+    inputs = [[(dut.lam, int(lam[i])), (dut.lam_log, int(logs[i])), (dut.vx, int(vx[i])),
+               (dut.vz, int(vz[i])), (dut.surface, int(surface[i]))] for i in range(len(lam))]
+    got = run_pipeline(dut, inputs, {name: getattr(dut, name) for name in want}, dut.latency,
+                       constants)
+    for name, values in want.items():
+        np.testing.assert_array_equal([g[name] for g in got], values, err_msg=name)

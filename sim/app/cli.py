@@ -199,7 +199,7 @@ def hardware_from_arguments(args, scene):
                              objects=args.objects, slabs=args.slabs,
                              colour=not args.no_colour,
                              video=None if args.video == "none" else args.video,
-                             clocks_per_pixel=args.clocks_per_pixel)
+                             clocks_per_pixel=args.clocks_per_pixel, taps=args.taps)
     except ValueError as e:
         raise CommandError(_option_named(str(e))) from None
 
@@ -236,6 +236,10 @@ def add_hardware_arguments(parser):
     parser.add_argument("--clocks-per-pixel", type=int, default=1, metavar="N",
                         help="clocks the processor spends on each pixel, each unit serving N "
                              "of the scene's surfaces or objects (default 1)")
+    parser.add_argument("--taps", type=int, default=None, metavar="M",
+                        help="the colour stage's anisotropic taps a pixel, one a clock: 0 for "
+                             "the isotropic filter, or a power of two up to N (default: the "
+                             "largest, 0 at N = 1)")
 
 
 def _refuse_undrawable(processor, scene):

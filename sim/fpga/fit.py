@@ -268,6 +268,9 @@ def fit_board(scene, target, *, clocks_per_pixel=None, core_limit_mhz=CORE_LIMIT
         if not multipliers:
             notes.append("the colour stage's blends in the fabric, bit for bit the same: the "
                          "multipliers go to the geometry")
+        if n > 1 and not config.taps:
+            notes.append(f"the isotropic filter: the {rotation} rotation has no registers of "
+                         f"A for the anisotropic filter's footprint")
         if pipelined and n == 1:
             notes.append(f"the colour stage pipelined, bit for bit the same: the "
                          f"{pixel:g} MHz pixel clock is beyond the {PLAIN_COLOUR_MHZ:g} MHz of "

@@ -105,7 +105,8 @@ def frame_registers_for(processor, scene):
                          f"({processor.texture.source}, {processor.texture.size} texels of "
                          f"{processor.texture.texel_m:g} m)")
     try:
-        return replace(regs, colour=colour_registers(scene, processor.formats))
+        return replace(regs, colour=colour_registers(scene, processor.formats,
+                                                     anisotropic=processor.taps > 0))
     except ShadingError as e:
         raise SceneError(str(e)) from None
 

@@ -4,6 +4,7 @@ from golden.frames import timing_registers
 from golden.qformat import to_unsigned
 from golden.scene import SceneError
 from golden.shading import pack_rgb
+from hdl.footprint import STEP_LAYOUT
 from hdl.raster import MIN_H_TOTAL
 
 
@@ -83,6 +84,8 @@ def register_values(register_map, regs, timing):
     values["lam_min"] = regs.lam_min
     if register_map.colour:
         values.update(_colour_values(register_map, regs.colour))
+    if register_map.footprint:
+        values.update(_footprint_values(register_map, regs.colour.steps))
     values.update(timing_registers(timing))
     values["sync_high"] = int(timing.sync_high[0]) | (int(timing.sync_high[1]) << 1)
     return {name: values[name] for name, _ in register_map.fields}
@@ -141,3 +144,14 @@ def register_writes(register_map, values, previous=None):
     return [(addr, to_unsigned(values[name], shape.width))
             for addr, (name, shape) in enumerate(register_map.fields)
             if previous is None or previous[name] != values[name]]
+
+
+def _footprint_values(register_map, steps):
+    """The anisotropic filter's registers of each surface unit; units beyond the scene's
+    surfaces, which nothing meets, zeros."""
+    values = {}
+    for k in range(register_map.surfaces):
+        unit = steps[k] if k < len(steps) else (0, 0, 0, 0)
+        for name, value in zip(STEP_LAYOUT.members, unit):
+            values[register_map.footprint_step(k, name)] = value
+    return values

@@ -149,7 +149,7 @@ def _golden_models(scene):
 
     def fixed():
         regs = frame_registers_for(processor, scene)
-        trace_fixed_raw(regs, processor.formats, rows, cols, processor.texture)
+        trace_fixed_raw(regs, processor.formats, rows, cols, processor.texture, processor.taps)
 
     return [("float reference", lambda: render_float(scene), lambda: trace_float(scene)),
             ("fixed-point model", fixed, lambda: trace_fixed(scene, processor.formats))]

@@ -1,13 +1,14 @@
-"""``make pictures``: the frames the README shows, drawn by the hardware in Verilator and checked
-against the golden model, and the colour stage's filtering measured on every example scene
-(docs/colour.md § The measure), written into docs/ and the README.
+"""``make pictures``: the frames the README shows, drawn by the hardware in Verilator (at
+:data:`CLOCKS` clocks a pixel, with as many anisotropic taps) and checked against the golden
+model, and the colour stage's filtering measured on every example scene (docs/colour.md § The
+measure), written into docs/ and the README.
 
     python -m sim.reports.pictures --docs docs --readme README.md
 
 The filtering is measured as the issue of anisotropic filtering asks: each scene with its haze
-off, against :data:`SAMPLES` x :data:`SAMPLES` rays a pixel. The anisotropic filter, bit for
-bit as the golden model specifies it (``golden.footprint``; not yet hardware), is measured
-beside it, at :data:`DESIGN_TAPS` taps.
+off, against :data:`SAMPLES` x :data:`SAMPLES` rays a pixel. The golden model's anisotropic
+filter (``golden.footprint``), which is the hardware's bit for bit, is measured beside it at
+each of :data:`DESIGN_TAPS` taps.
 """
 
 import argparse
@@ -39,6 +40,9 @@ SCENES = (None, "scenes/approach.toml", "scenes/airfield.toml", "scenes/valley.t
 AIRFIELD = "scenes/airfield.toml"
 #: The reference's rays a pixel's side.
 SAMPLES = 16
+#: The clocks a pixel of the hardware that draws the pictures: the 85F's airfield's, and so
+#: 4 anisotropic taps.
+CLOCKS = 4
 #: The taps of the anisotropic filter (golden.footprint) that are measured.
 DESIGN_TAPS = (2, 4, 8)
 #: The zoom of the far ground: a window of ZOOM_WINDOW pixels (width, height), magnified ZOOM
@@ -51,9 +55,10 @@ DESIGN = ("<!-- make pictures, the design: begin -->", "<!-- make pictures, the 
 
 
 def hardware_frame(scene, name):
-    """The hardware's coloured frame of ``scene`` as ``cpproc sim`` builds it; fails on any
-    mismatch."""
-    result = simulate(processor_for(scene), [scene], backend="verilator")
+    """The hardware's coloured frame of ``scene`` as ``cpproc sim --clocks-per-pixel``
+    :data:`CLOCKS` builds it; fails on any mismatch."""
+    result = simulate(processor_for(scene, clocks_per_pixel=CLOCKS), [scene],
+                      backend="verilator")
     if result.report["mismatches"]:
         raise SystemExit(f"{name}: {result.report['mismatches']} mismatches against the golden "
                          f"model")

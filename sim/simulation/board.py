@@ -289,7 +289,8 @@ def _window(lanes, clock, n, offset, program, processor, scene):
     cycles_at = cycles_at[cycles_at < program.cycles]
     got, clock = lanes[m0:m0 + len(cycles_at)], clock[m0:m0 + len(cycles_at)]
     expected = expected_stream(program, processor.formats, processor.latency,
-                               texture=processor.texture, video_latency=processor.video_latency)
+                               texture=processor.texture, video_latency=processor.video_latency,
+                               taps=processor.taps)
     # As sim.simulation.compare does, from the encoder's latency on: before, its pipeline's
     # registers hold what it encoded while the core was held in reset.
     checked = cycles_at >= expected.lanes_from

@@ -50,10 +50,10 @@ class Expected:
 
 
 def expected_stream(program, formats, latency, progress=None, texture=None,
-                    video_latency=None):
+                    video_latency=None, taps=0):
     """:class:`Expected` for ``program`` on a processor of ``latency`` cycles, with a colour
-    stage holding ``texture`` if it is given and a DVI output of ``video_latency`` cycles if
-    that is: the raster's sync signals on every cycle, the golden model's frames, each drawn
+    stage holding ``texture`` if it is given, filtering with ``taps`` anisotropic taps, and a
+    DVI output of ``video_latency`` cycles if that is: the raster's sync signals on every cycle, the golden model's frames, each drawn
     with the register set in force in it (``golden.frames``), and the TMDS lanes.
     ``progress(done, total)`` is called after each frame."""
     timing, n = program.timing, program.clocks_per_pixel
@@ -67,7 +67,7 @@ def expected_stream(program, formats, latency, progress=None, texture=None,
     fields = PIXEL_FIELDS + (COLOUR_FIELDS if texture is not None else ())
     pixels = {name: np.empty(shape, dtype=np.int64) for name in fields}
     for frame, regs in enumerate(program.frames()[:shape[0]]):
-        raw = trace_fixed_raw(regs, formats, rows, cols, texture)
+        raw = trace_fixed_raw(regs, formats, rows, cols, texture, taps)
         for name in fields:
             pixels[name][frame] = raw[name]
         if progress is not None:
@@ -128,12 +128,13 @@ def _rows(got, cycles, fields):
 
 
 def compare(got, program, formats, latency, limit=20, progress=None, expected=None,
-            texture=None, video_latency=None):
+            texture=None, video_latency=None, taps=0):
     """Every sync field on every cycle, every pixel field on every active pixel, every TMDS
     lane on every cycle after its latency. ``expected`` is ``expected_stream``'s answer for the
     same arguments, if the caller has computed it."""
     if expected is None:
-        expected = expected_stream(program, formats, latency, progress, texture, video_latency)
+        expected = expected_stream(program, formats, latency, progress, texture, video_latency,
+                                   taps)
     cycles = program.cycles
     n = expected.clocks_per_pixel
     active = expected.held()

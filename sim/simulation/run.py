@@ -68,7 +68,7 @@ def simulate_program(processor, program, backend=DEFAULT_BACKEND, vcd=None, vcd_
         start = time.perf_counter()
         expected = expected_stream(program, processor.formats, processor.latency,
                                    progress=progress, texture=processor.texture,
-                                   video_latency=processor.video_latency)
+                                   video_latency=processor.video_latency, taps=processor.taps)
         golden_seconds = time.perf_counter() - start
         words, seconds = running.result()
     start = time.perf_counter()
