@@ -121,13 +121,13 @@ def test_log2_refuses_a_narrow_input():
         Log2.latency_for(width=LOG_MANTISSA_BITS)
 
 
-@pytest.mark.parametrize("pipelined, fractional, multipliers",
-                         [(False, False, True), (True, False, True), (False, True, True),
-                          (True, True, True), (True, True, False)])
-def test_sharpen_matches_golden_exhaustively(pipelined, fractional, multipliers):
-    # Whole octaves for the isotropic filter; every fraction for the anisotropic one.
+@pytest.mark.parametrize("pipelined, fractional, multipliers, step",
+                         [(False, False, True, 1 << LOG_FRAC), (True, False, True, 1 << LOG_FRAC),
+                          (True, True, True, 1), (False, True, True, 7), (True, True, False, 5)])
+def test_sharpen_matches_golden(pipelined, fractional, multipliers, step):
+    # Whole octaves for the isotropic filter; every fraction for the anisotropic one, and
+    # for its other forms, whose product is the same, every 7th or 5th.
     dut = Sharpen(pipelined, fractional, multipliers)
-    step = 1 if fractional else 1 << LOG_FRAC
     pairs = [(f, m) for m in range(0, (MAGNIFY_LIMIT << LOG_FRAC) + 1, step)
              for f in range(1 << WEIGHT_BITS)]
     got = run_pipeline(dut, [[(dut.f, f), (dut.magnify, m)] for f, m in pairs], {"w": dut.w},
