@@ -327,7 +327,8 @@ class Sharpen(wiring.Component):
 
     One stage, the shift and the clamp; ``pipelined``, two, the clamp in the second. One
     weight per clock. Whole octaves are a shift; ``fractional`` ones, the anisotropic
-    filter's, take a product by ``golden.logarithm.EXP2_TABLE``'s entry first.
+    filter's, take a product by ``golden.logarithm.EXP2_TABLE``'s entry first, and pipelined
+    four stages: the table's entry, the product, the shift, the clamp.
 
     Parameters
     ----------
@@ -354,17 +355,21 @@ class Sharpen(wiring.Component):
 
     @staticmethod
     def latency_for(pipelined=False, fractional=False, multipliers=True):
-        return 2 if pipelined else 1
+        if not pipelined:
+            return 1
+        return 4 if fractional else 2
 
     @property
     def latency(self):
-        return self.latency_for(self._pipelined)
+        return self.latency_for(self._pipelined, self._fractional)
 
     def elaborate(self, platform):
         m = Module()
         half = 1 << (WEIGHT_BITS - 1)
         octaves = self.magnify[LOG_FRAC:]
-        sharp = Signal(signed(WEIGHT_BITS + EXP2_BITS + MAGNIFY_LIMIT + 3))
+        sharp = Signal(signed(WEIGHT_BITS + MAGNIFY_LIMIT + 2 +
+                              (EXP2_BITS + 1 if self._fractional else 0)))
+        step = "sync" if self._pipelined else "comb"
         if self._fractional:
             entry = Signal(range(1 << (EXP2_BITS + 1)))
             with m.Switch(self.magnify[:LOG_FRAC]):
@@ -372,12 +377,24 @@ class Sharpen(wiring.Component):
                     with m.Case(f):
                         m.d.comb += entry.eq(value)
             centred = self.f - half
-            product = centred * entry if self._multipliers else \
-                sum(Mux(entry[i], centred, 0) << i for i in range(len(entry)))
+            if self._pipelined:
+                held = [Signal.like(entry, name="entry"), Signal(signed(WEIGHT_BITS + 1),
+                                                                 name="centred"),
+                        Signal.like(octaves, name="octaves")]
+                m.d.sync += [held[0].eq(entry), held[1].eq(centred), held[2].eq(octaves)]
+                entry, centred, octaves = held
+            product = Signal(signed(WEIGHT_BITS + EXP2_BITS + 2))
+            m.d[step] += product.eq(centred * entry if self._multipliers else
+                                    sum(Mux(entry[i], centred, 0) << i
+                                        for i in range(len(entry))))
+            if self._pipelined:
+                held = Signal.like(octaves, name="octaves_product")
+                m.d.sync += held.eq(octaves)
+                octaves = held
             scaled = ((product << octaves) >> EXP2_BITS) + half
         else:
             scaled = ((self.f - half) << octaves) + half
-        m.d["sync" if self._pipelined else "comb"] += sharp.eq(scaled)
+        m.d[step] += sharp.eq(scaled)
         m.d.sync += self.w.eq(Mux(sharp < 0, 0, Mux(sharp > 2 * half, 2 * half, sharp)))
         return m
 

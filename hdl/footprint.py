@@ -40,21 +40,20 @@ class Footprint(wiring.Component):
 
     Stages, one a clock, registered after each:
     1. the pixel's surface's (K, S), both steps; V_x and V_z shifted to D_FRAC;
-    2. Lambda·K, both steps (37 x 18 bits);
-    3. shifted right by S;
-    4. clamped to C_LIMIT: c_a;
-    5. c_a·V, four products;
-    6. D = the step's A register - (c_a·V >> C_FRAC);
-    7. e, the four D's common shift;
-    8. d = D >> e;
-    9. the six 13 x 13 products;
-    10. the squared lengths and the area; 11. the major step chosen;
-    12 to 15. L of the longer squared length and of the area (:class:`hdl.logarithm.Log2`);
-    16. L_major and L_minor; 17. k; 18. the level, the spacing's log G and the extents;
-    19. the products u·EXP2_TABLE[G mod 32], the extents' logarithms begun (four stages);
-    20. the products shifted; 23. the level clamped, the magnifications.
+    2 and 3. Lambda·K, both steps (37 x 18 bits): the products of its low 17 bits and of the
+    rest, then their sum;
+    4. shifted right by S; 5. clamped to C_LIMIT: c_a;
+    6 and 7. c_a·V, four products, in halves as Lambda·K;
+    8. D = the step's A register - (c_a·V >> C_FRAC);
+    9. e, the four D's common shift; 10. d = D >> e;
+    11. the six 13 x 13 products; 12. the squared lengths and the area; 13. the major step;
+    14 to 17. L of the longer squared length and of the area (:class:`hdl.logarithm.Log2`);
+    18. L_major and L_minor; 19. k; 20. the level, the spacing's log G and the extents;
+    21. the products u·EXP2_TABLE[G mod 32], the extents' logarithms begun (four stages);
+    22. the products shifted; 25. the boxes' logs and the level registered; 26. the level
+    clamped, the magnifications.
 
-    Latency ``latency`` (23); one pixel per clock.
+    Latency ``latency`` (26); one pixel per clock.
 
     Parameters
     ----------
@@ -85,7 +84,7 @@ class Footprint(wiring.Component):
     mx, mz : Out(magnify_shape())
     """
 
-    LATENCY = 23
+    LATENCY = 26
 
     def __init__(self, formats, levels, size_bits, surfaces, taps):
         if taps < 2 or taps & (taps - 1):
@@ -110,10 +109,6 @@ class Footprint(wiring.Component):
             "mx": Out(magnify_shape()), "mz": Out(magnify_shape()),
         })
 
-    @staticmethod
-    def latency_for(*args, **kwargs):
-        return Footprint.LATENCY
-
     @property
     def latency(self):
         return self.LATENCY
@@ -126,6 +121,14 @@ class Footprint(wiring.Component):
             held = Signal(shape if shape is not None else value.shape(), name=name)
             m.d.sync += held.eq(value)
             return held
+
+        def split_product(a, b, name):
+            """a·b as (a's high bits·b << 17) + a's low 17 bits·b, each half's product
+            registered, then their sum."""
+            low = reg(a[:17].as_unsigned() * b, f"{name}_low")
+            high = reg((a[17:].as_signed() if a.shape().signed else a[17:]) * b,
+                       f"{name}_high")
+            return reg((high << 17) + low, name, signed(len(a) + len(b) + 1))
 
         def wait(value, depth, name):
             m.submodules[f"{name}_wait"] = delay = Delay(value.shape(), depth)
@@ -141,27 +144,29 @@ class Footprint(wiring.Component):
              "z": reg(self.vz >> shift, "vz_d", signed(len(self.vz) - shift))}
         lam = reg(self.lam, "lam_1")
         lam_log = self.lam_log
-        # 2. Lambda·K.
-        product = {name: reg(lam * k[name], f"lam_k_{name}") for name in STEP_COLUMNS}
-        s = {name: reg(s[name], f"s_{name}_2") for name in STEP_COLUMNS}
-        v = {axis: reg(v[axis], f"v{axis}_2") for axis in "xz"}
-        # 3. Shifted by S; 4. clamped.
+        # 2 and 3. Lambda·K, each product in two halves registered before their sum, for
+        # the multipliers' adders.
+        product = {name: split_product(lam, k[name], f"lam_k_{name}") for name in STEP_COLUMNS}
+        s = {name: reg(reg(s[name], f"s_{name}_2"), f"s_{name}_3") for name in STEP_COLUMNS}
+        v = {axis: reg(reg(v[axis], f"v{axis}_2"), f"v{axis}_3") for axis in "xz"}
+        # 4. Shifted by S; 5. clamped.
         shifted = {name: reg(product[name] >> s[name], f"shifted_{name}") for name in STEP_COLUMNS}
-        v = {axis: reg(v[axis], f"v{axis}_3") for axis in "xz"}
+        v = {axis: reg(v[axis], f"v{axis}_4") for axis in "xz"}
         c_shape = signed(C_LIMIT.bit_length() + 1)
         c = {name: reg(Mux(shifted[name] > C_LIMIT, C_LIMIT,
                            Mux(shifted[name] < -C_LIMIT, -C_LIMIT, shifted[name])),
                        f"c_{name}", c_shape) for name in STEP_COLUMNS}
-        v = {axis: reg(v[axis], f"v{axis}_4") for axis in "xz"}
-        # 5. c·V; 6. D.
-        cv = {(name, axis): reg(c[name] * v[axis], f"cv_{name}{axis}") for name, axis in _STEPS}
+        v = {axis: reg(v[axis], f"v{axis}_5") for axis in "xz"}
+        # 6 and 7. c·V, in halves as Lambda·K; 8. D.
+        cv = {(name, axis): split_product(c[name], v[axis], f"cv_{name}{axis}")
+              for name, axis in _STEPS}
         d = {}
         for i, (name, axis) in enumerate(_STEPS):
             _, sign = STEP_COLUMNS[name]
             register = self.a[i]
             a_step = (register if sign > 0 else -register) >> (fm.coef_frac - D_FRAC)
             d[name, axis] = reg(a_step - (cv[name, axis] >> C_FRAC), f"d_{name}{axis}")
-        # 7. e; 8. d = D >> e.
+        # 9. e; 10. d = D >> e.
         # The widest D's bits after its sign: the leading one of the four, each XORed with its
         # sign, ORed together.
         bits = max(len(value) for value in d.values())
@@ -178,7 +183,7 @@ class Footprint(wiring.Component):
         mantissa = signed(MANTISSA_BITS + 1)
         d = {key: reg(value >> e, f"m_{key[0]}{key[1]}", mantissa) for key, value in d.items()}
         e = reg(e, "e_8")
-        # 9. The products; 10. the lengths and the area; 11. the major step.
+        # 11. The products; 12. the lengths and the area; 13. the major step.
         squares = {key: reg(value * value, f"sq_{key[0]}{key[1]}") for key, value in d.items()}
         cross = [reg(d["col", "x"] * d["row", "z"], "cross0"),
                  reg(d["col", "z"] * d["row", "x"], "cross1")]
@@ -196,17 +201,17 @@ class Footprint(wiring.Component):
              for axis in "xz"}
         w = {axis: reg(Mux(column_major, d["row", axis], d["col", axis]), f"w{axis}")
              for axis in "xz"}
-        # 12 to 15. The logarithms.
+        # 14 to 17. The logarithms.
         m.submodules.major_log = major_log = Log2(width=q_shape.width)
         m.submodules.area_log = area_log = Log2(width=q_shape.width)
         m.d.comb += [major_log.x.eq(longer), area_log.x.eq(area)]
         u = {axis: wait(u[axis], major_log.latency, f"u{axis}") for axis in "xz"}
         w = {axis: wait(w[axis], major_log.latency, f"w{axis}") for axis in "xz"}
-        # L(lambda) and e wait for them: e from stage 8, L(lambda) from the input.
-        logs_at = 11 + major_log.latency
-        e = wait(e, logs_at - 8, "e")
+        # L(lambda) and e wait for them: e from stage 10, L(lambda) from the input.
+        logs_at = 13 + major_log.latency
+        e = wait(e, logs_at - 10, "e")
         lam_log = wait(lam_log, logs_at, "lam_log")
-        # 16. L_major, L_minor; the scale.
+        # 18. L_major, L_minor; the scale.
         log_shape = signed(len(major_log.log) + 2)
         l_major = reg(major_log.log >> 1, "l_major", log_shape)
         l_minor = reg(area_log.log - (major_log.log >> 1), "l_minor", log_shape)
@@ -214,7 +219,7 @@ class Footprint(wiring.Component):
         scale = reg(lam_log + (e << LOG_FRAC) + self.lod_offset, "scale", scale_shape)
         u = {axis: reg(u[axis], f"u{axis}_16") for axis in "xz"}
         w = {axis: reg(w[axis], f"w{axis}_16") for axis in "xz"}
-        # 17. k.
+        # 19. k.
         top_k = self._taps.bit_length() - 1
         ratio = (l_major - l_minor + (1 << LOG_FRAC) - 1) >> LOG_FRAC
         taps_log = reg(Mux(ratio < 0, 0, Mux(ratio > top_k, top_k, ratio)), "taps_log",
@@ -223,9 +228,10 @@ class Footprint(wiring.Component):
                                    ((l_major, "l_major"), (l_minor, "l_minor"), (scale, "scale")))
         u = {axis: reg(u[axis], f"u{axis}_17") for axis in "xz"}
         w = {axis: reg(w[axis], f"w{axis}_17") for axis in "xz"}
-        # 18. The level, the spacing's log and the extents.
+        # 20. The level, the spacing's log and the extents.
         longest = l_major - (taps_log << LOG_FRAC)
-        lod = reg(scale + Mux(l_minor > longest, l_minor, longest), "lod", signed(scale_shape.width + 2))
+        lod = reg(scale + Mux(l_minor > longest, l_minor, longest), "lod",
+                  signed(scale_shape.width + 2))
         spacing = reg(scale - (taps_log << LOG_FRAC), "spacing", scale_shape)
         extent_shape = unsigned(MANTISSA_BITS + 2)
         extent = {axis: reg((Mux(u[axis] < 0, -u[axis], u[axis]) >> taps_log) +
@@ -234,33 +240,30 @@ class Footprint(wiring.Component):
         u = {axis: reg(u[axis], f"u{axis}_18") for axis in "xz"}
         taps_log = reg(taps_log, "taps_log_18")
         scale = reg(scale, "scale_18")
-        # 19 and 20. The spacing: u·EXP2_TABLE[G mod 32], shifted by G >> 5.
+        # 21 and 22. The spacing: u·EXP2_TABLE[G mod 32], shifted by G >> 5.
         fraction = Signal(range(1 << (EXP2_BITS + 1)))
         with m.Switch(spacing[:LOG_FRAC]):
             for f, entry in enumerate(EXP2_TABLE):
                 with m.Case(f):
                     m.d.comb += fraction.eq(entry)
         scaled = {axis: reg(u[axis] * fraction, f"scaled_{axis}") for axis in "xz"}
-        octaves = reg(spacing >> LOG_FRAC, "octaves", signed(scale_shape.width - LOG_FRAC))
+        # The shift, G >> 5: left where it is positive (by EXP2_BITS less than exp2_scale's
+        # shift of G + WEIGHT_BITS·2**LOG_FRAC, as EXP2_BITS = WEIGHT_BITS), else right. Each
+        # is clamped where the result no longer changes: left at span + 1, beyond which no
+        # bit is left modulo 2**(span + 1), and right at the product's width, which leaves
+        # its sign.
         span = WEIGHT_BITS + self._size_bits
-        spaced = {}
-        for axis in "xz":
-            # Left by G >> 5 where that is positive (by EXP2_BITS less than exp2_scale's
-            # shift of G + WEIGHT_BITS·2**LOG_FRAC, as EXP2_BITS = WEIGHT_BITS), else right.
-            out = Signal(span + 1, name=f"spaced_{axis}")
-            value = scaled[axis]
-            with m.If(octaves >= 0):
-                with m.Switch(octaves):
-                    for n in range(span + 1):
-                        with m.Case(n):
-                            m.d.sync += out.eq((value << n)[:span + 1])
-                    with m.Default():
-                        m.d.sync += out.eq(0)
-            with m.Else():
-                m.d.sync += out.eq((value >> (-octaves).as_unsigned())[:span + 1])
-            spaced[axis] = out
+        octaves = spacing >> LOG_FRAC
+        deepest = len(scaled["x"])
+        left = reg(Mux(octaves < 0, 0, Mux(octaves > span + 1, span + 1, octaves)), "left",
+                   range(span + 2))
+        right = reg(Mux(octaves >= 0, 0, Mux(-octaves > deepest, deepest, -octaves)), "right",
+                    range(deepest + 1))
+        spaced = {axis: reg(Mux(right != 0, (scaled[axis] >> right)[:span + 1],
+                                (scaled[axis] << left)[:span + 1]), f"spaced_{axis}",
+                            unsigned(span + 1)) for axis in "xz"}
         assert EXP2_BITS == WEIGHT_BITS
-        # 19 to 22. The extents' logarithms; 23. the magnifications and the level clamped.
+        # 21 to 24. The extents' logarithms.
         logs = {}
         for axis in "xz":
             m.submodules[f"extent_log_{axis}"] = log = Log2(width=extent_shape.width)
@@ -268,27 +271,30 @@ class Footprint(wiring.Component):
             logs[axis] = log.log
         scale = wait(scale, log.latency, "scale")
         lod = wait(lod, log.latency, "lod")
+        # 25. Each box's log E and the level registered; 26. the clamps.
         limit = MAGNIFY_LIMIT << LOG_FRAC
+        lod = reg(lod, "lod_23")
         for axis in "xz":
-            minus = -(logs[axis] + scale)
+            minus = reg(-(logs[axis] + scale), f"minus_{axis}", signed(scale_shape.width + 1))
             m.d.sync += getattr(self, "m" + axis).eq(
                 Mux(minus < 0, 0, Mux(minus > limit, limit, minus)))
         top = (self._levels - 1) << LOG_FRAC
         clamped = Signal(range(top + 1))
         m.d.sync += clamped.eq(Mux(lod < 0, 0, Mux(lod > top, top, lod)))
         m.d.comb += [self.level.eq(clamped[LOG_FRAC:]), self.t.eq(clamped[:LOG_FRAC])]
-        remaining = log.latency + 1 - 2
+        # The extents' logarithms began at stage 20; two stages follow them.
+        assert 20 + log.latency + 2 == self.LATENCY
         for axis in "xz":
-            m.d.comb += getattr(self, "s" + axis).eq(wait(spaced[axis], remaining, "s" + axis))
-        m.d.comb += self.k.eq(wait(taps_log, log.latency + 1, "k"))
-        # The extents' logarithms began at stage 18, and the outputs are registered once more.
-        assert 18 + log.latency + 1 == self.LATENCY
+            m.d.comb += getattr(self, "s" + axis).eq(wait(spaced[axis], self.LATENCY - 22,
+                                                          "s" + axis))
+        m.d.comb += self.k.eq(wait(taps_log, self.LATENCY - 20, "k"))
         return m
 
 
 class TapPoint(wiring.Component):
     """Tap i's coordinate (``golden.shading``'s step 3a), one axis: the point plus
-    (s·(2(i mod n) + 1 - n)) >> 1, n = 2**k, modulo 2**span. One stage; one tap per clock.
+    (s·(2(i mod n) + 1 - n)) >> 1, n = 2**k, modulo 2**span. Three stages: the odd factor;
+    the product; the sum. One tap per clock.
 
     Parameters
     ----------
@@ -310,14 +316,17 @@ class TapPoint(wiring.Component):
         super().__init__({"x": In(span), "s": In(span + 1), "k": In(range(taps.bit_length())),
                           "tap": In(range(taps)), "o": Out(span)})
 
-    latency = 1
+    latency = 3
 
     def elaborate(self, platform):
         m = Module()
         n = Signal(range(self._taps + 1))
         m.d.comb += n.eq(1 << self.k)
         odd = Signal(signed(self._taps.bit_length() + 2))
-        m.d.comb += odd.eq(2 * (self.tap & (n - 1)) + 1 - n)
-        offset = (self.s.as_signed() * odd) >> 1
-        m.d.sync += self.o.eq((self.x + offset)[:self._span])
+        s, x = Signal.like(self.s, name="s_held"), Signal.like(self.x, name="x_held")
+        m.d.sync += [odd.eq(2 * (self.tap & (n - 1)) + 1 - n), s.eq(self.s), x.eq(self.x)]
+        offset = Signal(signed(len(s) + len(odd)))
+        kept = Signal.like(x, name="x_kept")
+        m.d.sync += [offset.eq(s.as_signed() * odd), kept.eq(x)]
+        m.d.sync += self.o.eq((kept + (offset >> 1))[:self._span])
         return m

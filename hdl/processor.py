@@ -688,18 +688,22 @@ class Processor(wiring.Component):
         return ports
 
     def _colour(self, m, active, result, p, vg, phase):
-        """The colour stage, fed the answer and V_y beside it, and the answer waiting for its
-        colour at the output; with DVI, the encoder after it."""
+        """The colour stage, fed the answer and V_g beside it (V_y alone for the isotropic
+        filter), and the answer waiting for its colour at the output; with DVI, the encoder
+        after it."""
         config, regmap = self._config, self._config.register_map
         m.submodules.colour = colour = self._colour_stage(**config.colour_parameters)
-        m.submodules.vg_delay_colour = vg_delay = Delay(vg.shape(),
-                                                        Intersect.latency_for(config.formats))
+        axes = range(3) if config.taps else (1,)
+        delays = {}
+        for i in axes:
+            m.submodules[f"v{'xyz'[i]}_delay"] = delays[i] = Delay(
+                vg[i].shape(), Intersect.latency_for(config.formats))
+            m.d.comb += delays[i].i.eq(vg[i])
         answer = data.StructLayout({**{name: field.shape for name, field in result.shape()},
                                     "p": p.shape()})
         m.submodules.answer_delay = answer_delay = Delay(answer, colour.latency)
         m.d.comb += [
-            vg_delay.i.eq(vg),
-            colour.vy.eq(vg_delay.o[1]),
+            colour.vy.eq(delays[1].o),
             *(getattr(colour, name).eq(result[name])
               for name in ("hit", "oor", "object", "face", "lam")),
             colour.x.eq(p[0]),
@@ -717,7 +721,7 @@ class Processor(wiring.Component):
         if config.taps:
             columns = [c for (x, z), _ in STEP_COLUMNS.values() for c in (x, z)]
             m.d.comb += [
-                colour.vx.eq(vg_delay.o[0]), colour.vz.eq(vg_delay.o[2]),
+                colour.vx.eq(delays[0].o), colour.vz.eq(delays[2].o),
                 colour.surface.eq(result["surface"]),
                 colour.clock.eq(self._clock_at(m, phase, config.stage("colour"))),
                 *(colour.a[i].eq(active[regmap.a(c)]) for i, c in enumerate(columns)),

@@ -17,7 +17,7 @@ from golden.colour_registers import colour_registers
 from golden.fixed import frame_registers, trace_fixed_raw
 from golden.formats import Formats
 from golden import psnr
-from golden.psnr import (bin_names, filtering_psnr, footprint_texels, reference_file,
+from golden.psnr import (filtering_psnr, footprint_texels, reference_file,
                          reference_image, reference_key, sharpness)
 from golden.render import point_sampled, render_float, render_reference
 from golden.reference import trace_float

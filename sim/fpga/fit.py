@@ -263,14 +263,20 @@ def fit_board(scene, target, *, clocks_per_pixel=None, core_limit_mhz=CORE_LIMIT
                 break
         notes = [texture_note] if texture_note else []
         if rotation != ROTATIONS[0]:
+            _, canonical = measure((ROTATIONS[0], forms[0][1]))
+            short = f"the {have.multipliers} multipliers" \
+                if canonical.multipliers > have.multipliers else \
+                f"the {have.flip_flops:,} flip-flops counted" \
+                if canonical.flip_flops > have.flip_flops else f"the {have.block_rams} block RAMs"
             notes.append(f"the {rotation} rotation, bit for bit the canonical one: the "
-                         f"canonical form needs more than the {have.multipliers} multipliers")
+                         f"canonical form needs more than {short}")
         if not multipliers:
             notes.append("the colour stage's blends in the fabric, bit for bit the same: the "
                          "multipliers go to the geometry")
         if n > 1 and not config.taps:
-            notes.append(f"the isotropic filter: the {rotation} rotation has no registers of "
-                         f"A for the anisotropic filter's footprint")
+            notes.append(f"the isotropic filter: the forms with the anisotropic filter need "
+                         f"more than the board has, and the {rotation} rotation, which has no "
+                         f"registers of A for its footprint, has none")
         if pipelined and n == 1:
             notes.append(f"the colour stage pipelined, bit for bit the same: the "
                          f"{pixel:g} MHz pixel clock is beyond the {PLAIN_COLOUR_MHZ:g} MHz of "
