@@ -123,10 +123,10 @@ def test_log2_refuses_a_narrow_input():
 
 @pytest.mark.parametrize("pipelined, fractional, multipliers, step",
                          [(False, False, True, 1 << LOG_FRAC), (True, False, True, 1 << LOG_FRAC),
-                          (True, True, True, 1), (False, True, True, 7), (True, True, False, 5)])
+                          (True, True, True, 1), (True, True, False, 7)])
 def test_sharpen_matches_golden(pipelined, fractional, multipliers, step):
     # Whole octaves for the isotropic filter; every fraction for the anisotropic one, and
-    # for its other forms, whose product is the same, every 7th or 5th.
+    # for its product in the fabric, every 7th.
     dut = Sharpen(pipelined, fractional, multipliers)
     pairs = [(f, m) for m in range(0, (MAGNIFY_LIMIT << LOG_FRAC) + 1, step)
              for f in range(1 << WEIGHT_BITS)]

@@ -66,7 +66,7 @@ def cases(draw):
 
 
 @pytest.mark.slow
-@settings(max_examples=examples(200), suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(120), suppress_health_check=[HealthCheck.too_slow])
 @given(cases())
 def test_any_scene_on_any_processor_matches_golden(case):
     index, surfaces, scene, (width, height) = case

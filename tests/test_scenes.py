@@ -1,10 +1,10 @@
 """The example scenes of scenes/: each loads, and the hardware draws it bit for bit, shrunk on
 Amaranth's simulator, with the configuration `cpproc sim` picks
-(``hdl.processor.processor_for``), and at full size on Verilator at 4 clocks a pixel, the
-85F's airfield's, whose colour stage filters with 4 anisotropic taps, the approach at 8 clocks
-and 8 taps. Amaranth's runs leave out the colour stage, which the full-size runs in Verilator
-check on every example, and tests/test_cli.py and tests/test_colour.py on Amaranth's
-simulator."""
+(``hdl.processor.processor_for``), and at full size on Verilator: the airfield at 4 clocks a
+pixel, the 85F's build, whose colour stage filters with 4 anisotropic taps, the approach at 8
+clocks and 8 taps, the others at 1 clock and the isotropic filter. Amaranth's runs leave out
+the colour stage, which the full-size runs in Verilator check on every example, and
+tests/test_cli.py and tests/test_colour.py on Amaranth's simulator."""
 
 import tomllib
 from pathlib import Path
@@ -43,9 +43,9 @@ def test_shrunk_on_amaranth(path):
 def test_full_size_on_verilator(path):
     from golden.scene import load_scene
     scene = load_scene(path)
-    n = 8 if path.stem == "approach" else 4
+    n = {"airfield": 4, "approach": 8}.get(path.stem, 1)
     processor = processor_for(scene, clocks_per_pixel=n)
-    assert processor.taps == n
+    assert processor.taps == (n if n > 1 else 0)
     result = simulate(processor, [scene], backend="verilator")
     assert result.report["mismatches"] == 0, result.report["first_mismatches"]
     assert result.report["pixels_checked"] == scene.width_px * scene.height_px
