@@ -37,7 +37,7 @@ from .logarithm import LOG_FRAC, log2_fixed
 
 
 __all__ = ["C_FRAC", "C_LIMIT", "D_FRAC", "MANTISSA_BITS", "K_BITS", "S_LIMIT", "STEP_COLUMNS",
-           "footprint_fixed"]
+           "A_REGISTERS", "footprint_fixed"]
 
 
 #: Fraction bits of c_a; |c_a| <= C_LIMIT, beyond which the footprint is longer than any
@@ -54,6 +54,8 @@ S_LIMIT = 63
 #: A's registers (row-major, 0 to 8) of X's and Z's step, and its sign, for a column and a
 #: row: a column adds pitch·A's third column, a row subtracts its second.
 STEP_COLUMNS = {"col": ((2, 8), 1), "row": ((1, 7), -1)}
+#: Those registers in the footprint's order: the column's X and Z, then the row's.
+A_REGISTERS = tuple(c for (x, z), _ in STEP_COLUMNS.values() for c in (x, z))
 
 
 def _width(v):

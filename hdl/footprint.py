@@ -74,7 +74,7 @@ class Footprint(wiring.Component):
     surface : In(range(surfaces))
     steps : In(ArrayLayout(STEP_LAYOUT, surfaces))
     a : In(ArrayLayout(A's shape, 4))
-        A's registers of ``golden.footprint.STEP_COLUMNS``: the column's X and Z, the row's.
+        A's registers ``golden.footprint.A_REGISTERS``: the column's X and Z, the row's.
     lod_offset : In(signed(OFFSET_BITS))
     level : Out(range(levels))
     t : Out(LOG_FRAC)

@@ -11,7 +11,7 @@ from amaranth.hdl import Array, C, Module, Signal
 from amaranth.lib import data, wiring
 from amaranth.lib.wiring import In, Out
 
-from golden.footprint import STEP_COLUMNS
+from golden.footprint import A_REGISTERS
 from golden.formats import Formats
 from golden.objects import OBJECT_LIMIT, SLAB_LIMIT
 from golden.scene import SURFACE_LIMIT
@@ -719,12 +719,11 @@ class Processor(wiring.Component):
         m.d.comb += [colour.face_rgb[n].eq(active[regmap.face_rgb(j, f)])
                      for n, (j, f) in enumerate(faces)]
         if config.taps:
-            columns = [c for (x, z), _ in STEP_COLUMNS.values() for c in (x, z)]
             m.d.comb += [
                 colour.vx.eq(delays[0].o), colour.vz.eq(delays[2].o),
                 colour.surface.eq(result["surface"]),
                 colour.clock.eq(self._clock_at(m, phase, config.stage("colour"))),
-                *(colour.a[i].eq(active[regmap.a(c)]) for i, c in enumerate(columns)),
+                *(colour.a[i].eq(active[regmap.a(c)]) for i, c in enumerate(A_REGISTERS)),
                 *(colour.steps[k][name].eq(active[regmap.footprint_step(k, name)])
                   for k in range(regmap.surfaces) for name in STEP_LAYOUT.members),
             ]

@@ -27,3 +27,16 @@ def run_pipeline(dut, inputs, outputs, latency, constants=None):
     sim.add_testbench(testbench)
     sim.run()
     return got
+
+
+def footprint_constants(dut, steps, a):
+    """The footprint's per-frame inputs of ``dut`` (``hdl.footprint.Footprint`` or an
+    anisotropic ``hdl.colour.ColourStage``): A's registers ``a`` (9, row-major) and each
+    surface's (K_col, S_col, K_row, S_row) of ``steps``, as run_pipeline's constants."""
+    from golden.footprint import A_REGISTERS
+    from hdl.footprint import STEP_LAYOUT
+    constants = [(dut.a[i], a[column]) for i, column in enumerate(A_REGISTERS)]
+    for j, registers in enumerate(steps):
+        constants += [(dut.steps[j][name], value)
+                      for name, value in zip(STEP_LAYOUT.members, registers)]
+    return constants

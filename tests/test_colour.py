@@ -10,13 +10,13 @@ import pytest
 from golden.artwork import default_texture_image
 from golden.colour_registers import ColourRegisters
 from golden.formats import Formats
-from golden.footprint import K_BITS, S_LIMIT, STEP_COLUMNS
+from golden.footprint import K_BITS, S_LIMIT
 from golden.logarithm import LOG_FRAC, LOG_MANTISSA_BITS, log2_fixed
 from golden.shading import (COLOUR_FIELDS, HAZE_ENTRIES, MAGNIFY_LIMIT, OFFSET_BITS,
                             SKY_SCALE_BITS, WEIGHT_BITS, Texture, lerp, pack_rgb, shade, sharpen)
 from golden.shading import _blend, _lanes
 from hdl.colour import ColourStage, Lerp, Log2, Sharpen, texture_banks
-from tests.rtl import run_pipeline
+from tests.rtl import footprint_constants, run_pipeline
 
 
 F = Formats()
@@ -63,15 +63,19 @@ def rtl_shade(texture, faces, raw, colour, vy, pipelined=False, multipliers=True
                (dut.object, int(raw["object"][i])), (dut.face, int(raw["face"][i])),
                (dut.lam, int(raw["lam"][i])), (dut.x, int(raw["x"][i])),
                (dut.z, int(raw["z"][i])), (dut.vy, int(vy[i]))] for i in range(n)]
+    got = run_pipeline(dut, inputs, {name: dut.rgb[i] for i, name in enumerate(COLOUR_FIELDS)},
+                       dut.latency, colour_constants(dut, colour))
+    return {name: np.array([g[name] for g in got]) for name in COLOUR_FIELDS}
+
+
+def colour_constants(dut, colour):
+    """The colour stage's per-frame registers ``colour`` as run_pipeline's constants."""
     constants = [(dut.lod_offset, colour.lod_offset), (dut.haze_offset, colour.haze_offset),
                  (dut.haze_on, int(colour.haze_on)), (dut.sky_scale, colour.sky_scale),
                  (dut.sky_horizon, pack_rgb(colour.sky_horizon)),
                  (dut.sky_zenith, pack_rgb(colour.sky_zenith)), (dut.haze, pack_rgb(colour.haze))]
     flat = [c for face in colour.faces for c in face]
-    constants += [(dut.face_rgb[i], pack_rgb(c)) for i, c in enumerate(flat)]
-    got = run_pipeline(dut, inputs, {name: dut.rgb[i] for i, name in enumerate(COLOUR_FIELDS)},
-                       dut.latency, constants)
-    return {name: np.array([g[name] for g in got]) for name in COLOUR_FIELDS}
+    return constants + [(dut.face_rgb[i], pack_rgb(c)) for i, c in enumerate(flat)]
 
 
 def test_lerp_hand_worked():
@@ -230,17 +234,7 @@ def rtl_shade_taps(texture, faces, raw, colour, vg, a, taps, clocks, surfaces):
         inputs += [pixel + [(dut.clock, c)] for c in range(clocks)]
     # The clock goes on counting after the last pixel, as the raster's does.
     inputs += [[(dut.clock, c)] for c in range(clocks)]
-    constants = [(dut.lod_offset, colour.lod_offset), (dut.haze_offset, colour.haze_offset),
-                 (dut.haze_on, int(colour.haze_on)), (dut.sky_scale, colour.sky_scale),
-                 (dut.sky_horizon, pack_rgb(colour.sky_horizon)),
-                 (dut.sky_zenith, pack_rgb(colour.sky_zenith)), (dut.haze, pack_rgb(colour.haze))]
-    flat = [c for face in colour.faces for c in face]
-    constants += [(dut.face_rgb[i], pack_rgb(c)) for i, c in enumerate(flat)]
-    columns = [c for (x, z), _ in STEP_COLUMNS.values() for c in (x, z)]
-    constants += [(dut.a[i], a[column]) for i, column in enumerate(columns)]
-    for j, registers in enumerate(colour.steps):
-        for name, value in zip(("k_col", "s_col", "k_row", "s_row"), registers):
-            constants.append((dut.steps[j][name], value))
+    constants = colour_constants(dut, colour) + footprint_constants(dut, colour.steps, a)
     got = run_pipeline(dut, inputs, {name: dut.rgb[i] for i, name in enumerate(COLOUR_FIELDS)},
                        dut.latency, constants)
     return {name: np.array([g[name] for g in got[:n * clocks]]).reshape(n, clocks)

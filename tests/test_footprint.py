@@ -13,7 +13,7 @@ import pytest
 from golden.anisotropic import anisotropic_float
 from golden.colour_registers import colour_registers, step_register, step_registers
 from golden.fixed import colour_fixed, frame_registers, rotate, trace_fixed_raw, view_vectors
-from golden.footprint import K_BITS, S_LIMIT, STEP_COLUMNS, footprint_fixed
+from golden.footprint import K_BITS, S_LIMIT, footprint_fixed
 from golden.formats import Formats
 from golden.logarithm import LOG_FRAC, exp2_scale, log2_fixed
 from golden.psnr import psnr
@@ -22,7 +22,7 @@ from golden.render import point_sampled
 from golden.scene import load_scene
 from golden.shading import MAGNIFY_LIMIT, WEIGHT_BITS
 from hdl.footprint import Footprint
-from tests.rtl import run_pipeline
+from tests.rtl import footprint_constants, run_pipeline
 
 
 F = Formats()
@@ -185,14 +185,7 @@ def test_footprint_unit_matches_golden(taps, size_bits, seed):
                for axis in "xz"}}
     assert (fp["k"] > 0).any() and (want["mx"] > 0).any() and (want["level"] > 0).any()
     dut = Footprint(F, levels, size_bits, surfaces, taps)
-    columns = [c for (c, _), _ in STEP_COLUMNS.values()] + \
-        [z for (_, z), _ in STEP_COLUMNS.values()]
-    constants = [(dut.lod_offset, lod_offset)]
-    constants += [(dut.a[i], a[column]) for i, column in
-                  enumerate((columns[0], columns[2], columns[1], columns[3]))]
-    for j, registers in enumerate(steps):
-        for name, value in zip(("k_col", "s_col", "k_row", "s_row"), registers):
-            constants.append((dut.steps[j][name], value))
+    constants = [(dut.lod_offset, lod_offset)] + footprint_constants(dut, steps, a)
     logs = log2_fixed(lam)
     inputs = [[(dut.lam, int(lam[i])), (dut.lam_log, int(logs[i])), (dut.vx, int(vx[i])),
                (dut.vz, int(vz[i])), (dut.surface, int(surface[i]))] for i in range(len(lam))]
